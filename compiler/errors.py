@@ -1,0 +1,61 @@
+"""One exception tree; every message names the element and where it came from.
+
+`cli.py` catches `OwlsError`, prints `str(err)` as one line and exits 2.
+`NoPlan` is not an error of the input: the CLI maps it to exit code 1.
+"""
+
+from __future__ import annotations
+
+
+class OwlsError(Exception):
+    """Base of every error owlsplan reports to a user."""
+
+    exit_code = 2
+
+
+class InputError(OwlsError):
+    """A file could not be read or parsed."""
+
+    def __init__(self, source: str, what: str, line: int | None = None, hint: str = ""):
+        where = f"{source}:{line}" if line is not None else source
+        msg = f"{where}: {what}"
+        if hint:
+            msg += f" ({hint})"
+        super().__init__(msg)
+        self.source, self.line = source, line
+
+
+class UnsupportedError(OwlsError):
+    """A construct, expression language or version owlsplan does not handle."""
+
+    def __init__(self, uri: str, what: str, hint: str = ""):
+        msg = f"{uri}: unsupported {what}"
+        if hint:
+            msg += f" ({hint})"
+        super().__init__(msg)
+        self.uri = uri
+
+
+class ModelError(OwlsError):
+    """The OWL-S model is readable but wrong: dangling reference, cycle, ..."""
+
+    def __init__(self, uri: str, what: str, hint: str = ""):
+        msg = f"{uri}: {what}"
+        if hint:
+            msg += f" ({hint})"
+        super().__init__(msg)
+        self.uri = uri
+
+
+class UsageError(OwlsError):
+    """Bad command-line usage: unknown encoding, ambiguous goal, ..."""
+
+
+class NoPlan(OwlsError):
+    """Valid input, but no plan exists (or none was found in time)."""
+
+    exit_code = 1
+
+    def __init__(self, reason: str):
+        super().__init__(f"no plan: {reason}")
+        self.reason = reason

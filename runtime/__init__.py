@@ -1,0 +1,1 @@
+"""Planner invocation, plan model, validation and the online executive."""

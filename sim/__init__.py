@@ -1,0 +1,1 @@
+"""PyBullet worlds and robot skills (the only package that imports pybullet)."""
