@@ -1,5 +1,126 @@
-"""owlsplan command line (work in progress)."""
+"""owlsplan command line: parses arguments, sets up logging, maps exceptions to exit codes.
+
+Exit codes: 0 success; 1 valid input but no plan; 2 bad input or usage.
+Library code never exits; it raises `compiler.errors.OwlsError` subclasses.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import click
+import typer
+
+from compiler import __version__
+from compiler.errors import OwlsError
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Compile OWL-S robot service models to PDDL/HDDL, plan, and run them on simulated robots.",
+)
+STATE = {"debug": False}
+
+Inputs = Annotated[
+    list[Path], typer.Argument(help="OWL-S / world files or folders (RDF/XML, Turtle, N-Triples).")
+]
+GoalOpt = Annotated[str | None, typer.Option("--goal", help="Goal process: URI or unambiguous local name.")]
+EncodingOpt = Annotated[str, typer.Option("--encoding", help="htn | flat | classical")]
+InputOpt = Annotated[list[str] | None, typer.Option("--input", help="Bind a goal input: NAME=VALUE.")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON document on stdout, nothing else.")]
 
 
-def main() -> None:
-    raise SystemExit("owlsplan: not yet wired")
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"owlsplan {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    debug: Annotated[bool, typer.Option("--debug", help="Show tracebacks and debug logs.")] = False,
+    verbose: Annotated[bool, typer.Option("--verbose", "-v", help="Log each pipeline stage.")] = False,
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version.")
+    ] = False,
+) -> None:
+    """Set up logging on stderr; stdout is kept for results."""
+    STATE["debug"] = debug
+    level = logging.DEBUG if debug else logging.INFO if verbose else logging.WARNING
+    logging.basicConfig(level=level, stream=sys.stderr, format="%(levelname)s %(name)s: %(message)s")
+
+
+def _console():
+    from rich.console import Console
+
+    return Console(highlight=False)
+
+
+@app.command()
+def compile(
+    inputs: Inputs,
+    out: Annotated[Path | None, typer.Option("--out", help="Write domain, problem, names.json here.")] = None,
+    goal: GoalOpt = None,
+    encoding: EncodingOpt = "htn",
+    input: InputOpt = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Check that an OWL-S model compiles; export PDDL/HDDL for any planner."""
+    from compiler.pipeline import compile_files
+    from compiler.summary import compile_summary, render_compile_summary
+
+    result = compile_files(inputs, encoding=encoding, goal=goal, inputs=input or (), out_dir=out)
+    summary = compile_summary(result)
+    if json_out:
+        typer.echo(json.dumps(summary, indent=2))
+    else:
+        render_compile_summary(summary, _console())
+
+
+@app.command()
+def generate(
+    family: Annotated[str, typer.Argument(help="Instance family, e.g. party.")],
+    out: Annotated[Path, typer.Option("--out", help="Folder for the generated world (Turtle).")],
+    robots: Annotated[int, typer.Option("--robots", min=0, help="Number of robots.")] = 2,
+    guests: Annotated[int, typer.Option("--guests", min=0, help="Number of guests.")] = 4,
+    seed: Annotated[int, typer.Option("--seed", help="Random seed; same seed, same world.")] = 0,
+) -> None:
+    """Write a reproducible world for a benchmark family."""
+    from compiler.generate import create_family
+
+    path = create_family(family)(out, robots=robots, guests=guests, seed=seed)
+    typer.echo(f"wrote {path}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the `owlsplan` console script."""
+    try:
+        app(args=argv, standalone_mode=False)
+    except click.exceptions.Exit as done:
+        return done.exit_code
+    except click.ClickException as err:  # usage errors
+        err.show()
+        return 2
+    except click.exceptions.Abort:
+        return 130
+    except OwlsError as err:
+        if STATE["debug"]:
+            raise
+        print(f"owlsplan: {err}", file=sys.stderr)
+        return err.exit_code
+    except Exception as err:  # noqa: BLE001 - last line of defence for users
+        if STATE["debug"]:
+            raise
+        print(f"owlsplan: internal error: {type(err).__name__}: {err} (rerun with --debug "
+              "for the traceback and please report it)", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

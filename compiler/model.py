@@ -11,7 +11,6 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Union
 
 FINISHED = "urn:owlsplan:finished"
 """Predicate of the implicit `finished(process, args...)` effect."""
@@ -47,7 +46,7 @@ class Const:
         return v.rsplit("#", 1)[-1] if self.is_individual else repr(self.value)
 
 
-Term = Union[Var, Const]
+Term = Var | Const
 
 
 # ----------------------------------------------------------- conditions ---
@@ -95,7 +94,7 @@ class Or:
     args: tuple[Condition, ...]
 
 
-Condition = Union[Atom, Compare, Not, And, Or]
+Condition = Atom | Compare | Not | And | Or
 TRUE = And(())
 
 
