@@ -8,6 +8,7 @@ that it can be compared, hashed and printed. Identifiers are URIs (strings);
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from enum import Enum
@@ -352,6 +353,12 @@ class World:
 
     def is_subclass(self, sub: str, sup: str) -> bool:
         return sub == sup or sup in self.superclasses.get(sub, frozenset())
+
+    def travel_ticks(self, robot: str, origin: str, target: str) -> int:
+        """Ticks `robot` needs to drive from location `origin` to `target` (straight line)."""
+        a, b = self.locations[origin].coords, self.locations[target].coords
+        dist = math.dist(a + (0.0,) * (len(b) - len(a)), b + (0.0,) * (len(a) - len(b)))
+        return math.ceil(round(dist / self.robots[robot].speed / self.tick, 6))
 
 
 # ---------------------------------------------------------------- model ---
