@@ -1,0 +1,208 @@
+"""Planner registry over unified-planning engines, with every solve contained in a child process.
+
+A planner is looked up by name (`create_planner`), like UP's own factory.
+Each solve runs in a forked child that leads its own process group, so a
+planner that hangs, crashes or leaves a server process behind (aries starts
+one per solve) is killed as a whole and reported, never inherited.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import os
+import signal
+import tempfile
+import time
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
+
+from compiler.errors import UsageError
+from runtime.plan import Plan
+
+log = logging.getLogger(__name__)
+
+DEFAULT_TIMEOUT = 60.0
+GRACE_SECONDS = 5.0  # beyond the planner's own timeout before the child is killed
+
+
+class PlanStatus(Enum):
+    SOLVED_OPTIMALLY = "solved-optimally"
+    SOLVED_SATISFICING = "solved"
+    UNSOLVABLE = "unsolvable"  # the planner proved there is no plan
+    TIMEOUT = "timeout"
+    ERROR = "error"  # crash, garbage output, unsupported problem
+
+    @property
+    def solved(self) -> bool:
+        return self in (PlanStatus.SOLVED_OPTIMALLY, PlanStatus.SOLVED_SATISFICING)
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """One registered planner: which UP engine, for which encodings, what it can prove."""
+
+    name: str
+    engine: str  # name in unified-planning's factory
+    encodings: tuple[str, ...]
+    proves: str = ""  # "makespan", "cost" or "" (satisficing only)
+    description: str = ""
+    module: str = ""  # for engines we register ourselves
+    cls: str = ""
+
+
+PLANNERS: dict[str, PlannerSpec] = {
+    spec.name: spec
+    for spec in (
+        PlannerSpec("aries", "aries", ("htn", "flat"), "", "constraint-based; temporal HTN and PDDL"),
+        PlannerSpec("aries-opt", "aries-opt", ("htn",), "makespan",
+                    "aries proving the optimal makespan (HTN)", "up_aries", "AriesOpt"),
+        PlannerSpec("tamer", "tamer", ("flat",), "", "temporal forward search; flat typing, no metrics"),
+        PlannerSpec("fast-downward", "fast-downward", ("classical",), "", "classical heuristic search"),
+        PlannerSpec("fast-downward-opt", "fast-downward-opt", ("classical",), "cost",
+                    "classical A*; proves the sum of action costs, not makespan"),
+    )
+}
+
+AUTO_ORDER: dict[str, tuple[str, ...]] = {
+    "htn": ("aries",),
+    "flat": ("aries", "tamer"),
+    "classical": ("fast-downward", "fast-downward-opt"),
+}
+OPTIMAL_ORDER: dict[str, tuple[str, ...]] = {"htn": ("aries-opt",), "classical": ("fast-downward-opt",)}
+
+
+@dataclass
+class PlanningOutcome:
+    """What one planner did with one problem."""
+
+    status: PlanStatus
+    planner: str
+    plan: Plan | None = None
+    seconds: float = 0.0
+    message: str = ""
+    log_tail: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def up_environment():
+    """UP's environment with our engines registered and the credits banner off (stdout is ours)."""
+    from unified_planning.shortcuts import get_environment
+
+    env = get_environment()
+    env.credits_stream = None
+    for spec in PLANNERS.values():
+        if spec.module and spec.engine not in env.factory.engines:
+            try:
+                env.factory.add_engine(spec.engine, spec.module, spec.cls)
+            except ImportError as err:
+                log.warning("planner %s not available: %s", spec.name, err)
+    return env
+
+
+def create_planner(name: str) -> PlannerSpec:
+    """The registered planner called `name`."""
+    if name not in PLANNERS:
+        raise UsageError(f"unknown planner {name!r} (known: {', '.join(PLANNERS)}, auto)")
+    return PLANNERS[name]
+
+
+def installed(spec: PlannerSpec) -> bool:
+    """Whether the planner's engine is present in unified-planning's factory."""
+    return spec.engine in up_environment().factory.engines
+
+
+def candidates(encoding: str, optimal: bool = False) -> list[PlannerSpec]:
+    """Planners `auto` tries for an encoding, best first."""
+    order = OPTIMAL_ORDER.get(encoding, ()) if optimal else AUTO_ORDER.get(encoding, ())
+    return [PLANNERS[n] for n in order if installed(PLANNERS[n])]
+
+
+def _map_status(up_status, optimal_engine: bool) -> PlanStatus:
+    """Translate UP's result status into ours."""
+    from unified_planning.engines.results import PlanGenerationResultStatus as S
+
+    table = {
+        S.SOLVED_OPTIMALLY: PlanStatus.SOLVED_OPTIMALLY,
+        S.SOLVED_SATISFICING: PlanStatus.SOLVED_SATISFICING,
+        S.UNSOLVABLE_PROVEN: PlanStatus.UNSOLVABLE,
+        S.UNSOLVABLE_INCOMPLETELY: PlanStatus.UNSOLVABLE,
+        S.TIMEOUT: PlanStatus.TIMEOUT,
+    }
+    return table.get(up_status, PlanStatus.ERROR)
+
+
+def _solve_here(compiled, spec: PlannerSpec, timeout: float) -> PlanningOutcome:
+    """Solve in this process (the child) and decode the plan into model terms."""
+    from unified_planning.shortcuts import OneshotPlanner
+
+    up_environment()
+    with tempfile.TemporaryFile("w+") as stream:
+        t0 = time.perf_counter()
+        with OneshotPlanner(name=spec.engine) as engine:
+            result = engine.solve(compiled.problem, timeout=timeout, output_stream=stream)
+        seconds = time.perf_counter() - t0
+        stream.seek(0)
+        tail = stream.read()[-2000:]
+    status = _map_status(result.status, bool(spec.proves))
+    plan = None
+    if status.solved:
+        if result.plan is None:
+            return PlanningOutcome(PlanStatus.ERROR, spec.name, None, seconds, "solved without a plan", tail)
+        plan = compiled.decode(result.plan)
+        plan.planner = spec.name
+    return PlanningOutcome(status, spec.name, plan, seconds, "", tail)
+
+
+def _child(conn, compiled, spec: PlannerSpec, timeout: float) -> None:
+    """Child process body: lead a process group, solve, send the outcome back."""
+    os.setpgid(0, 0)
+    try:
+        outcome = _solve_here(compiled, spec, timeout)
+    except Exception as err:  # noqa: BLE001 - everything is reported to the parent
+        outcome = PlanningOutcome(PlanStatus.ERROR, spec.name, message=f"{type(err).__name__}: {err}")
+    conn.send(outcome)
+    conn.close()
+
+
+def _kill_group(pid: int) -> None:
+    """Kill a child's whole process group (the planner and any server it started)."""
+    try:
+        os.killpg(pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+def solve(compiled, planner: str, timeout: float = DEFAULT_TIMEOUT) -> PlanningOutcome:
+    """Solve `compiled` with one planner in a contained child process."""
+    spec = create_planner(planner)
+    if compiled.encoding not in spec.encodings:
+        return PlanningOutcome(PlanStatus.ERROR, spec.name,
+                               message=f"{spec.name} does not take the {compiled.encoding} encoding "
+                                       f"(it takes {', '.join(spec.encodings)})")
+    ctx = multiprocessing.get_context("fork")
+    parent, child_end = ctx.Pipe(duplex=False)
+    t0 = time.perf_counter()
+    proc = ctx.Process(target=_child, args=(child_end, compiled, spec, timeout), daemon=False)
+    proc.start()
+    child_end.close()
+    ready = parent.poll(timeout + GRACE_SECONDS)
+    outcome = _receive(parent) if ready else None
+    _kill_group(proc.pid)
+    proc.join(5)
+    elapsed = time.perf_counter() - t0
+    if outcome is None:
+        status = PlanStatus.TIMEOUT if not ready else PlanStatus.ERROR
+        why = f"no answer within {timeout:g} s" if not ready else f"crashed (exit code {proc.exitcode})"
+        return PlanningOutcome(status, spec.name, seconds=elapsed, message=f"{spec.name} {why}")
+    outcome.seconds = outcome.seconds or elapsed
+    return outcome
+
+
+def _receive(conn) -> PlanningOutcome | None:
+    """Read the child's outcome; None when it died before sending one."""
+    try:
+        return conn.recv()
+    except (EOFError, OSError):
+        return None
