@@ -19,6 +19,7 @@ from __future__ import annotations
 import logging
 import math
 import re
+from collections import Counter
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
@@ -161,10 +162,17 @@ def _sub_properties(reading: _Reading, prop: str) -> list[URIRef]:
 
 
 def _assign_names(reading: _Reading) -> None:
-    """Give every individual a unique PDDL-safe name; URIs sorted so names are stable."""
+    """Give every individual a unique PDDL-safe name; URIs sorted so names are stable.
+
+    Names nobody else wants are handed out first, so that a literal `kitchen_2`
+    keeps its name and the second `kitchen` becomes `kitchen_3`.
+    """
+    nodes = sorted(reading.types, key=lambda n: (isinstance(n, BNode), str(n)))
+    bases = {n: pddl_safe(_name_base(reading, n)) for n in nodes}
+    wanted = Counter(b.lower() for b in bases.values())
     table = NameTable()
-    for node in sorted(reading.types, key=lambda n: (isinstance(n, BNode), str(n))):
-        reading.names[node] = table.unique(_name_base(reading, node))
+    for node in sorted(nodes, key=lambda n: wanted[bases[n].lower()] > 1):  # stable sort
+        reading.names[node] = table.unique(bases[node])
 
 
 def _name_base(reading: _Reading, node: Node) -> str:
