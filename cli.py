@@ -97,6 +97,92 @@ def generate(
     typer.echo(f"wrote {path}")
 
 
+PlannerOpt = Annotated[str, typer.Option("--planner", help="Planner name or auto (see --list-planners).")]
+TimeoutOpt = Annotated[float, typer.Option("--timeout", min=0.1, help="Seconds per planner attempt.")]
+
+
+def _list_planners(json_out: bool) -> None:
+    """Show the planner registry: installed or not, encodings, what each proves."""
+    from runtime.planners import PLANNERS, installed
+
+    rows = [{"name": s.name, "installed": installed(s), "encodings": list(s.encodings),
+             "proves": s.proves or "-", "description": s.description} for s in PLANNERS.values()]
+    if json_out:
+        typer.echo(json.dumps(rows, indent=2))
+        return
+    from rich.table import Table
+
+    table = Table("planner", "installed", "encodings", "proves optimal", "description")
+    for r in rows:
+        table.add_row(r["name"], "yes" if r["installed"] else "no", ", ".join(r["encodings"]),
+                      r["proves"], r["description"])
+    _console().print(table)
+
+
+@app.command()
+def plan(
+    inputs: Annotated[list[Path] | None, typer.Argument(help="OWL-S / world files or folders.")] = None,
+    goal: GoalOpt = None,
+    encoding: EncodingOpt = "htn",
+    planner: PlannerOpt = "auto",
+    timeout: TimeoutOpt = 60.0,
+    optimal: Annotated[bool, typer.Option("--optimal", help="Ask for a proven optimal makespan.")] = False,
+    input: InputOpt = None,
+    gantt: Annotated[Path | None, typer.Option("--gantt", help="Write a Gantt chart PNG here.")] = None,
+    json_out: JsonOpt = False,
+    list_planners: Annotated[bool, typer.Option("--list-planners", help="List planners and exit.")] = False,
+) -> None:
+    """Plan for a goal: which robot does what, when, and how long the whole job takes."""
+    if list_planners:
+        _list_planners(json_out)
+        return
+    if not inputs:
+        raise click.UsageError("give OWL-S files or folders to plan for")
+    from compiler.pipeline import compile_files
+    from runtime.planning import plan_compiled
+    from runtime.report import plan_json, render_plan, write_gantt
+
+    comp = compile_files(inputs, encoding=encoding, goal=goal, inputs=input or ())
+    doc = plan_json(plan_compiled(comp, planner=planner, timeout=timeout, optimal=optimal))
+    if gantt is not None:
+        write_gantt(doc, gantt)
+    if json_out:
+        typer.echo(json.dumps(doc, indent=2))
+    else:
+        render_plan(doc, _console())
+        if gantt is not None:
+            typer.echo(f"wrote {gantt}")
+
+
+@app.command()
+def validate(
+    inputs: Inputs,
+    plan_file: Annotated[Path, typer.Option("--plan", help="Plan file (unified-planning plan formats).")],
+    goal: GoalOpt = None,
+    encoding: EncodingOpt = "htn",
+    input: InputOpt = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Check a plan from any planner, for our exported PDDL/HDDL, against the OWL-S program."""
+    from compiler.pipeline import compile_files
+    from runtime.external import read_plan_file
+    from runtime.validate import validate as check
+
+    comp = compile_files(inputs, encoding=encoding, goal=goal, inputs=input or ())
+    the_plan = read_plan_file(plan_file, comp.compiled)
+    verdict = check(the_plan, comp.model, comp.goal)
+    doc = {"plan": str(plan_file), "valid": verdict.ok, "reason": verdict.reason,
+           "steps": len(the_plan.steps), "makespan_ticks": the_plan.makespan}
+    if json_out:
+        typer.echo(json.dumps(doc, indent=2))
+    elif verdict.ok:
+        typer.echo(f"valid: {len(the_plan.steps)} steps, makespan {the_plan.makespan * the_plan.tick:.1f} s")
+    else:
+        typer.echo(f"invalid: {verdict.reason}")
+    if not verdict.ok:
+        raise typer.Exit(1)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `owlsplan` console script."""
     try:
