@@ -1,0 +1,304 @@
+"""Read RDF files and folders into one rdflib graph, safely and without the network.
+
+Inputs are files or folders (searched recursively for RDF_EXTENSIONS). Every
+file is parsed into its own graph first so that errors name the file and line,
+then the graphs are merged.
+
+World-file rule: a domain folder may hold a default world in files named
+`world.*` (e.g. `world.ttl`). If any explicitly given path holds no OWL-S
+process at all, it is a world-only input (e.g. a generated world) and the
+`world.*` files found inside the *other* given folders are skipped, so
+`owlsplan plan worlds/party-4-12 domains/cocktail_party` plans in the
+generated world instead of the domain's default one.
+
+Safety: nothing is fetched. owl:imports are satisfied only by the ontology
+IRIs of the given files (and the built-in vocabularies); any other import is
+reported once and ignored. XML DOCTYPEs that declare entities or name an
+external DTD are rejected before parsing, and the total input size is capped
+(OWLSPLAN_MAX_INPUT_BYTES, default 50 MB).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import re
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import rdflib
+from rdflib import OWL, RDF, Graph, URIRef
+
+from compiler.errors import InputError, ModelError, UsageError
+
+log = logging.getLogger(__name__)
+
+RDF_EXTENSIONS = (".owl", ".rdf", ".xml", ".ttl", ".nt", ".n3")
+FORMAT_BY_EXTENSION = {".rdf": "xml", ".xml": "xml", ".ttl": "turtle", ".nt": "nt", ".n3": "n3"}
+DEFAULT_MAX_INPUT_BYTES = 50 * 1024 * 1024
+MAX_BYTES_ENV = "OWLSPLAN_MAX_INPUT_BYTES"
+VOCABULARY_IRI = "http://owlsplan.org/vocab"
+OWLS_PREFIX = "http://www.daml.org/services/owl-s/"
+PROCESS_CLASSES = ("AtomicProcess", "CompositeProcess", "SimpleProcess")
+# Ontologies owlsplan understands natively: importing them needs no file.
+BUILTIN_IMPORTS = (VOCABULARY_IRI, OWLS_PREFIX, "http://www.w3.org/2003/11/swrl",
+                   "http://www.w3.org/2003/11/swrlb")
+
+_DOCTYPE = re.compile(r"<!DOCTYPE\b(?P<body>[^\[>]*)(?P<subset>\[.*?\])?", re.I | re.S)
+_EXTERNAL_ID = re.compile(r"\b(SYSTEM|PUBLIC)\b")
+_NO_ENTITIES = "XML entity declarations are not allowed (external entities are never resolved)"
+
+
+@dataclass
+class _Parsed:
+    path: Path
+    graph: Graph
+    given: Path  # the command-line path this file was found under
+    in_folder: bool
+
+
+def read_graph(paths: Sequence[str | Path]) -> tuple[Graph, list[str]]:
+    """Parse files and folders into one graph; return it and the files actually used."""
+    found = _collect(paths)
+    _check_size(found)
+    parsed = [_Parsed(f, parse_file(f), given, in_folder) for f, given, in_folder in found]
+    kept = _apply_world_rule(parsed)
+    graph = Graph()
+    for p in kept:
+        graph += p.graph
+    _check_imports(graph, [p.graph for p in kept])
+    return graph, [str(p.path) for p in kept]
+
+
+def vocabulary_graph() -> Graph:
+    """Return the owlsplan extension vocabulary shipped as package data."""
+    text = resources.files("compiler").joinpath("data/owlsplan.ttl").read_text("utf-8")
+    return Graph().parse(data=text, format="turtle")
+
+
+# ------------------------------------------------------------ collecting ---
+def _collect(paths: Sequence[str | Path]) -> list[tuple[Path, Path, bool]]:
+    """List (file, given path, found-in-folder) for every input file."""
+    if not paths:
+        raise InputError("<no input>", "no files or folders given", hint="pass OWL-S files or folders")
+    found: list[tuple[Path, Path, bool]] = []
+    for raw in paths:
+        given = Path(raw)
+        if given.is_dir():
+            files = sorted(f for f in given.rglob("*")
+                           if f.is_file() and f.suffix.lower() in RDF_EXTENSIONS)
+            if not files:
+                raise InputError(str(given), "folder holds no RDF files",
+                                 hint="expected " + " ".join(RDF_EXTENSIONS))
+            found += [(f, given, True) for f in files]
+        elif given.is_file():
+            found.append((given, given, False))
+        else:
+            raise InputError(str(given), "no such file or folder")
+    return found
+
+
+def max_input_bytes() -> int:
+    """Return the input size cap, from OWLSPLAN_MAX_INPUT_BYTES if set."""
+    raw = os.environ.get(MAX_BYTES_ENV)
+    if raw is None:
+        return DEFAULT_MAX_INPUT_BYTES
+    try:
+        return int(raw)
+    except ValueError:
+        raise UsageError(f"{MAX_BYTES_ENV}={raw!r} is not a whole number of bytes; "
+                         "unset it or give e.g. 100000000") from None
+
+
+def _check_size(found: list[tuple[Path, Path, bool]]) -> None:
+    """Refuse inputs larger than the cap before reading any of them."""
+    cap = max_input_bytes()
+    total = sum(f.stat().st_size for f, _, _ in found)
+    if total > cap:
+        where = str(found[0][1]) if len(found) == 1 else f"{len(found)} input files"
+        raise InputError(where, f"input is {total} bytes, more than the limit of {cap} bytes",
+                         hint=f"set {MAX_BYTES_ENV} to raise the limit")
+
+
+# -------------------------------------------------------------- parsing ---
+def parse_file(path: Path) -> Graph:
+    """Parse one file into a graph; every failure becomes an InputError naming the file."""
+    data = path.read_bytes()
+    text = _decode(path, data)
+    if not text.strip():
+        raise InputError(str(path), "file is empty", hint="give an RDF/XML, Turtle or N-Triples file")
+    check_no_entities(str(path), text)
+    fmt = _format_of(path, text)
+    return parse_text(text, fmt, str(path), public_id=path.resolve().as_uri())
+
+
+def parse_text(text: str, fmt: str, source: str, public_id: str | None = None) -> Graph:
+    """Parse `text` in format `fmt`; report errors as InputError(source, line)."""
+    graph = Graph()
+    try:
+        with quiet_rdflib():
+            graph.parse(data=text, format=fmt, publicID=public_id)
+    except Exception as err:  # rdflib raises many unrelated types for bad input
+        raise InputError(source, f"malformed {_FORMAT_NAMES.get(fmt, fmt)}: {_reason(err)}",
+                         line=_line_of(err, text)) from None
+    return graph
+
+
+_FORMAT_NAMES = {"xml": "RDF/XML", "turtle": "Turtle", "nt": "N-Triples", "n3": "N3"}
+
+
+def _decode(path: Path, data: bytes) -> str:
+    """Decode UTF-8 (or the XML-declared encoding); reject binary files."""
+    if b"\x00" in data:
+        raise InputError(str(path), "binary file, not RDF text", hint="give an RDF/XML or Turtle file")
+    declared = re.match(rb"\s*<\?xml[^>]*encoding=[\"']([A-Za-z0-9._-]+)[\"']", data)
+    encoding = declared.group(1).decode("ascii") if declared else "utf-8-sig"
+    try:
+        return data.decode(encoding)
+    except (UnicodeDecodeError, LookupError):
+        raise InputError(str(path), f"not valid {encoding} text (wrong encoding or binary file)",
+                         hint="save the file as UTF-8") from None
+
+
+def check_no_entities(source: str, text: str) -> None:
+    """Reject DOCTYPEs that declare entities or point at an external DTD."""
+    if "<!ENTITY" in text.upper():
+        raise InputError(source, _NO_ENTITIES)
+    for m in _DOCTYPE.finditer(text):
+        if _EXTERNAL_ID.search(m.group("body")):
+            raise InputError(source, _NO_ENTITIES)
+
+
+def _format_of(path: Path, text: str) -> str:
+    """Pick the rdflib format from the extension, else from the content."""
+    fmt = FORMAT_BY_EXTENSION.get(path.suffix.lower())
+    if fmt is not None:
+        return fmt
+    head = text.lstrip()[:4096]
+    if head.startswith("<") and ("rdf:RDF" in head or "<?xml" in head):
+        return "xml"
+    if re.match(r"<[^>\s]+>\s+<[^>\s]+>", head) and "@prefix" not in head:
+        return "nt"
+    return "turtle"
+
+
+def _reason(err: Exception) -> str:
+    """Return the parser's own one-line explanation."""
+    why = getattr(err, "_why", None) or getattr(err, "msg", None) or getattr(err, "_msg", None)
+    text = str(why if why else err).strip().splitlines()
+    return text[0] if text else type(err).__name__
+
+
+def _line_of(err: Exception, text: str) -> int | None:
+    """Return the 1-based line the parser complained about, when it says."""
+    if hasattr(err, "getLineNumber"):
+        return int(err.getLineNumber())
+    if isinstance(getattr(err, "lines", None), int):
+        return err.lines + 1  # BadSyntax counts from 0
+    bad = re.match(r"Invalid line: (.*)", str(getattr(err, "msg", "")))
+    if bad:
+        for number, line in enumerate(text.splitlines(), 1):
+            if line.strip() == bad.group(1).strip():
+                return number
+    return None
+
+
+@contextmanager
+def quiet_rdflib() -> Iterator[None]:
+    """Silence rdflib's loggers: it logs tracebacks for malformed XMLLiterals."""
+    logger = logging.getLogger("rdflib")
+    saved = logger.disabled
+    logger.disabled = True
+    try:
+        yield
+    finally:
+        logger.disabled = saved
+
+
+# --------------------------------------------------- world-file rule -------
+def has_process(graph: Graph) -> bool:
+    """Say whether a graph declares any OWL-S process (any OWL-S version)."""
+    for cls in graph.objects(None, RDF.type):
+        text = str(cls)
+        if text.startswith(OWLS_PREFIX) and text.rsplit("#", 1)[-1] in PROCESS_CLASSES:
+            return True
+    return False
+
+
+def _apply_world_rule(parsed: list[_Parsed]) -> list[_Parsed]:
+    """Drop default `world.*` files of domain folders when a world-only input is given."""
+    by_given: dict[Path, list[_Parsed]] = {}
+    for p in parsed:
+        by_given.setdefault(p.given, []).append(p)
+    world_only = {g for g, items in by_given.items() if not any(has_process(p.graph) for p in items)}
+    if not world_only:
+        return parsed
+    kept = []
+    for p in parsed:
+        if p.in_folder and p.given not in world_only and p.path.stem.lower() == "world":
+            log.info("skipping default world %s: a world-only input was given", p.path)
+            continue
+        kept.append(p)
+    return kept
+
+
+# -------------------------------------------------------------- imports ---
+def _check_imports(graph: Graph, graphs: list[Graph]) -> None:
+    """Warn once per owl:imports that no given file satisfies; never fetch it."""
+    known = {_norm(s) for g in graphs for s in g.subjects(RDF.type, OWL.Ontology)}
+    for iri in sorted({str(o) for o in graph.objects(None, OWL.imports)}):
+        if _norm(URIRef(iri)) in known or iri.startswith(BUILTIN_IMPORTS):
+            continue
+        log.warning("owl:imports <%s> not found locally; continuing without it", iri)
+
+
+def _norm(iri: rdflib.term.Node) -> str:
+    return str(iri).rstrip("#/")
+
+
+# ------------------------------------------------------ graph helpers ------
+def local_name(uri: str) -> str:
+    """Return the part of a URI after its last '#', '/' or ':'."""
+    for sep in ("#", "/", ":"):
+        if sep in uri:
+            tail = uri.rsplit(sep, 1)[1]
+            if tail:
+                return tail
+    return uri
+
+
+OBJLIST = rdflib.Namespace(OWLS_PREFIX + "1.2/generic/ObjectList.owl#")
+_FIRST = (RDF.first, OBJLIST.first)
+_REST = (RDF.rest, OBJLIST.rest)
+_NIL = (RDF.nil, OBJLIST.nil)
+
+
+def read_list(graph: Graph, head: rdflib.term.Node, owner: str) -> list[rdflib.term.Node]:
+    """Read an rdf:List or OWL-S ObjectList (first/rest/nil); ModelError if broken or cyclic."""
+    items: list[rdflib.term.Node] = []
+    seen: set[rdflib.term.Node] = set()
+    node = head
+    while node not in _NIL:
+        if node in seen:
+            raise ModelError(owner, "list is cyclic", hint="end the list with rdf:nil / objList:nil")
+        seen.add(node)
+        first = _one_of(graph, node, _FIRST)
+        rest = _one_of(graph, node, _REST)
+        if first is None or rest is None:
+            what = "has no first element" if first is None else "does not end in nil"
+            raise ModelError(owner, f"list {what} (at {node.n3()})",
+                             hint="every list cell needs first and rest; the last rest is nil")
+        items.append(first)
+        node = rest
+    return items
+
+
+def _one_of(graph: Graph, node: rdflib.term.Node, preds: tuple[URIRef, ...]) -> rdflib.term.Node | None:
+    for pred in preds:
+        value = graph.value(node, pred)
+        if value is not None:
+            return value
+    return None
