@@ -1,0 +1,243 @@
+"""htn: a HierarchicalProblem with durative actions (HDDL).
+
+Each composite is a task with one method for its body. Sequence, Split,
+Split-Join, Any-Order and Performs are inlined into the enclosing method as a
+partial order; Choice, If-Then-Else and the loops get a task of their own
+(one method per alternative/case). Method names carry the construct and
+`CompiledProblem.subtask_paths` maps every subtask back to its constructs.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import Counter
+from typing import Any
+
+import unified_planning.shortcuts as ups
+from unified_planning.model.htn import HierarchicalProblem, Task
+
+from compiler import model as m
+from compiler.encodings.actions import action_spec, durative
+from compiler.encodings.base import ActionInfo, CompiledProblem, Encoding
+from compiler.encodings.common import Builder
+from compiler.encodings.conditions import dnf
+from compiler.encodings.htn_methods import MethodBuilder, VarNames
+from compiler.encodings.scan import finished_any_needed, goal_process, interface_vars, occurrences
+from compiler.encodings.scan import reachable as reachable_procs
+from compiler.names import NameTable, sanitize
+
+log = logging.getLogger(__name__)
+NODE_TASKS = (m.Choice, m.IfThenElse, m.RepeatWhile, m.RepeatUntil)
+
+
+class HtnEncoding(Encoding):
+    name = "htn"
+    file_extension = "hddl"
+
+    def compile(self, model: m.ProcessModel, goal: m.Goal) -> CompiledProblem:
+        return _HtnCompiler(model, goal).run()
+
+
+class _HtnCompiler:
+    """One compilation: builds actions, tasks and methods into one problem."""
+
+    def __init__(self, model: m.ProcessModel, goal: m.Goal) -> None:
+        self.model, self.goal = model, goal
+        self.names = NameTable()
+        self.problem = HierarchicalProblem(sanitize(goal.process))
+        self.b = Builder(model, self.problem, self.names)
+        self.cp = CompiledProblem("htn", self.problem, self.names, tick=model.world.tick)
+        self.vars = VarNames()
+        self.actions: dict[str, Any] = {}  # process URI -> action
+        self.tasks: dict[str, Task] = {}  # process or construct URI -> task
+        self.specs: dict[str, Any] = {}
+
+    def run(self) -> CompiledProblem:
+        root = goal_process(self.model, self.goal)
+        procs = reachable_procs(self.model, root.uri)
+        finished_any = finished_any_needed(procs)
+        for p in procs:
+            if isinstance(p, m.AtomicProcess):
+                self._add_action(p, finished_any)
+        for p in procs:
+            if isinstance(p, m.CompositeProcess):
+                self.composite_task(p)
+        self._goal_network(root)
+        self.b.finalize()
+        self.problem.add_quality_metric(ups.MinimizeMakespan())
+        return self._finish(procs)
+
+    def _finish(self, procs: list) -> CompiledProblem:
+        cp = self.cp
+        cp.objective, cp.consts, cp.travel = "makespan", self.b.consts, self.b.travel
+        cp.stats = {"actions": len(self.problem.actions), "tasks": len(self.problem.tasks),
+                    "methods": len(self.problem.methods), "fluents": len(self.problem.fluents),
+                    "objects": len(self.problem.all_objects)}
+        n_atomic = sum(isinstance(p, m.AtomicProcess) for p in procs)
+        log.info("htn: %d atomic processes -> %d actions, %d tasks, %d methods", n_atomic,
+                 cp.stats["actions"], cp.stats["tasks"], cp.stats["methods"])
+        return cp
+
+    # ------------------------------------------------------------ actions --
+    def _add_action(self, proc: m.AtomicProcess, finished_any: set[str]) -> None:
+        spec = action_spec(self.b, proc, finished_any)
+        name = self.names.fresh(proc.name, "action", proc.uri)
+        act = durative(self.b, spec, name)
+        self.problem.add_action(act)
+        self.actions[proc.uri], self.specs[proc.uri] = act, spec
+        self.cp.actions[name] = ActionInfo(proc.uri, tuple(spec.param_uris), spec.robot_index,
+                                           spec.ticks, spec.travel)
+
+    def control_action(self, base: str, uri: str, pre: list, start: list, end: list) -> Any:
+        """A zero-duration bookkeeping action (lock acquire/release); decode drops it."""
+        name = self.names.fresh(base, "action", uri)
+        act = ups.DurativeAction(name)
+        act.set_fixed_duration(0)
+        for c in pre:
+            act.add_condition(ups.StartTiming(), c)
+        for f, v in start:
+            act.add_effect(ups.StartTiming(), f, v)
+        for f, v in end:
+            act.add_effect(ups.EndTiming(), f, v)
+        self.problem.add_action(act)
+        self.cp.actions[name] = ActionInfo(None)
+        return act
+
+    # -------------------------------------------------------------- tasks --
+    def new_task(self, base: str, uri: str, params: list[Any]) -> Task:
+        name = self.names.fresh(base, "task", uri)
+        task = Task(name, params)
+        self.problem.add_task(task)
+        self.tasks[uri] = task
+        return task
+
+    def method(self, base: str, uri: str, task: Task, args: list[Any]) -> MethodBuilder:
+        return MethodBuilder(self, self.names.fresh(base, "method", uri), task, args)
+
+    def composite_task(self, proc: m.CompositeProcess) -> Task:
+        """The task of a composite, with one method for its body (made once)."""
+        if proc.uri in self.tasks:
+            return self.tasks[proc.uri]
+        params = [self.vars.param(self.b, p.var) for p in proc.parameters]
+        task = self.new_task(proc.name, proc.uri, params)
+        mb = self.method("m_" + proc.name, proc.uri, task, [p.var for p in proc.parameters])
+        for p in proc.parameters:
+            if self.b.is_narrow(p.type):
+                mb.precondition(self.b.class_fluent(p.type)(mb.param_for(p.var)))
+        mb.precondition_of(proc.preconditions)
+        if proc.body is not None:
+            ctx = _Context(occurrences(proc.body), {p.uri for p in proc.parameters})
+            mb.emit(proc.body, set(), (), ctx)
+        mb.commit()
+        return task
+
+    # -------------------------------------------------------------- goal ---
+    def _goal_network(self, root: m.AtomicProcess | m.CompositeProcess) -> None:
+        tn, given = self.problem.task_network, dict(self.goal.inputs)
+        if isinstance(root, m.CompositeProcess):
+            target, uris = self.composite_task(root), [p.uri for p in root.parameters]
+            types = [p.type for p in root.parameters]
+        else:
+            target = self.actions[root.uri]
+            uris, types = list(self.specs[root.uri].param_uris), [None] * len(target.parameters)
+        args = []
+        for uri, utype, param in zip(uris, types, target.parameters, strict=True):
+            if uri in given:
+                args.append(self.b.obj(given[uri]))  # type: ignore[arg-type]
+            else:
+                args.append(tn.add_variable(self.vars.fresh_name(param.name), param.type))
+            if uri in given and utype and self.b.is_narrow(utype):
+                log.debug("goal input %s is fixed; class not checked", uri)
+        tn.add_subtask(target, *args, ident="goal")
+        self.cp.subtask_paths[("", "goal")] = ()
+
+    # ------------------------------------------------------ construct tasks --
+    def node_task(self, node: m.Construct, ctx: _Context) -> tuple[Task, list[m.Var]]:
+        """The task of a Choice/If/loop node, its methods built on first use."""
+        iface = interface_vars(node, ctx.total, ctx.fixed)
+        if node.uri in self.tasks:
+            return self.tasks[node.uri], iface
+        base = sanitize(node.uri)
+        task = self.new_task("t_" + base, node.uri,
+                             [self.vars.param(self.b, v) for v in iface])
+        _NODE_BUILDERS[type(node)](self, node, task, iface, ctx)
+        return task, iface
+
+    def lock_actions(self, node: m.AnyOrder) -> tuple[Any, Any]:
+        """Zero-duration acquire/release of the Any-Order lock (made once per construct)."""
+        key = node.uri + "#lock"
+        if key not in self.actions:
+            busy = self.b.fluent(("lock", node.uri), "busy_" + sanitize(node.uri), node.uri, ())
+            t, f = ups.TRUE(), ups.FALSE()
+            acq = self.control_action("acquire_" + sanitize(node.uri), node.uri,
+                                      [ups.Not(busy())], [(busy(), t)], [])
+            rel = self.control_action("release_" + sanitize(node.uri), node.uri, [], [],
+                                      [(busy(), f)])
+            self.actions[key] = (acq, rel)
+        return self.actions[key]
+
+
+class _Context:
+    """Variable use within one composite body: totals and the composite's own parameters."""
+
+    def __init__(self, total: Counter[m.Var], fixed: set[str]) -> None:
+        self.total, self.fixed = total, fixed
+
+
+def _case_methods(hc: _HtnCompiler, node: m.Construct, task: Task, iface: list[m.Var],
+                  cond: m.Condition, tag: str, ctx: _Context) -> list[MethodBuilder]:
+    """One method per DNF case of `cond` (an empty case list means no method)."""
+    out = []
+    for i, case in enumerate(dnf(cond)):
+        mb = hc.method(f"m_{sanitize(node.uri)}_{tag}{i}", node.uri, task, iface)
+        for lit in case:
+            mb.precondition_of(lit)
+        out.append(mb)
+    return out
+
+
+def _build_choice(hc: _HtnCompiler, node: m.Choice, task: Task, iface: list, ctx: _Context) -> None:
+    for i, child in enumerate(node.children):
+        mb = hc.method(f"m_{sanitize(node.uri)}_c{i}", node.uri, task, iface)
+        mb.emit(child, set(), (), ctx)
+        mb.commit()
+
+
+def _build_if(hc: _HtnCompiler, node: m.IfThenElse, task: Task, iface: list, ctx: _Context) -> None:
+    for cond, branch, tag in ((node.condition, node.then, "then"),
+                              (m.Not(node.condition), node.orelse, "else")):
+        for mb in _case_methods(hc, node, task, iface, cond, tag, ctx):
+            if branch is not None:
+                mb.emit(branch, set(), (), ctx)
+            mb.commit()
+
+
+def _build_while(hc: _HtnCompiler, node: m.RepeatWhile, task: Task, iface: list,
+                 ctx: _Context) -> None:
+    for mb in _case_methods(hc, node, task, iface, node.condition, "loop", ctx):
+        lasts = mb.emit(node.body, set(), (), ctx) if node.body is not None else set()
+        mb.subtask(task, [mb.param_for(v) for v in iface], lasts, ())
+        mb.commit()
+    for mb in _case_methods(hc, node, task, iface, m.Not(node.condition), "exit", ctx):
+        mb.commit()
+
+
+def _build_until(hc: _HtnCompiler, node: m.RepeatUntil, task: Task, iface: list,
+                 ctx: _Context) -> None:
+    """Body, then a test task: [cond] done, [not cond] body + test again."""
+    test = hc.new_task("t_" + sanitize(node.uri) + "_test", node.uri + "#test",
+                       [hc.vars.param(hc.b, v) for v in iface])
+    first = hc.method(f"m_{sanitize(node.uri)}_first", node.uri, task, iface)
+    lasts = first.emit(node.body, set(), (), ctx) if node.body is not None else set()
+    first.subtask(test, [first.param_for(v) for v in iface], lasts, ())
+    first.commit()
+    for mb in _case_methods(hc, node, test, iface, node.condition, "exit", ctx):
+        mb.commit()
+    for mb in _case_methods(hc, node, test, iface, m.Not(node.condition), "again", ctx):
+        lasts = mb.emit(node.body, set(), (), ctx) if node.body is not None else set()
+        mb.subtask(test, [mb.param_for(v) for v in iface], lasts, ())
+        mb.commit()
+
+
+_NODE_BUILDERS = {m.Choice: _build_choice, m.IfThenElse: _build_if,
+                  m.RepeatWhile: _build_while, m.RepeatUntil: _build_until}
