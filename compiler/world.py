@@ -40,7 +40,6 @@ LANGUAGE_NAMESPACES = (str(RDF), str(RDFS), str(OWL), str(XSD))
 
 PROGRAM_NAMESPACES = (
     "http://www.daml.org/services/owl-s/",  # OWL-S 1.0/1.1/1.2, incl. generic/Expression.owl
-    "http://on.cs.unibas.ch/owl-s/",  # OWL-S API 3 copy of OWL-S 1.2
     "http://www.w3.org/2003/11/swrl",  # swrl# and swrlb#
     "http://www.isi.edu/~pan/damltime/",  # time ontology imported by OWL-S
     "http://www.daml.org/2001/03/daml+oil",
