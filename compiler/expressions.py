@@ -120,18 +120,28 @@ def _individuals(graph: Graph, schema: set[str]) -> set[str]:
     return {u for u in found if u not in schema and u not in program}
 
 
-def _unique(where: str, kind: str, name: str, index: dict[str, set]) -> object:
-    """Pick the one entry named `name` (exact, then ignoring case); ModelError otherwise."""
+def _unique(where: str, kind: str, name: str, index: dict[str, set], near: str) -> object:
+    """Pick the one entry named `name` (exact, then ignoring case); ModelError otherwise.
+
+    Among several, the one in the namespace of `near` (the expression's owner) wins.
+    """
     hits = index.get(name) or set().union(
         *(v for k, v in index.items() if k.lower() == name.lower()))
     if not hits:
         raise ModelError(where, f"unknown {kind} {name!r}",
                          hint=f"declare the {kind} in the ontology or fix the spelling")
     if len(hits) > 1:
-        listed = ", ".join(sorted(str(h[0] if isinstance(h, tuple) else h) for h in hits))
-        raise ModelError(where, f"{kind} name {name!r} is ambiguous: {listed}",
-                         hint="use SWRL with full URIs")
+        local = {h for h in hits if _namespace(h[0] if isinstance(h, tuple) else h) == _namespace(near)}
+        if len(local) != 1:
+            listed = ", ".join(sorted(str(h[0] if isinstance(h, tuple) else h) for h in hits))
+            raise ModelError(where, f"{kind} name {name!r} is ambiguous: {listed}",
+                             hint="use SWRL with full URIs")
+        hits = local
     return next(iter(hits))
+
+
+def _namespace(uri: str) -> str:
+    return uri[: len(uri) - len(local_name(uri))]
 
 
 # ------------------------------------------------------------ helpers ------
@@ -189,26 +199,34 @@ class ExpressionReader:
         return LANGUAGES[name]
 
     def _language_name(self, node: Node, where: str) -> str:
-        """Name the expression language: expressionLanguage, else the type, else the body's shape."""
-        lang = self.graph.value(node, EXPR.expressionLanguage)
-        if lang is not None:
-            return _language_key(local_name(str(lang)) if isinstance(lang, URIRef) else str(lang))
-        for t in self.graph.objects(node, RDF.type):
-            key = _language_key(local_name(str(t)))
-            if key in LANGUAGES or str(t).startswith(str(EXPR)) and key not in ("", "CONDITION"):
-                return key
-        if self._swrl_list(node) is not None or (node, RDF.first, None) in self.graph:
-            return "SWRL"
-        raise UnsupportedError(where, f"expression language (none given) in {where}",
-                               hint="set expr:expressionLanguage to SWRL or PDDL")
+        name = language_name(self.graph, node)
+        if name is None:
+            raise UnsupportedError(where, f"expression language (none given) in {where}",
+                                   hint="set expr:expressionLanguage to SWRL or PDDL")
+        return name
 
-    def _swrl_list(self, node: Node) -> Node | None:
-        """Return the swrl:AtomList node an expression points to, if it is RDF (not a literal)."""
-        for pred in (EXPR.expressionObject, EXPR.expressionBody):
-            value = self.graph.value(node, pred)
-            if value is not None and not isinstance(value, Literal):
-                return value
-        return None
+
+def language_name(graph: Graph, node: Node) -> str | None:
+    """Name an expression's language: expressionLanguage, else its type, else its body's shape."""
+    lang = graph.value(node, EXPR.expressionLanguage)
+    if lang is not None:
+        return _language_key(local_name(str(lang)) if isinstance(lang, URIRef) else str(lang))
+    for t in graph.objects(node, RDF.type):
+        key = _language_key(local_name(str(t)))
+        if key in LANGUAGES or (str(t).startswith(str(EXPR)) and key):
+            return key
+    if swrl_list(graph, node) is not None or (node, RDF.first, None) in graph:
+        return "SWRL"
+    return None
+
+
+def swrl_list(graph: Graph, node: Node) -> Node | None:
+    """Return the swrl:AtomList node an expression points to, if it is RDF (not a literal)."""
+    for pred in (EXPR.expressionObject, EXPR.expressionBody):
+        value = graph.value(node, pred)
+        if value is not None and not isinstance(value, Literal):
+            return value
+    return None
 
 
 def _language_key(name: str) -> str:
@@ -221,12 +239,12 @@ def _language_key(name: str) -> str:
 # --------------------------------------------------------------- SWRL ------
 def _swrl_atoms(reader: ExpressionReader, node: Node, scope: Scope,
                 where: str) -> list[m.Condition]:
-    """Read SWRL atoms given as RDF, or as RDF/XML inside an XMLLiteral body."""
-    graph, head = reader.graph, reader._swrl_list(node)
-    if head is None and (node, RDF.first, None) in graph:
-        head = node
+    """Read the SWRL atoms of an expression (XMLLiteral bodies were inlined as RDF on loading)."""
+    graph = reader.graph
+    head = node if (node, RDF.first, None) in graph else swrl_list(graph, node)
     if head is None:
-        graph, head = _swrl_from_literal(graph, node, scope, where)
+        raise ModelError(where, "SWRL expression has no atom list",
+                         hint="give expr:expressionObject (or an XMLLiteral expressionBody)")
     return [_swrl_atom(graph, a, scope, where) for a in read_list(graph, head, where)]
 
 
@@ -244,20 +262,47 @@ def _swrl_effects(reader: ExpressionReader, node: Node, scope: Scope,
     return tuple(m.Effect(a) for a in atoms if isinstance(a, m.Atom))
 
 
-def _swrl_from_literal(graph: Graph, node: Node, scope: Scope, where: str) -> tuple[Graph, Node]:
-    """Parse an XMLLiteral expressionBody holding swrl:AtomList RDF/XML markup."""
-    body = graph.value(node, EXPR.expressionBody)
-    if body is None or not str(body).strip():
-        raise ModelError(where, "SWRL expression has no expressionObject or expressionBody")
-    text = str(body)
+def inline_swrl_literals(graph: Graph) -> None:
+    """Parse SWRL RDF/XML held in expressionBody XMLLiterals (OWL-S 1.1 style) into `graph`.
+
+    Each such body becomes an expr:expressionObject pointing at the parsed
+    swrl:AtomList, so both OWL-S versions give the same triples.
+    """
+    for node, body in list(graph.subject_objects(EXPR.expressionBody)):
+        if isinstance(body, Literal) and str(body).lstrip().startswith("<") \
+                and language_name(graph, node) == "SWRL":
+            where = str(node) if isinstance(node, URIRef) else f"expression in {_named_owner(graph, node)}"
+            head = _parse_swrl_literal(graph, str(body), where, _named_owner(graph, node))
+            graph.remove((node, EXPR.expressionBody, body))
+            graph.add((node, EXPR.expressionObject, head))
+
+
+def _named_owner(graph: Graph, node: Node) -> str:
+    """The nearest named resource above `node` (for messages and relative URIs)."""
+    seen, todo = {node}, [node]
+    while todo:
+        current = todo.pop(0)
+        if isinstance(current, URIRef):
+            return str(current)
+        for parent in graph.subjects(None, current):
+            if parent not in seen:
+                seen.add(parent)
+                todo.append(parent)
+    return "an unnamed expression"
+
+
+def _parse_swrl_literal(graph: Graph, text: str, where: str, owner: str) -> Node:
+    """Parse one XMLLiteral SWRL body into `graph`; return the head of its atom list."""
     check_no_entities(where, text)
     wrapped = (f'<rdf:RDF xmlns:rdf="{RDF}" xmlns:swrl="{SWRL}" xmlns:swrlb="{SWRLB}">'
                f"{text}</rdf:RDF>")
-    sub = parse_text(wrapped, "xml", where, public_id=scope.owner.split("#")[0])
-    heads = [s for s in sub.subjects(RDF.first, None) if (None, RDF.rest, s) not in sub]
+    sub = parse_text(wrapped, "xml", where, public_id=owner.split("#")[0])
+    heads = [s for s in sub.subjects(RDF.first, None) if (None, RDF.rest, s) not in sub
+             and (None, SWRL.arguments, s) not in sub]
     if len(heads) != 1:
         raise ModelError(where, f"SWRL body holds {len(heads)} atom lists, expected one")
-    return sub + graph, heads[0]
+    graph += sub
+    return heads[0]
 
 
 def _swrl_atom(graph: Graph, atom: Node, scope: Scope, where: str) -> m.Condition:
@@ -406,7 +451,8 @@ class _Pddl:
         if e[0].lower() == "finished":
             return self._finished(e)
         name, args = e[0], [self.term(a) for a in e[1:]]
-        uri, arity = _unique(self.where, "predicate", name, self.names.predicates)
+        uri, arity = _unique(self.where, "predicate", name, self.names.predicates,
+                              self.scope.owner)
         if len(args) != arity:
             kind = "class" if arity == 1 else "property"
             raise ModelError(self.where, f"{name} is a {kind}: it takes {arity} argument(s), "
@@ -416,7 +462,7 @@ class _Pddl:
     def _finished(self, e: list) -> m.Atom:
         if len(e) < 2 or not isinstance(e[1], str):
             raise ModelError(self.where, "(finished ...) needs a process name")
-        process = _unique(self.where, "process", e[1], self.names.processes)
+        process = _unique(self.where, "process", e[1], self.names.processes, self.scope.owner)
         return m.Atom(m.FINISHED, (m.Const(str(process)),) + tuple(self.term(a) for a in e[2:]))
 
     def term(self, e: SExpr) -> m.Term:
@@ -434,7 +480,8 @@ class _Pddl:
         number = _number(e)
         if number is not None:
             return number
-        return m.Const(str(_unique(self.where, "individual", e, self.names.individuals)))
+        return m.Const(str(_unique(self.where, "individual", e, self.names.individuals,
+                                         self.scope.owner)))
 
     def effects(self, e: SExpr | None) -> tuple[m.Effect, ...]:
         """Read a conjunction of literals: atoms and (not atom)."""

@@ -27,7 +27,14 @@ from rdflib.term import Node
 
 from compiler import model as m
 from compiler.errors import ModelError, UnsupportedError
-from compiler.expressions import ExpressionReader, Names, Scope, conjoin, const_of
+from compiler.expressions import (
+    ExpressionReader,
+    Names,
+    Scope,
+    conjoin,
+    const_of,
+    inline_swrl_literals,
+)
 from compiler.rdf import OWLS_PREFIX, local_name, read_list
 from compiler.world import NameTable
 
@@ -57,7 +64,11 @@ SourceReader = Callable[[Node, str], m.Term]  # (ValueOf node, where) -> term
 
 # ------------------------------------------------------------- versions ----
 def normalize(graph: Graph) -> tuple[Graph, str]:
-    """Rewrite OWL-S 1.1 terms to 1.2; return the graph and the version(s) found."""
+    """Return a copy with OWL-S 1.1 terms rewritten to 1.2 and SWRL XMLLiterals inlined as RDF.
+
+    Also return the OWL-S version(s) found ("1.1", "1.2" or "1.1+1.2"); 1.0 and
+    other versions raise UnsupportedError.
+    """
     versions: dict[str, str] = {}
     for triple in graph:
         for node in triple:
@@ -67,9 +78,9 @@ def normalize(graph: Graph) -> tuple[Graph, str]:
     for version, example in sorted(versions.items()):
         if version not in SUPPORTED_VERSIONS:
             raise UnsupportedError(example, f"OWL-S {version}", hint="use OWL-S 1.1 or 1.2")
-    if "1.1" in versions:
-        graph = _rewrite_11(graph)
-    return graph, "+".join(sorted(versions)) or "1.2"
+    out = _rewrite_11(graph) if "1.1" in versions else graph + Graph()
+    inline_swrl_literals(out)
+    return out, "+".join(sorted(versions)) or "1.2"
 
 
 def _rewrite_11(graph: Graph) -> Graph:
@@ -87,10 +98,9 @@ def _rewrite_11(graph: Graph) -> Graph:
 
 
 # ------------------------------------------------------------- reading -----
-def read_processes(graph: Graph, world: m.World) -> tuple[dict[str, m.Process], str]:
-    """Read every atomic and composite process; return them (by URI) and the OWL-S version."""
-    graph, version = normalize(graph)
-    return ProcessReader(graph, world).read(), version
+def read_processes(graph: Graph, world: m.World) -> dict[str, m.AtomicProcess | m.CompositeProcess]:
+    """Read every atomic and composite process (by URI) of a `normalize`d graph."""
+    return ProcessReader(graph, world).read()
 
 
 class ProcessReader:
@@ -106,7 +116,7 @@ class ProcessReader:
         self.expressions = ExpressionReader(graph, Names.of(graph, sorted(self.nodes)))
         self._warned: set[str] = set()
 
-    def read(self) -> dict[str, m.Process]:
+    def read(self) -> dict[str, m.AtomicProcess | m.CompositeProcess]:
         """Build atomic and composite processes, then check for loop-free recursion."""
         table = NameTable()
         for uri in sorted(self.nodes):
@@ -117,7 +127,7 @@ class ProcessReader:
                 self.alias[uri] = self._realisation(uri, [uri])
         for simple, target in self.alias.items():
             self._map_params(simple, target)
-        out: dict[str, m.Process] = {}
+        out: dict[str, m.AtomicProcess | m.CompositeProcess] = {}
         for uri, kind in sorted(self.nodes.items()):
             if kind == "AtomicProcess":
                 out[uri] = self._atomic(uri)
@@ -220,43 +230,51 @@ class ProcessReader:
         return self.alias.get(uri, uri)
 
     # ---------------------------------------------------------- processes --
-    def _common(self, uri: str) -> dict:
-        """Fields shared by atomic and composite processes."""
+    def _common(self, uri: str, source: SourceReader | None = None) -> dict:
+        """Fields shared by atomic and composite processes.
+
+        `source` resolves ValueOf in withOutput bindings; by default only the
+        process's own parameters may be named (a composite passes its Performs too).
+        """
         scope = Scope(uri, self.params[uri])
         node = URIRef(uri)
         pre = sorted((self.expressions.condition(c, scope)
                       for c in self.graph.objects(node, PROCESS.hasPrecondition)), key=repr)
-        results = sorted((self._result(r, scope) for r in self.graph.objects(node, PROCESS.hasResult)),
-                         key=repr)
+        source = source or self._own_param_reader(scope)
+        results = sorted((self._result(r, scope, source)
+                          for r in self.graph.objects(node, PROCESS.hasResult)), key=repr)
         return dict(uri=uri, name=self.names[uri], parameters=self.params[uri],
                     preconditions=conjoin(pre), results=tuple(results))
 
-    def _result(self, node: Node, scope: Scope) -> m.Result:
+    def _result(self, node: Node, scope: Scope, source: SourceReader) -> m.Result:
         """Read inCondition, hasEffect and withOutput of one process:Result."""
         g = self.graph
         cond = conjoin(sorted((self.expressions.condition(c, scope)
                                for c in g.objects(node, PROCESS.inCondition)), key=repr))
         effects = sorted((self.expressions.effects(e, scope)
                           for e in g.objects(node, PROCESS.hasEffect)), key=repr)
-        outputs = sorted(self._output_binding(b, scope) for b in g.objects(node, PROCESS.withOutput))
+        outputs = sorted(self._output_binding(b, scope, source)
+                         for b in g.objects(node, PROCESS.withOutput))
         return m.Result(cond, tuple(e for part in effects for e in part), tuple(outputs))
 
-    def _output_binding(self, node: Node, scope: Scope) -> tuple[str, m.Term]:
+    def _output_binding(self, node: Node, scope: Scope, source: SourceReader) -> tuple[str, m.Term]:
         """Read one OutputBinding: an output of this process and its value."""
         to = self.graph.value(node, PROCESS.toParam)
         param = scope.by_uri(str(to))
         if param is None or param.role is not m.Role.OUTPUT:
             raise ModelError(scope.owner, f"withOutput binds {to}, which is not an output",
                              hint="bind one of the process's outputs")
+        return param.uri, self.binding_value(node, scope.owner, source, None)
 
+    def _own_param_reader(self, scope: Scope) -> SourceReader:
+        """Resolve ValueOf to a parameter of the process itself."""
         def own_param(source: Node, where: str) -> m.Term:
             var = self.graph.value(source, PROCESS.theVar)
             found = scope.by_uri(str(var))
             if found is None:
                 raise ModelError(where, f"value source {var} is not a parameter of {scope.owner}")
             return found.var
-
-        return param.uri, self.binding_value(node, scope.owner, own_param, None)
+        return own_param
 
     def binding_value(self, node: Node, where: str, source: SourceReader,
                       fresh: m.Var | None) -> m.Term:
@@ -333,7 +351,9 @@ class ProcessReader:
 
     def _composite(self, uri: str) -> m.CompositeProcess:
         """Read a composite process and its control-construct body."""
-        return m.CompositeProcess(**self._common(uri), body=CompositeReader(self, uri).body())
+        reader = CompositeReader(self, uri)
+        body = reader.body()  # first: results may take values from its Performs
+        return m.CompositeProcess(**self._common(uri, reader.source), body=body)
 
 
 def _process_nodes(graph: Graph) -> dict[str, str]:
@@ -464,7 +484,7 @@ class CompositeReader:
                 deferred.append((to, source))
             else:
                 fresh = terms[to] if isinstance(terms[to], m.Var) else None
-                terms[to] = self.r.binding_value(binding, cid, self._source, fresh)
+                terms[to] = self.r.binding_value(binding, cid, self.source, fresh)
         for to, source in deferred:
             terms[to] = terms[self._param_of(source, target, terms, cid)]
         self._busy.discard(node)
@@ -487,11 +507,11 @@ class CompositeReader:
                                   "which has no such input or output")
         return mapped
 
-    def _source(self, source: Node, where: str) -> m.Term:
-        """Resolve a ValueOf: the parent's parameter, or another Perform's input/output."""
+    def source(self, source: Node, where: str) -> m.Term:
+        """Resolve a ValueOf: the composite's own parameter, or a Perform's input/output."""
         var = self.graph.value(source, PROCESS.theVar)
         origin = self.graph.value(source, PROCESS.fromProcess)
-        if origin is None or origin == PROCESS.TheParentPerform:
+        if origin in (None, PROCESS.TheParentPerform, PROCESS.ThisPerform):
             param = self.scope.by_uri(str(var))
             if param is None:
                 raise ModelError(where, f"takes {var} from the parent perform, but it is not a "
@@ -549,7 +569,7 @@ CHILD_SLOTS = {  # kind -> (id suffix, property, required)
 
 
 # ------------------------------------------------------------ recursion ----
-def check_recursion(processes: dict[str, m.Process]) -> None:
+def check_recursion(processes: dict[str, m.AtomicProcess | m.CompositeProcess]) -> None:
     """Reject composites that perform themselves outside any Repeat-While/Until."""
     edges = {uri: sorted({c.process for c in _unlooped(p.body)})
              for uri, p in processes.items()
