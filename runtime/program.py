@@ -1,0 +1,896 @@
+"""Trans/final interpreter of OWL-S programs over timed steps (the seed's idea, in Python).
+
+A configuration is a tree of nodes, what remains of the goal program, in
+which every part knows the earliest time its steps may start (a `Mark`),
+plus the variable bindings made so far. `trans` consumes one executed step
+(steps arrive in start order) and returns every possible next configuration;
+`final` says whether a configuration may stop here. A `Program` keeps all
+alternative configurations at once (the NFA view of the search), so choices,
+loop iterations and "which Perform was this" need no backtracking.
+
+Conventions (see the report in DESIGN.md terms):
+- a Split directly inside a Sequence releases its successors at once (they
+  are ordered after the Split's predecessors only); every other construct,
+  and a composite Perform, waits for all its parts, Split children included;
+- a branch or loop condition is evaluated when the chosen part starts: at its
+  first step's start, or at the time it is ready when it has no steps;
+- conditional effects of a step are evaluated at its end, in the state just
+  before its effects; deletes are applied before adds.
+"""
+
+from __future__ import annotations
+
+import logging
+from bisect import bisect_right
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field, replace
+from itertools import groupby
+
+from compiler import model as m
+from compiler.errors import ModelError, OwlsError
+from runtime.plan import PlanStep
+
+log = logging.getLogger(__name__)
+
+Bindings = frozenset  # of (Var, Const) pairs: hashable, order-free
+INSTANCE = "@@"  # separates a variable's id from the instance that renamed it
+
+
+class ProgressError(OwlsError):
+    """Executed steps are not a legal execution of the program."""
+
+    def __init__(self, reason: str, step: PlanStep | None = None):
+        super().__init__(reason)
+        self.reason, self.step = reason, step
+
+
+def local(uri: str) -> str:
+    """The local name of a URI (after '#' or the last '/')."""
+    return uri.split(INSTANCE, 1)[0].rsplit("#", 1)[-1].rsplit("/", 1)[-1]
+
+
+def show(term: m.Term) -> str:
+    """A term for messages, without instance suffixes."""
+    return "?" + local(term.id) if isinstance(term, m.Var) else str(term)
+
+
+def same_value(a: m.Const, b: m.Const) -> bool:
+    """Whether two constants denote the same individual or data value."""
+    if a.is_individual or b.is_individual:
+        return a.is_individual and b.is_individual and a.value == b.value
+    return a.value == b.value or str(a.value) == str(b.value)
+
+
+# ------------------------------------------------------------- state ----
+@dataclass(frozen=True)
+class State:
+    """Ground facts at one moment, plus the world's static class memberships."""
+
+    facts: frozenset[m.Atom]
+    world: m.World
+
+    def candidates(self, atom: m.Atom) -> Iterator[m.Atom]:
+        """Facts that may match `atom`: same predicate, or class instances."""
+        for fact in self.facts:
+            if fact.predicate == atom.predicate:
+                yield fact
+        if len(atom.args) == 1:
+            for ind in self.world.instances(atom.predicate):
+                yield m.Atom(atom.predicate, (m.Const(ind.uri),))
+
+    def quiet(self) -> Ctx:
+        """The same context, but diagnostics go nowhere."""
+        return replace(self, misses=[])
+
+    def holds(self, cond: m.Condition, env: dict[m.Var, m.Const]) -> bool:
+        """Whether `cond` holds; unbound variables are read existentially."""
+        return next(solutions(cond, self, env), None) is not None
+
+
+def _unify(term: m.Term, value: m.Const, env: dict) -> dict | None:
+    if isinstance(term, m.Const):
+        return env if same_value(term, value) else None
+    if term in env:
+        return env if same_value(env[term], value) else None
+    return {**env, term: value}
+
+
+def _solve_atom(atom: m.Atom, state: State, env: dict) -> Iterator[dict]:
+    prefix = atom.predicate == m.FINISHED  # finished(P) means "some run of P finished"
+    for fact in state.candidates(atom):
+        if len(fact.args) != len(atom.args) and not (prefix and len(fact.args) > len(atom.args)):
+            continue
+        e: dict | None = env
+        for term, value in zip(atom.args, fact.args, strict=False):
+            e = _unify(term, value, e) if e is not None else None
+        if e is not None:
+            yield e
+
+
+def _compare(op: str, a: m.Const, b: m.Const) -> bool:
+    if op in ("=", "!="):
+        return same_value(a, b) == (op == "=")
+    x, y = float(a.value), float(b.value)
+    return {"<": x < y, "<=": x <= y, ">": x > y, ">=": x >= y}[op]
+
+
+def _solve_compare(c: m.Compare, state: State, env: dict) -> Iterator[dict]:
+    left, right = (env.get(t) if isinstance(t, m.Var) else t for t in (c.left, c.right))
+    if left is not None and right is not None and _compare(c.op, left, right):
+        yield env
+
+
+def _solve_and(c: m.And, state: State, env: dict) -> Iterator[dict]:
+    if not c.args:
+        yield env
+        return
+    for e in solutions(c.args[0], state, env):
+        yield from _solve_and(m.And(c.args[1:]), state, e)
+
+
+def _solve_or(c: m.Or, state: State, env: dict) -> Iterator[dict]:
+    for arg in c.args:
+        yield from solutions(arg, state, env)
+
+
+def _solve_not(c: m.Not, state: State, env: dict) -> Iterator[dict]:
+    if next(solutions(c.arg, state, env), None) is None:
+        yield env
+
+
+_SOLVERS: dict[type, Callable[..., Iterator[dict]]] = {
+    m.Atom: _solve_atom, m.Compare: _solve_compare, m.And: _solve_and,
+    m.Or: _solve_or, m.Not: _solve_not,
+}
+
+
+def solutions(cond: m.Condition, state: State, env: dict) -> Iterator[dict]:
+    """Every extension of `env` under which `cond` holds in `state`."""
+    return _SOLVERS[type(cond)](cond, state, env)
+
+
+def step_env(process: m.Process, step: PlanStep) -> dict[m.Var, m.Const]:
+    """Bind the process's parameter variables to the step's arguments."""
+    values = dict(step.args)
+    return {p.var: values[p.uri] for p in process.parameters if p.uri in values}
+
+
+def _ground(atom: m.Atom, env: dict) -> m.Atom | None:
+    args = tuple(env.get(a) if isinstance(a, m.Var) else a for a in atom.args)
+    return None if any(a is None for a in args) else m.Atom(atom.predicate, args)
+
+
+def apply_step(facts: set[m.Atom], process: m.AtomicProcess, step: PlanStep, world: m.World) -> None:
+    """Apply the step's end effects (results whose condition holds, plus finished)."""
+    env = step_env(process, step)
+    state = State(frozenset(facts), world)
+    effects = [e for r in process.results if state.holds(r.condition, env) for e in r.effects]
+    effects.append(process.finished_effect)
+    for positive in (False, True):  # deletes first, as in PDDL
+        for eff in effects:
+            atom = _ground(eff.atom, env)
+            if eff.positive is positive and atom is not None:
+                (facts.add if positive else facts.discard)(atom)
+
+
+class Timeline:
+    """The world over time implied by executed steps: facts and robot locations."""
+
+    def __init__(self, model: m.ProcessModel, steps: Iterable[PlanStep]):
+        self.world = model.world
+        self.steps = sorted(steps, key=lambda s: (s.end, s.start, s.process))
+        self._times: list[int] = []
+        self._states: list[frozenset[m.Atom]] = []
+        facts = set(self.world.facts)
+        for t, group in groupby(self.steps, key=lambda s: s.end):
+            for s in group:
+                proc = model.processes.get(s.process)
+                if isinstance(proc, m.AtomicProcess):
+                    apply_step(facts, proc, s, self.world)
+            self._times.append(t)
+            self._states.append(frozenset(facts))
+        self._initial = frozenset(self.world.facts)
+        self._travel = {s: model.processes.get(s.process) for s in self.steps}
+
+    def state_at(self, t: float) -> State:
+        """The state made by every step that ended at or before `t`."""
+        i = bisect_right(self._times, t)
+        return State(self._states[i - 1] if i else self._initial, self.world)
+
+    def location_at(self, robot: str, t: float) -> str | None:
+        """Where `robot` stands at `t`: the target of its last travel ended by then."""
+        where = self.world.robots[robot].location if robot in self.world.robots else None
+        for s in self.steps:
+            proc = self._travel[s]
+            if s.end > t:
+                break
+            if s.robot == robot and isinstance(proc, m.AtomicProcess) and proc.duration.travel_to:
+                target = dict(s.args).get(proc.duration.travel_to)
+                where = str(target.value) if target is not None else where
+        return where
+
+
+# ------------------------------------------------------- substitution ----
+def _subst_term(t: m.Term, f: Callable[[m.Var], m.Term]) -> m.Term:
+    return f(t) if isinstance(t, m.Var) else t
+
+
+def subst_condition(c: m.Condition, f: Callable[[m.Var], m.Term]) -> m.Condition:
+    """Replace the variables of a condition by `f(var)`."""
+    if isinstance(c, m.Atom):
+        return m.Atom(c.predicate, tuple(_subst_term(a, f) for a in c.args))
+    if isinstance(c, m.Compare):
+        return m.Compare(c.op, _subst_term(c.left, f), _subst_term(c.right, f))
+    if isinstance(c, m.Not):
+        return m.Not(subst_condition(c.arg, f))
+    return type(c)(tuple(subst_condition(a, f) for a in c.args))
+
+
+def subst_construct(c: m.Construct | None, f: Callable[[m.Var], m.Term]) -> m.Construct | None:
+    """Replace the variables of a construct tree (Perform args, conditions) by `f(var)`."""
+    if c is None:
+        return None
+    if isinstance(c, m.Perform):
+        return replace(c, args=tuple((u, _subst_term(t, f)) for u, t in c.args))
+    if isinstance(c, m.LIST_CONSTRUCTS):
+        return replace(c, children=tuple(subst_construct(x, f) for x in c.children))
+    if isinstance(c, m.IfThenElse):
+        return replace(c, condition=subst_condition(c.condition, f),
+                       then=subst_construct(c.then, f), orelse=subst_construct(c.orelse, f))
+    return replace(c, condition=subst_condition(c.condition, f), body=subst_construct(c.body, f))
+
+
+def renamer(instance: str, only: Callable[[m.Var], bool] = lambda v: True) -> Callable:
+    """A substitution giving variables (those `only` accepts) a per-instance id."""
+    def f(v: m.Var) -> m.Term:
+        return m.Var(f"{v.id}{INSTANCE}{instance}", v.type) if only(v) else v
+    return f
+
+
+def _condition_vars(c: m.Condition) -> set[str]:
+    if isinstance(c, m.Atom):
+        return {a.id for a in c.args if isinstance(a, m.Var)}
+    if isinstance(c, m.Compare):
+        return {a.id for a in (c.left, c.right) if isinstance(a, m.Var)}
+    if isinstance(c, m.Not):
+        return _condition_vars(c.arg)
+    return set().union(*(_condition_vars(a) for a in c.args))
+
+
+def own_vars(c: m.Construct) -> set[str]:
+    """Ids of the variables a construct mentions itself (not in sub-constructs)."""
+    if isinstance(c, m.Perform):
+        return {t.id for _, t in c.args if isinstance(t, m.Var)}
+    if isinstance(c, (m.IfThenElse, m.RepeatWhile, m.RepeatUntil)):
+        return _condition_vars(c.condition)
+    return set()
+
+
+# ------------------------------------------------------------ statics ----
+KIND_NAMES = {
+    m.Perform: "Perform", m.Sequence: "Sequence", m.Split: "Split", m.SplitJoin: "Split-Join",
+    m.Choice: "Choice", m.AnyOrder: "Any-Order", m.IfThenElse: "If-Then-Else",
+    m.RepeatWhile: "Repeat-While", m.RepeatUntil: "Repeat-Until",
+}
+
+
+@dataclass(frozen=True, eq=False)
+class Static:
+    """What the interpreter precomputes from the model."""
+
+    model: m.ProcessModel
+    labels: dict[str, str] = field(default_factory=dict)  # construct URI -> "Sequence seq"
+    loop_locals: dict[str, frozenset[str]] = field(default_factory=dict)  # loop URI -> var ids
+
+    def label(self, uri: str) -> str:
+        return self.labels.get(uri, local(uri))
+
+    def name(self, process_uri: str) -> str:
+        proc = self.model.processes.get(process_uri)
+        return proc.name if proc is not None else local(process_uri)
+
+
+def _loop_locals(body: m.Construct, params: set[str]) -> dict[str, frozenset[str]]:
+    """For each loop of a body: the variables used only inside it (fresh per iteration)."""
+    out = {}
+    for loop in m.walk(body):
+        if isinstance(loop, (m.RepeatWhile, m.RepeatUntil)):
+            inner = {id(x) for x in m.walk(loop)}
+            inside = set().union(*(own_vars(x) for x in m.walk(loop)))
+            outside = set().union(*(own_vars(x) for x in m.walk(body) if id(x) not in inner))
+            out[loop.uri] = frozenset(inside - outside - params)
+    return out
+
+
+def build_static(model: m.ProcessModel) -> Static:
+    """Label every construct and find each loop's per-iteration variables."""
+    static = Static(model)
+    for proc in model.composite:
+        if proc.body is None:
+            continue
+        for c in m.walk(proc.body):
+            static.labels[c.uri] = f"{KIND_NAMES.get(type(c), type(c).__name__)} {local(c.uri)}"
+        static.loop_locals.update(_loop_locals(proc.body, {p.uri for p in proc.parameters}))
+    return static
+
+
+# --------------------------------------------------------------- nodes ----
+@dataclass(frozen=True)
+class Mark:
+    """A time before which a part may not start, and what set it."""
+
+    t: int = 0
+    step: str = ""  # the step whose end sets t, e.g. "Arbitrary_Action_1"
+    via: str = ""  # the construct that orders after it, e.g. "Sequence seq"
+
+    def because(self) -> str:
+        via = f" ({self.via})" if self.via else ""
+        return f"{self.step}{via} ends at t={self.t}"
+
+
+def later(*marks: Mark) -> Mark:
+    """The latest mark (the first one on ties)."""
+    best = marks[0]
+    for mk in marks[1:]:
+        best = mk if mk.t > best.t else best
+    return best
+
+
+def relabel(mark: Mark, via: str) -> Mark:
+    return replace(mark, via=via) if mark.step else mark
+
+
+class Node:
+    """A part of the remaining program."""
+
+
+@dataclass(frozen=True)
+class Empty(Node):
+    """Nothing left to do."""
+
+    ready: Mark
+
+
+@dataclass(frozen=True)
+class Done(Node):
+    """An executed atomic Perform."""
+
+    end: Mark
+
+
+@dataclass(frozen=True)
+class Pending(Node):
+    """A construct not entered yet (entering may branch, e.g. Choice)."""
+
+    construct: m.Construct
+    tag: str  # instance path, makes renamed variables unique
+    ready: Mark
+
+
+@dataclass(frozen=True)
+class Waiting(Node):
+    """An atomic Perform waiting for its step."""
+
+    perform: m.Perform
+    ready: Mark
+
+
+@dataclass(frozen=True)
+class Seq(Node):
+    """A Sequence: the current child, the rest, and released Split branches."""
+
+    uri: str
+    current: Node
+    rest: tuple[tuple[m.Construct, str], ...]  # (construct, tag)
+    detached: tuple[Node, ...] = ()
+
+
+@dataclass(frozen=True)
+class Par(Node):
+    """Split-Join (or a Split that nothing follows): all branches, any overlap."""
+
+    uri: str
+    branches: tuple[Node, ...]
+    ready: Mark
+
+
+@dataclass(frozen=True)
+class AnyOrd(Node):
+    """Any-Order: one child at a time, the rest pending."""
+
+    uri: str
+    current: Node | None
+    pending: tuple[m.Construct, ...]
+    tag: str
+    lock: Mark  # the previous child's end
+
+
+@dataclass(frozen=True)
+class Guard(Node):
+    """A part that may run only if `condition` evaluates to `expect` when it starts."""
+
+    uri: str
+    condition: m.Condition
+    expect: bool
+    body: Node
+    ready: Mark
+
+
+Config = tuple[Node, Bindings]
+
+
+# ------------------------------------------------------------- context ----
+@dataclass
+class Ctx:
+    """What trans/final need besides the node: model facts, the clock of states, diagnostics."""
+
+    static: Static
+    timeline: Timeline
+    consumed: int = 0  # steps consumed before the current one (names instances)
+    misses: list[tuple[int, PlanStep | None, str]] = field(default_factory=list)
+
+    def miss(self, step: PlanStep | None, why: str, rank: int = 1) -> None:
+        """Remember why a candidate did not fit; the first of the lowest rank is reported."""
+        self.misses.append((rank, step, why))
+
+    def first_miss(self, step: PlanStep | None) -> str | None:
+        ranked = sorted((r, i) for i, (r, s, _) in enumerate(self.misses) if s == step)
+        return self.misses[ranked[0][1]][2] if ranked else None
+
+    def quiet(self) -> Ctx:
+        """The same context, but diagnostics go nowhere."""
+        return replace(self, misses=[])
+
+    def holds(self, cond: m.Condition, t: int, env: Bindings) -> bool:
+        return self.timeline.state_at(t).holds(cond, dict(env))
+
+    def describe(self, step: PlanStep) -> str:
+        by = f" by {local(step.robot)}" if step.robot else ""
+        return f"{self.static.name(step.process)}{by} at t={step.start}"
+
+
+Seen = frozenset  # loop instances entered on the current recursion path
+NOTHING_SEEN: Seen = frozenset()
+
+
+# -------------------------------------------------------------- enter ----
+def _enter_perform(p: Pending, ctx: Ctx) -> list[Node]:
+    perform: m.Perform = p.construct  # type: ignore[assignment]
+    proc = ctx.static.model.processes.get(perform.process)
+    if proc is None:
+        raise ModelError(perform.uri, f"performs unknown process {perform.process}",
+                         "load the file that defines it")
+    if isinstance(proc, m.AtomicProcess):
+        return [Waiting(perform, p.ready)]
+    tag = f"{p.tag}/{local(perform.uri)}.{ctx.consumed}"
+    bound = {param.var: perform.arg(param.uri) for param in proc.parameters
+             if param.uri in dict(perform.args)}
+    fresh = renamer(tag)
+
+    def f(v: m.Var) -> m.Term:
+        return bound.get(v, fresh(v))
+
+    body = subst_construct(proc.body, f)
+    inner: Node = Pending(body, tag, p.ready) if body is not None else Empty(p.ready)
+    if proc.preconditions == m.TRUE:
+        return [inner]
+    return [Guard(perform.uri, subst_condition(proc.preconditions, f), True, inner, p.ready)]
+
+
+def _enter_sequence(p: Pending, ctx: Ctx) -> list[Node]:
+    c: m.Sequence = p.construct  # type: ignore[assignment]
+    return [Seq(c.uri, Empty(p.ready), tuple((x, p.tag) for x in c.children))]
+
+
+def _enter_parallel(p: Pending, ctx: Ctx) -> list[Node]:
+    kids = p.construct.children  # type: ignore[attr-defined]
+    return [Par(p.construct.uri, tuple(Pending(x, p.tag, p.ready) for x in kids), p.ready)]
+
+
+def _enter_choice(p: Pending, ctx: Ctx) -> list[Node]:
+    return [Pending(x, p.tag, p.ready) for x in p.construct.children]  # type: ignore[attr-defined]
+
+
+def _enter_any_order(p: Pending, ctx: Ctx) -> list[Node]:
+    c: m.AnyOrder = p.construct  # type: ignore[assignment]
+    return [AnyOrd(c.uri, None, c.children, p.tag, p.ready)]
+
+
+def _branch(c: m.Construct | None, tag: str, ready: Mark) -> Node:
+    return Pending(c, tag, ready) if c is not None else Empty(ready)
+
+
+def _enter_if(p: Pending, ctx: Ctx) -> list[Node]:
+    c: m.IfThenElse = p.construct  # type: ignore[assignment]
+    return [Guard(c.uri, c.condition, True, _branch(c.then, p.tag, p.ready), p.ready),
+            Guard(c.uri, c.condition, False, _branch(c.orelse, p.tag, p.ready), p.ready)]
+
+
+def _iteration(p: Pending, ctx: Ctx) -> tuple[m.Construct | None, m.Condition, str]:
+    """The loop body and condition with this iteration's own variables."""
+    loop = p.construct
+    tag = f"{p.tag}/{local(loop.uri)}.{ctx.consumed}"
+    locals_ = ctx.static.loop_locals.get(loop.uri, frozenset())
+    f = renamer(tag, lambda v: v.id.split(INSTANCE, 1)[0] in locals_)
+    return subst_construct(loop.body, f), subst_condition(loop.condition, f), tag  # type: ignore
+
+
+def _enter_while(p: Pending, ctx: Ctx) -> list[Node]:
+    body, cond, tag = _iteration(p, ctx)
+    again = Seq(p.construct.uri, Empty(p.ready), ((body, tag), (p.construct, p.tag)))
+    if body is None:
+        again = Seq(p.construct.uri, Empty(p.ready), ((p.construct, p.tag),))
+    return [Guard(p.construct.uri, cond, True, again, p.ready),
+            Guard(p.construct.uri, cond, False, Empty(p.ready), p.ready)]
+
+
+def _enter_until(p: Pending, ctx: Ctx) -> list[Node]:
+    body, cond, tag = _iteration(p, ctx)
+    test = m.IfThenElse(p.construct.uri, cond, None, p.construct)
+    rest = ((body, tag), (test, p.tag)) if body is not None else ((test, p.tag),)
+    return [Seq(p.construct.uri, Empty(p.ready), rest)]
+
+
+_ENTER: dict[type, Callable[[Pending, Ctx], list[Node]]] = {
+    m.Perform: _enter_perform, m.Sequence: _enter_sequence, m.Split: _enter_parallel,
+    m.SplitJoin: _enter_parallel, m.Choice: _enter_choice, m.AnyOrder: _enter_any_order,
+    m.IfThenElse: _enter_if, m.RepeatWhile: _enter_while, m.RepeatUntil: _enter_until,
+}
+
+
+def enter(p: Pending, ctx: Ctx, seen: Seen) -> tuple[list[Node], Seen]:
+    """The nodes a pending construct may become; a loop re-entered without progress: none."""
+    if isinstance(p.construct, (m.RepeatWhile, m.RepeatUntil)):
+        key = (p.construct.uri, p.tag, p.ready.t)
+        if key in seen:  # an iteration without steps: looping again changes nothing
+            return [], seen
+        seen = seen | {key}
+    kind = _ENTER.get(type(p.construct))
+    if kind is None:
+        raise ModelError(p.construct.uri, f"unknown control construct {type(p.construct).__name__}")
+    return kind(p, ctx), seen
+
+
+# ------------------------------------------------------ trans / final ----
+def end(node: Node) -> Mark:
+    """When the steps absorbed so far end (the node's ready time if none)."""
+    if isinstance(node, Done):
+        return node.end
+    if isinstance(node, Seq):
+        return later(end(node.current), *(end(d) for d in node.detached))
+    if isinstance(node, Par):
+        return later(node.ready, *(end(b) for b in node.branches))
+    if isinstance(node, AnyOrd):
+        return later(node.lock, end(node.current)) if node.current is not None else node.lock
+    if isinstance(node, Guard):
+        return end(node.body)
+    return node.ready  # type: ignore[attr-defined]
+
+
+def _unify_step(w: Waiting, step: PlanStep, env: Bindings, ctx: Ctx) -> Bindings | str:
+    """Bind the Perform's terms to the step's arguments, or say why they do not fit."""
+    values, b = dict(step.args), dict(env)
+    proc = ctx.static.model.processes[w.perform.process]
+    for uri, term in w.perform.args:
+        value = values.get(uri)
+        if value is None:
+            if uri in {p.uri for p in proc.outputs}:
+                continue  # an output the planner did not report
+            return f"lacks the argument {local(uri)}"
+        bound = term if isinstance(term, m.Const) else b.get(term)
+        if bound is not None and not same_value(bound, value):
+            return f"has {local(uri)}={value}, but {show(term)} is {bound} ({local(w.perform.uri)})"
+        if bound is None and not type_ok(term.type, value, ctx.static.model.world):  # type: ignore
+            return f"has {local(uri)}={value}, which is not a {local(term.type)}"  # type: ignore
+        b.setdefault(term, value)  # type: ignore[arg-type]
+    return Bindings(b.items())
+
+
+def type_ok(cls: str, value: m.Const, world: m.World) -> bool:
+    """Whether `value` may fill a parameter of type `cls` (xsd types take literals)."""
+    if cls.startswith(m.XSD):
+        return not value.is_individual
+    if not value.is_individual:
+        return False
+    if cls == "http://www.w3.org/2002/07/owl#Thing":
+        return True
+    try:
+        return cls in world.individual(str(value.value)).types
+    except KeyError:
+        return False
+
+
+def _trans_waiting(w: Waiting, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> list[Config]:
+    if step.process != w.perform.process:
+        return []
+    if step.start < w.ready.t:
+        ctx.miss(step, f"{ctx.describe(step)} starts before {w.ready.because()}")
+        return []
+    bound = _unify_step(w, step, env, ctx)
+    if isinstance(bound, str):
+        ctx.miss(step, f"{ctx.describe(step)} {bound}")
+        return []
+    return [(Done(Mark(step.end, ctx.static.name(step.process))), bound)]
+
+
+def _trans_pending(p: Pending, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> list[Config]:
+    nodes, seen = enter(p, ctx, seen)
+    return [c for n in nodes for c in _trans(n, env, step, ctx, seen)]
+
+
+def _advance(node: Seq, ctx: Ctx) -> Seq | None:
+    """The Sequence moved on to its next child (a Split is released at once)."""
+    if not node.rest:
+        return None
+    (child, tag), rest = node.rest[0], node.rest[1:]
+    ready = relabel(end(node.current), ctx.static.label(node.uri))
+    if isinstance(child, m.Split):
+        branches = tuple(Pending(x, tag, ready) for x in child.children)
+        return Seq(node.uri, Empty(ready), rest, node.detached + (Par(child.uri, branches, ready),))
+    return Seq(node.uri, Pending(child, tag, ready), rest, node.detached)
+
+
+def _put(nodes: tuple[Node, ...], i: int, n: Node) -> tuple[Node, ...]:
+    return nodes[:i] + (n,) + nodes[i + 1:]
+
+
+def _trans_seq(node: Seq, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> list[Config]:
+    out = [(replace(node, current=c), e) for c, e in _trans(node.current, env, step, ctx, seen)]
+    for i, d in enumerate(node.detached):
+        out += [(replace(node, detached=_put(node.detached, i, c)), e)
+                for c, e in _trans(d, env, step, ctx, seen)]
+    nxt = _advance(node, ctx)
+    if nxt is not None and _final(node.current, env, ctx.quiet(), seen):
+        out += _trans(nxt, env, step, ctx, seen)  # may repeat a detached move: deduplicated later
+    elif nxt is not None and _performs_later(node, step.process):
+        _too_early(node, env, step, ctx, seen)
+    return out
+
+
+def _performs_later(node: Seq, process: str) -> bool:
+    """Whether a later child of the Sequence performs `process` directly."""
+    return any(isinstance(x, m.Perform) and x.process == process
+               for c, _ in node.rest for x in m.walk(c))
+
+
+def _too_early(node: Seq, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> None:
+    """Explain a step that belongs after the Sequence's unfinished current child."""
+    probe = ctx.quiet()
+    _final(node.current, env, probe, seen)
+    missing = probe.first_miss(None) or "it is unfinished"
+    ctx.miss(step, f"{ctx.describe(step)} comes too early in {ctx.static.label(node.uri)}: "
+                   f"{missing}")
+
+
+def _trans_par(node: Par, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> list[Config]:
+    return [(replace(node, branches=_put(node.branches, i, c)), e)
+            for i, b in enumerate(node.branches) for c, e in _trans(b, env, step, ctx, seen)]
+
+
+def _trans_any_order(node: AnyOrd, env: Bindings, step: PlanStep, ctx: Ctx,
+                     seen: Seen) -> list[Config]:
+    out: list[Config] = []
+    lock = node.lock
+    if node.current is not None:
+        out += [(replace(node, current=c), e) for c, e in _trans(node.current, env, step, ctx, seen)]
+        if not _final(node.current, env, ctx, seen):
+            return out
+        lock = relabel(later(node.lock, end(node.current)), ctx.static.label(node.uri))
+    for i, child in enumerate(node.pending):
+        rest = node.pending[:i] + node.pending[i + 1:]
+        out += [(AnyOrd(node.uri, c, rest, node.tag, lock), e)
+                for c, e in _trans(Pending(child, node.tag, lock), env, step, ctx, seen)]
+    return out
+
+
+def _branch_words(g: Guard) -> str:
+    return "its condition holds" if g.expect else "its condition does not hold"
+
+
+def _trans_guard(g: Guard, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> list[Config]:
+    out = _trans(g.body, env, step, ctx, seen)
+    if out and ctx.holds(g.condition, step.start, env) != g.expect:
+        branch = "the part run when " + _branch_words(g)
+        ctx.miss(step, f"{ctx.describe(step)} is in {branch} ({ctx.static.label(g.uri)}), "
+                       f"but at t={step.start} it {'does not' if g.expect else 'does'}")
+        return []
+    return out  # the guard is discharged by the first step
+
+
+def _trans_none(node: Node, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> list[Config]:
+    return []
+
+
+_TRANS: dict[type, Callable[..., list[Config]]] = {
+    Empty: _trans_none, Done: _trans_none, Waiting: _trans_waiting, Pending: _trans_pending,
+    Seq: _trans_seq, Par: _trans_par, AnyOrd: _trans_any_order, Guard: _trans_guard,
+}
+
+
+def _trans(node: Node, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen = NOTHING_SEEN) -> list[Config]:
+    """Every configuration the node can be in after consuming `step`."""
+    return _TRANS[type(node)](node, env, step, ctx, seen)
+
+
+def _final_waiting(w: Waiting, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
+    ctx.miss(None, f"{ctx.static.label(w.perform.uri)} ({ctx.static.name(w.perform.process)}) "
+                   f"has not been executed")
+    return False
+
+
+def _final_pending(p: Pending, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
+    nodes, seen = enter(p, ctx, seen)
+    return any(_final(n, env, ctx, seen) for n in nodes)
+
+
+def _final_seq(node: Seq, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
+    if not _final(node.current, env, ctx, seen):
+        return False
+    nxt = _advance(node, ctx)
+    if nxt is not None:
+        return _final(nxt, env, ctx, seen)
+    return all(_final(d, env, ctx, seen) for d in node.detached)
+
+
+def _final_any_order(node: AnyOrd, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
+    if node.current is not None and not _final(node.current, env, ctx, seen):
+        return False
+    lock = end(node)
+    return all(_final(Pending(c, node.tag, lock), env, ctx, seen) for c in node.pending)
+
+
+def _final_guard(g: Guard, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
+    if ctx.holds(g.condition, g.ready.t, env) == g.expect:
+        return _final(g.body, env, ctx, seen)
+    if _final(g.body, env, ctx.quiet(), seen):  # the guard alone stops it: say so first
+        ctx.miss(None, f"{ctx.static.label(g.uri)} cannot end at t={g.ready.t}: its condition "
+                       f"{'does not hold' if g.expect else 'holds'} there, so more steps "
+                       f"must follow", rank=0)
+    return False
+
+
+_FINAL: dict[type, Callable[..., bool]] = {
+    Empty: lambda *a: True, Done: lambda *a: True, Waiting: _final_waiting,
+    Pending: _final_pending, Seq: _final_seq, AnyOrd: _final_any_order, Guard: _final_guard,
+    Par: lambda n, env, ctx, seen: all(_final(b, env, ctx, seen) for b in n.branches),
+}
+
+
+def _final(node: Node, env: Bindings, ctx: Ctx, seen: Seen = NOTHING_SEEN) -> bool:
+    """Whether the node may stop here (every required part done, conditions met)."""
+    return _FINAL[type(node)](node, env, ctx, seen)
+
+
+# ------------------------------------------------------------ frontier ----
+def _frontier(node: Node, env: Bindings, ctx: Ctx, now: int, seen: Seen) -> Iterator[Waiting]:
+    """Atomic Performs the node could execute next (conditions read at `now`)."""
+    if isinstance(node, Waiting):
+        yield node
+    elif isinstance(node, Pending):
+        nodes, seen = enter(node, ctx, seen)
+        for n in nodes:
+            yield from _frontier(n, env, ctx, now, seen)
+    elif isinstance(node, Guard):
+        if ctx.holds(node.condition, max(now, node.ready.t), env) == node.expect:
+            yield from _frontier(node.body, env, ctx, now, seen)
+    elif isinstance(node, (Seq, Par, AnyOrd)):
+        yield from _frontier_parts(node, env, ctx, now, seen)
+
+
+def _frontier_parts(node: Node, env: Bindings, ctx: Ctx, now: int, seen: Seen) -> Iterator[Waiting]:
+    if isinstance(node, Par):
+        parts: list[Node] = list(node.branches)
+    elif isinstance(node, Seq):
+        parts = [node.current, *node.detached]
+        nxt = _advance(node, ctx)
+        if nxt is not None and _final(node.current, env, ctx, seen):
+            parts.append(nxt)
+    else:
+        parts = [node.current] if node.current is not None else []  # type: ignore[attr-defined]
+        if node.current is None or _final(node.current, env, ctx, seen):  # type: ignore
+            parts += [Pending(c, node.tag, end(node)) for c in node.pending]  # type: ignore
+    for part in parts:
+        yield from _frontier(part, env, ctx, now, seen)
+
+
+# ------------------------------------------------------------- program ----
+@dataclass(frozen=True, eq=False)
+class Program:
+    """The goal program after some executed steps: every possible configuration, and the steps."""
+
+    static: Static
+    goal: m.Goal
+    configs: tuple[Config, ...]
+    steps: tuple[PlanStep, ...] = ()
+
+    @property
+    def model(self) -> m.ProcessModel:
+        return self.static.model
+
+    def timeline(self) -> Timeline:
+        return Timeline(self.model, self.steps)
+
+    @property
+    def now(self) -> int:
+        """When the last executed step ended."""
+        return max((s.end for s in self.steps), default=0)
+
+    @property
+    def facts(self) -> frozenset[m.Atom]:
+        """The state after every executed step."""
+        return self.timeline().state_at(float("inf")).facts
+
+    def location(self, robot: str) -> str | None:
+        """Where a robot stands after the executed steps."""
+        return self.timeline().location_at(robot, float("inf"))
+
+    @property
+    def bindings(self) -> dict[m.Var, m.Const]:
+        """Bindings every configuration agrees on (instance-renamed variables included)."""
+        common = set.intersection(*(set(env) for _, env in self.configs)) if self.configs else set()
+        return dict(common)
+
+
+def _goal_perform(model: m.ProcessModel, goal: m.Goal) -> m.Perform:
+    """A Perform of the goal process, inputs bound as the goal says, the rest fresh."""
+    proc = model.processes.get(goal.process)
+    if proc is None:
+        raise ModelError(goal.process, "is not a process of the model", "check the goal")
+    given = dict(goal.inputs)
+    unknown = set(given) - {p.uri for p in proc.parameters}
+    if unknown:
+        raise ModelError(goal.process, f"has no parameter {sorted(unknown)[0]}",
+                         "bind only the goal process's inputs")
+    args = tuple((p.uri, given.get(p.uri, m.Var(p.uri + INSTANCE + "goal", p.type)))
+                 for p in proc.parameters)
+    return m.Perform(goal.process, process=goal.process, args=args)
+
+
+def initial_program(model: m.ProcessModel, goal: m.Goal) -> Program:
+    """The goal program before any step."""
+    static = build_static(model)
+    static.labels.setdefault(goal.process, f"Perform {static.name(goal.process)}")
+    root = Pending(_goal_perform(model, goal), "goal", Mark())
+    return Program(static, goal, ((root, Bindings()),))
+
+
+def _stuck(ctx: Ctx, step: PlanStep) -> str:
+    why = ctx.first_miss(step)
+    return why or f"{ctx.describe(step)} matches no remaining Perform of the goal program"
+
+
+def progress(program: Program, executed: list[PlanStep]) -> Program:
+    """The remaining program after `executed` (sorted by start); raise ProgressError if illegal."""
+    steps = sorted(executed, key=lambda s: (s.start, s.end, s.process))
+    timeline = Timeline(program.model, program.steps + tuple(steps))
+    configs = program.configs
+    for i, step in enumerate(steps):
+        ctx = Ctx(program.static, timeline, consumed=len(program.steps) + i)
+        following = dict.fromkeys(c for node, env in configs
+                                  for c in _trans(node, env, step, ctx))
+        if not following:
+            raise ProgressError(_stuck(ctx, step), step)
+        configs = tuple(following)
+    log.debug("%d steps progressed, %d configurations", len(steps), len(configs))
+    return replace(program, configs=configs, steps=program.steps + tuple(steps))
+
+
+def is_final(program: Program) -> tuple[bool, str]:
+    """Whether the program may stop now, and if not, why (the first unmet part)."""
+    ctx = Ctx(program.static, program.timeline(), consumed=len(program.steps))
+    if any(_final(node, env, ctx) for node, env in program.configs):
+        return True, ""
+    why = ctx.first_miss(None) or "no configuration can end"
+    return False, f"the goal program is unfinished: {why}"
+
+
+def next_performs(program: Program) -> set[str]:
+    """URIs of the atomic Performs that could be executed next."""
+    ctx = Ctx(program.static, program.timeline(), consumed=len(program.steps))
+    return {w.perform.uri for node, env in program.configs
+            for w in _frontier(node, env, ctx, program.now, NOTHING_SEEN)}
+
+
+def final(program: Program) -> bool:
+    """Whether the program may stop here."""
+    return is_final(program)[0]
