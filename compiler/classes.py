@@ -18,8 +18,9 @@ from contextlib import contextmanager
 from typing import Any
 
 import owlready2
-from rdflib import Graph, URIRef
+from rdflib import Graph, Literal, URIRef
 from rdflib.namespace import OWL, RDF, RDFS
+from rdflib.term import Node
 
 from compiler.errors import InputError, ModelError
 
@@ -60,18 +61,26 @@ def class_uris(graph: Graph) -> set[str]:
 
 
 def _ntriples_without_imports(graph: Graph, classes: set[str]) -> bytes:
-    """Serialise `graph` as N-Triples minus owl:imports (owlready2 would fetch them).
+    """Write the schema part of `graph` as N-Triples, minus owl:imports (owlready2 would fetch them).
 
-    Every class in `classes` is declared an owl:Class, because owlready2 treats
-    an undeclared URI as a plain entity and would not follow its subClassOf.
+    Only OWL/RDFS/RDF axioms between URIs and blank nodes are kept: instance
+    data, OWL-S descriptions and literals do not change which classes are
+    superclasses, and leaving them out keeps large worlds fast. Every class in
+    `classes` is declared an owl:Class, because owlready2 treats an undeclared
+    URI as a plain entity and would not follow its subClassOf.
     """
-    copy = Graph()
-    for triple in graph:
-        if triple[1] != OWL.imports:
-            copy.add(triple)
-    for cls in classes:
-        copy.add((URIRef(cls), RDF.type, OWL.Class))
-    return copy.serialize(format="nt", encoding="utf-8")
+    lines = [f"{s.n3()} {p.n3()} {o.n3()} ." for s, p, o in graph if _is_schema(p, o)]
+    lines += [f"<{c}> {RDF.type.n3()} {OWL.Class.n3()} ." for c in sorted(classes)]
+    return ("\n".join(lines) + "\n").encode("utf-8")
+
+
+def _is_schema(pred: Node, obj: Node) -> bool:
+    """A language-level axiom (subClassOf, equivalentClass, list cells, declarations...)."""
+    if pred == OWL.imports or isinstance(obj, Literal):
+        return False
+    if not str(pred).startswith(_BUILTIN_NAMESPACES):
+        return False
+    return pred != RDF.type or str(obj).startswith(_BUILTIN_NAMESPACES)
 
 
 def _load(world: owlready2.World, data: bytes) -> None:

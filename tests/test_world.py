@@ -75,12 +75,16 @@ def test_closure_follows_equivalence_and_conjunctions() -> None:
         ex:Grip owl:equivalentClass [ owl:intersectionOf ( op:Arm
             [ a owl:Restriction ; owl:onProperty op:at ; owl:someValuesFrom op:Location ] ) ] .
         ex:thing a ex:NeverDefined .
+        ex:TwoArms owl:equivalentClass [ owl:intersectionOf ( op:Robot [ a owl:Restriction ;
+            owl:onProperty op:hasActuator ; owl:minCardinality 2 ] ) ] .
+        ex:Amigo rdfs:subClassOf ex:TwoArms .
         """, format="turtle")
     closure = classes.superclass_closure(g)
     assert {OP + "Kinect", OP + "Camera", OP + "Hardware"} <= closure[EX + "Cam"]
     assert EX + "Cam" in closure[OP + "Kinect"]  # equivalence runs both ways
     assert closure[EX + "Grip"] == {OP + "Arm", OP + "Actuator", OP + "Hardware"}
     assert closure[EX + "NeverDefined"] == frozenset()
+    assert closure[EX + "Amigo"] == {EX + "TwoArms", OP + "Robot"}  # literal-bearing restriction
     assert not any(c.startswith("http://www.w3.org/") for c in closure)
 
 
