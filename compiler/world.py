@@ -96,7 +96,7 @@ class _Reading:
     super_props: dict[str, frozenset[str]] = field(default_factory=dict)
 
     def uri(self, node: Node) -> str:
-        """The URI used in the model; blank nodes get a stable skolem IRI."""
+        """The URI used in the model; a blank node gets a skolem IRI (unique within one run)."""
         return str(node.skolemize()) if isinstance(node, BNode) else str(node)
 
 
