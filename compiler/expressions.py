@@ -277,6 +277,12 @@ def inline_swrl_literals(graph: Graph) -> None:
             graph.add((node, EXPR.expressionObject, head))
 
 
+FRAGMENT_PREFIXES = {"rdf": str(RDF), "rdfs": str(RDFS), "owl": OWL_NS, "xsd": m.XSD,
+                     "swrl": str(SWRL), "swrlb": str(SWRLB), "expr": str(EXPR),
+                     "process": OWLS_PREFIX + "1.2/Process.owl#"}
+"""Prefixes an XMLLiteral SWRL body may use without declaring them."""
+
+
 def _named_owner(graph: Graph, node: Node) -> str:
     """The nearest named resource above `node` (for messages and relative URIs)."""
     seen, todo = {node}, [node]
@@ -294,8 +300,8 @@ def _named_owner(graph: Graph, node: Node) -> str:
 def _parse_swrl_literal(graph: Graph, text: str, where: str, owner: str) -> Node:
     """Parse one XMLLiteral SWRL body into `graph`; return the head of its atom list."""
     check_no_entities(where, text)
-    wrapped = (f'<rdf:RDF xmlns:rdf="{RDF}" xmlns:swrl="{SWRL}" xmlns:swrlb="{SWRLB}">'
-               f"{text}</rdf:RDF>")
+    prefixes = " ".join(f'xmlns:{k}="{v}"' for k, v in FRAGMENT_PREFIXES.items())
+    wrapped = f"<rdf:RDF {prefixes}>{text}</rdf:RDF>"
     sub = parse_text(wrapped, "xml", where, public_id=owner.split("#")[0])
     heads = [s for s in sub.subjects(RDF.first, None) if (None, RDF.rest, s) not in sub
              and (None, SWRL.arguments, s) not in sub]

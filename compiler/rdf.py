@@ -13,9 +13,11 @@ generated world instead of the domain's default one.
 
 Safety: nothing is fetched. owl:imports are satisfied only by the ontology
 IRIs of the given files (and the built-in vocabularies); any other import is
-reported once and ignored. XML DOCTYPEs that declare entities or name an
-external DTD are rejected before parsing, and the total input size is capped
-(OWLSPLAN_MAX_INPUT_BYTES, default 50 MB).
+reported once and ignored. In RDF/XML, plain internal entities (namespace
+abbreviations, as real OWL-S files use) are expanded by owlsplan itself and
+every other DTD feature (external DTD or entities, parameter or nested
+entities) is rejected before parsing; the XML parser never sees a DTD. The
+total input size is capped (OWLSPLAN_MAX_INPUT_BYTES, default 50 MB).
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ PROCESS_CLASSES = ("AtomicProcess", "CompositeProcess", "SimpleProcess")
 BUILTIN_IMPORTS = (VOCABULARY_IRI, OWLS_PREFIX, "http://www.w3.org/2003/11/swrl",
                    "http://www.w3.org/2003/11/swrlb")
 
-_DOCTYPE = re.compile(r"<!DOCTYPE\b(?P<body>[^\[>]*)(?P<subset>\[.*?\])?", re.I | re.S)
+_DOCTYPE = re.compile(r"<!DOCTYPE\b(?P<head>[^\[>]*)(?:\[(?P<subset>.*?)\]\s*)?>", re.S)
 _EXTERNAL_ID = re.compile(r"\b(SYSTEM|PUBLIC)\b")
 _NO_ENTITIES = "XML entity declarations are not allowed (external entities are never resolved)"
 
@@ -130,8 +132,11 @@ def parse_file(path: Path) -> Graph:
     text = _decode(path, data)
     if not text.strip():
         raise InputError(str(path), "file is empty", hint="give an RDF/XML, Turtle or N-Triples file")
-    check_no_entities(str(path), text)
     fmt = _format_of(path, text)
+    if fmt == "xml":
+        text = expand_entities(str(path), text)
+    else:
+        check_no_entities(str(path), text)
     return parse_text(text, fmt, str(path), public_id=path.resolve().as_uri())
 
 
@@ -164,12 +169,65 @@ def _decode(path: Path, data: bytes) -> str:
 
 
 def check_no_entities(source: str, text: str) -> None:
-    """Reject DOCTYPEs that declare entities or point at an external DTD."""
-    if "<!ENTITY" in text.upper():
+    """Reject any entity declaration or external DTD (for non-XML files and XML fragments)."""
+    if "<!ENTITY" in text.upper() or any(_EXTERNAL_ID.search(d.group("head"))
+                                         for d in _DOCTYPE.finditer(text)):
         raise InputError(source, _NO_ENTITIES)
-    for m in _DOCTYPE.finditer(text):
-        if _EXTERNAL_ID.search(m.group("body")):
-            raise InputError(source, _NO_ENTITIES)
+
+
+def expand_entities(source: str, text: str) -> str:
+    """Expand simple internal entities (`<!ENTITY process "http://...#">`) ourselves; drop the DOCTYPE.
+
+    Real OWL-S RDF/XML abbreviates namespaces this way. Anything else in a
+    DOCTYPE -- an external DTD, external or parameter entities, entities that
+    refer to other entities (billion laughs), other declarations -- is
+    rejected, so the XML parser never sees a DTD and nothing is ever fetched.
+    """
+    doctype = _DOCTYPE.search(text)
+    if doctype is None:
+        check_no_entities(source, text)
+        return text
+    if _EXTERNAL_ID.search(doctype.group("head")):
+        raise InputError(source, _NO_ENTITIES)
+    entities = _internal_entities(source, doctype.group("subset") or "")
+    body = text[:doctype.start()] + text[doctype.end():]
+    check_no_entities(source, body)
+    expanded = _ENTITY_REF.sub(lambda ref: _replacement(source, ref.group(1), entities), body)
+    if len(expanded) > max_input_bytes():
+        raise InputError(source, f"entity expansion gives more than {max_input_bytes()} characters",
+                         hint=f"set {MAX_BYTES_ENV} to raise the limit")
+    return expanded
+
+
+def _internal_entities(source: str, subset: str) -> dict[str, str]:
+    """Read `<!ENTITY name "plain text">` declarations; reject anything else."""
+    entities: dict[str, str] = {}
+    rest = _COMMENT.sub("", subset)
+    for decl in _ENTITY_DECL.finditer(rest):
+        value = decl.group("value")[1:-1]
+        if decl.group("pe") or any(c in value for c in "&%<"):
+            raise InputError(source, _NO_ENTITIES,
+                             hint="only plain internal entities such as namespace abbreviations")
+        entities[decl.group("name")] = value
+    if _ENTITY_DECL.sub("", rest).strip():
+        raise InputError(source, _NO_ENTITIES,
+                         hint="the DOCTYPE may only declare plain internal entities")
+    return entities
+
+
+def _replacement(source: str, name: str, entities: dict[str, str]) -> str:
+    if name in _PREDEFINED:
+        return f"&{name};"
+    if name not in entities:
+        raise InputError(source, f"undefined XML entity &{name};")
+    return entities[name]
+
+
+_ENTITY_DECL = re.compile(
+    r"""<!ENTITY\s+(?P<pe>%\s*)?(?P<name>[A-Za-z_][\w.:-]*)\s+(?P<value>"[^"]*"|'[^']*')\s*>""")
+_ENTITY_REF = re.compile(r"&([A-Za-z_][\w.:-]*);")
+_COMMENT = re.compile(r"<!--.*?-->", re.S)
+_PREDEFINED = ("amp", "lt", "gt", "quot", "apos")
 
 
 def _format_of(path: Path, text: str) -> str:
@@ -209,13 +267,16 @@ def _line_of(err: Exception, text: str) -> int | None:
 @contextmanager
 def quiet_rdflib() -> Iterator[None]:
     """Silence rdflib's loggers: it logs tracebacks for malformed XMLLiterals."""
-    logger = logging.getLogger("rdflib")
-    saved = logger.disabled
-    logger.disabled = True
+    names = ["rdflib"] + [n for n in logging.root.manager.loggerDict if n.startswith("rdflib.")]
+    loggers = [logging.getLogger(n) for n in names]
+    saved = [lg.disabled for lg in loggers]
+    for lg in loggers:
+        lg.disabled = True
     try:
         yield
     finally:
-        logger.disabled = saved
+        for lg, was in zip(loggers, saved, strict=True):
+            lg.disabled = was
 
 
 # --------------------------------------------------- world-file rule -------
