@@ -47,9 +47,15 @@ class _ClassicalCompiler(PcCompiler):
         for f, v in _dedupe(effects):
             act.add_effect(f, v)
         self.problem.add_action(act)
-        self.costs[act] = spec.duration(self.b)
+        self.costs[act] = self._cost(spec)
         self.cp.actions[name] = ActionInfo(spec.process.uri, tuple(spec.param_uris),
                                            spec.robot_index, spec.ticks, spec.travel, n.path)
+
+    def _cost(self, spec: ActionSpec) -> Any:
+        """Duration ticks as one plain term: a constant or a static travel fluent."""
+        if spec.travel is None:
+            return ups.Int(spec.ticks)
+        return self.b.travel_fluent(spec.ticks)(*(spec.params[i] for i in spec.travel))
 
     def set_objective(self) -> None:
         costs = {a: self.costs.get(a, ups.Int(0)) for a in self.problem.actions}

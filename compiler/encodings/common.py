@@ -30,7 +30,7 @@ AT = OP + "at"
 OWL_THING = "http://www.w3.org/2002/07/owl#Thing"
 KINDS = ("robot", "location", "hardware", "thing", "value")
 ROOT_CLASSES = {m.ROBOT_CLASS: "robot", m.LOCATION_CLASS: "location", m.HARDWARE_CLASS: "hardware"}
-MAX_INT = 10**9
+MAX_INT = 10**6  # aries rejects much larger integer bounds
 COMPARE_FLUENTS: dict[str, tuple[str, Callable[[float, float], bool]]] = {
     "<": ("less", lambda a, b: a < b),
     "<=": ("less_eq", lambda a, b: a <= b),
@@ -157,9 +157,11 @@ class Builder:
         short = {"robot": "robot", "hardware": "hw", "location": "loc"}[kind]
         return self.fluent(("free", kind), "free_" + short, "resource:" + kind, (kind,))
 
-    def travel_fluent(self) -> Fluent:
-        return self.fluent(("travel",), "travel", "ticks:travel", ("robot", "location",
-                                                                   "location"), numeric=True)
+    def travel_fluent(self, offset: int = 0) -> Fluent:
+        """Static ticks to drive (robot, from, to), plus `offset` (FD wants one plain cost term)."""
+        base = "travel" if offset == 0 else f"travel_plus_{offset}"
+        return self.fluent(("travel", offset), base, f"ticks:travel+{offset}",
+                           ("robot", "location", "location"), numeric=True)
 
     def compare_fluent(self, op: str) -> Fluent:
         base, _ = COMPARE_FLUENTS[op]
@@ -229,14 +231,16 @@ class Builder:
 
     def _init_travel(self) -> None:
         """Precompute travel ticks per (robot, from, to): ceil(distance / speed / tick)."""
-        fl = self.fluents.get(("travel",))
-        if fl is None:
-            return
+        offsets = {k[1]: fl for k, fl in self.fluents.items() if k[0] == "travel"}
         locs = list(self.world.locations.values())
-        for r, a, b in itertools.product(self.world.robots.values(), locs, locs):
+        for r, a, b in itertools.product(self.world.robots.values(), locs, locs) if offsets else ():
             ticks = travel_ticks(a, b, r.speed, self.world.tick)
+            if ticks + max(offsets) > MAX_INT:
+                raise ModelError(b.uri, f"travel from {a.uri} takes {ticks} ticks, over {MAX_INT}",
+                                 "use a longer op:tickSeconds")
             key = (self.objects[r.uri], self.objects[a.uri], self.objects[b.uri])
-            self.problem.set_initial_value(fl(*key), ticks)
+            for offset, fl in offsets.items():
+                self.problem.set_initial_value(fl(*key), ticks + offset)
             self.travel[tuple(o.name for o in key)] = ticks  # type: ignore[index]
 
     def _init_compare(self) -> None:

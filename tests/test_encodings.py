@@ -1,0 +1,169 @@
+"""Encodings: every construct x every encoding compiles, writes, parses back, and means what it should."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import enc_builders as eb
+import pytest
+import unified_planning.shortcuts as ups
+from builders import EX, sequence_of_two
+from unified_planning.io import PDDLReader
+
+from compiler import model as m
+from compiler.encodings import ENCODINGS, create_encoding
+from compiler.errors import UnsupportedError, UsageError
+from compiler.write import write_problem
+from runtime.plan import Plan
+
+ups.get_environment().credits_stream = None
+PLANNER = {"htn": "aries", "flat": "aries", "classical": "fast-downward"}
+MODELS = eb.every_construct()
+AMIGO, PICO = EX + "AMIGO", EX + "PICO"
+
+
+def solve(encoding: str, model: m.ProcessModel, goal: m.Goal) -> Plan:
+    """Compile and solve with the encoding's test planner; fail the test if there is no plan."""
+    cp = create_encoding(encoding).compile(model, goal)
+    with ups.OneshotPlanner(name=PLANNER[encoding]) as planner:
+        result = planner.solve(cp.problem, timeout=20)
+    assert result.plan is not None, f"{encoding}: {result.status} {result.log_messages}"
+    return cp.decode(result.plan)
+
+
+def local(step_or_uri: object) -> str:
+    uri = step_or_uri if isinstance(step_or_uri, str) else step_or_uri.process  # type: ignore
+    return uri.rsplit("#", 1)[-1]
+
+
+# ------------------------------------------------------------- registry --
+@pytest.mark.parametrize("name", sorted(ENCODINGS))
+def test_registry_creates_each_encoding(name: str) -> None:
+    enc = create_encoding(name)
+    assert enc.name == name
+    assert enc.file_extension == ("hddl" if name == "htn" else "pddl")
+
+
+def test_unknown_encoding_lists_the_names() -> None:
+    with pytest.raises(UsageError, match="htn, flat, classical"):
+        create_encoding("hddl")
+
+
+# ---------------------------------------------------- write and read back --
+def _reparsed_names(problem) -> set[tuple[str, str]]:
+    out = {("action", a.name) for a in problem.actions}
+    out |= {("fluent", f.name) for f in problem.fluents}
+    out |= {("object", o.name) for o in problem.all_objects}
+    if hasattr(problem, "tasks"):
+        out |= {("task", t.name) for t in problem.tasks}
+        out |= {("method", x.name) for x in problem.methods}
+    return out
+
+
+@pytest.mark.parametrize("case", sorted(MODELS))
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+def test_compile_write_and_parse_back(encoding: str, case: str, tmp_path: Path) -> None:
+    cp = create_encoding(encoding).compile(*MODELS[case])
+    paths = write_problem(cp, tmp_path)
+    ext = ENCODINGS[encoding].file_extension
+    assert [p.name for p in paths] == [f"domain.{ext}", f"problem.{ext}", "names.json"]
+    back = PDDLReader().parse_problem(str(paths[0]), str(paths[1]))
+    table = json.loads(paths[2].read_text())["names"]
+    missing = {(k, n) for k, n in _reparsed_names(back) if table.get(n, {}).get("kind") != k}
+    assert not missing
+    assert cp.stats["actions"] == len(back.actions) > 0
+
+
+def test_names_json_uses_the_writers_mangled_names(tmp_path: Path) -> None:
+    cp = create_encoding("htn").compile(*sequence_of_two())
+    table = json.loads(write_problem(cp, tmp_path)[2].read_text())["names"]
+    assert table["amigo"] == {"kind": "object", "uri": AMIGO, "up_name": "AMIGO"}
+    assert cp.names.uri_of("AMIGO") == AMIGO
+
+
+# --------------------------------------------------------------- meaning --
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+@pytest.mark.parametrize("n", [2, 5])
+def test_sequence_runs_in_order(encoding: str, n: int) -> None:
+    plan = solve(encoding, *eb.list_construct("sequence", n))
+    assert [local(s) for s in plan.steps] == [f"A{i}" for i in range(1, n + 1)]
+    assert all(a.end <= b.start for a, b in zip(plan.steps, plan.steps[1:], strict=False))
+    assert plan.steps[0].path == (EX + "sequence", EX + "p0")
+
+
+@pytest.mark.parametrize("encoding", ["htn", "flat"])
+def test_split_join_runs_concurrently_on_two_robots(encoding: str) -> None:
+    plan = solve(encoding, *eb.list_construct("splitjoin", 2))
+    assert sorted(local(s) for s in plan.steps) == ["A1", "A2"]
+    assert plan.robots == {AMIGO, PICO}
+    assert plan.makespan == 100
+
+
+def test_classical_split_join_has_both_steps() -> None:
+    plan = solve("classical", *eb.list_construct("splitjoin", 2))
+    assert sorted(local(s) for s in plan.steps) == ["A1", "A2"]
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+def test_same_variable_forces_one_robot(encoding: str) -> None:
+    plan = solve(encoding, *MODELS["shared"])
+    assert len(plan.steps) == 2 and len(plan.robots) == 1
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+def test_choice_runs_exactly_one(encoding: str) -> None:
+    plan = solve(encoding, *eb.list_construct("choice", 5))
+    assert len(plan.steps) == 1
+
+
+@pytest.mark.parametrize("encoding", ["htn", "flat"])
+def test_any_order_never_overlaps(encoding: str) -> None:
+    plan = solve(encoding, *eb.list_construct("anyorder", 2))
+    a, b = plan.steps
+    assert a.end <= b.start
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+@pytest.mark.parametrize(("door_open", "branch"), [(True, "A_then"), (False, "A_else")])
+def test_if_then_else_picks_branch_by_condition(encoding: str, door_open: bool,
+                                                branch: str) -> None:
+    plan = solve(encoding, *eb.if_then_else(door_open))
+    assert [local(s) for s in plan.steps] == [branch]
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+@pytest.mark.parametrize(("already", "runs"), [(False, 1), (True, 0)])
+def test_while_not_finished_runs_until_finished(encoding: str, already: bool, runs: int) -> None:
+    plan = solve(encoding, *eb.repeat_while(already))
+    assert len(plan.steps) == runs
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+def test_until_runs_the_body_once(encoding: str) -> None:
+    plan = solve(encoding, *eb.repeat_until())
+    assert [local(s) for s in plan.steps] == ["A1"]
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+def test_only_the_robot_with_arms_picks(encoding: str) -> None:
+    plan = solve(encoding, *eb.capability())
+    pick = next(s for s in plan.steps if local(s) == "Pick")
+    assert pick.robot == AMIGO
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+def test_travel_duration_from_coordinates(encoding: str) -> None:
+    plan = solve(encoding, *eb.travel())
+    (step,) = plan.steps
+    assert (step.robot, step.duration) == (AMIGO, 30 + 50)
+    assert step.arg(EX + "Drive_to") == m.Const(EX + "near")
+
+
+def test_flat_rejects_a_recursive_composite() -> None:
+    model, goal = sequence_of_two()
+    top = model.process(goal.process)
+    loop = m.Sequence(EX + "again", (m.Perform(EX + "self", process=top.uri),))
+    model.processes[top.uri] = m.CompositeProcess(top.uri, top.name, (), body=loop)
+    with pytest.raises(UnsupportedError, match="--encoding htn"):
+        create_encoding("flat").compile(model, goal)
