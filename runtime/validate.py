@@ -11,7 +11,6 @@ last, the steps must leave the program finished.
 from __future__ import annotations
 
 import logging
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
@@ -118,17 +117,6 @@ def _check_capabilities(c: StepCheck) -> str | None:
     return None
 
 
-def travel_ticks(world: m.World, robot: m.Robot, origin: str | None, target: str) -> int:
-    """Ticks to drive from `origin` to `target`: ceil(distance / speed / tick)."""
-    if origin is None or origin == target:
-        return 0
-    a, b = world.locations[origin].coords, world.locations[target].coords
-    n = max(len(a), len(b))
-    a, b = a + (0.0,) * (n - len(a)), b + (0.0,) * (n - len(b))
-    dist = math.dist(a, b)
-    return math.ceil(round(dist / robot.speed / world.tick, 6))  # round: 29.999999 is 30
-
-
 def expected_duration(c: StepCheck) -> int | str:
     """The modelled duration of the step in ticks, or why it cannot be computed."""
     d = c.process.duration
@@ -142,7 +130,9 @@ def expected_duration(c: StepCheck) -> int | str:
     for uri in (origin, str(target.value)):
         if uri is not None and uri not in world.locations:
             return f"{c.who}: {local(uri)} is not a location with coordinates"
-    return d.ticks + travel_ticks(world, robot, origin, str(target.value))
+    if origin is None:  # a robot placed nowhere starts where it first drives to
+        return d.ticks
+    return d.ticks + world.travel_ticks(robot.uri, origin, str(target.value))
 
 
 def _check_duration(c: StepCheck) -> str | None:

@@ -17,7 +17,7 @@ from runtime.program import (
     next_performs,
     progress,
 )
-from runtime.validate import ValidationResult, Verdict, travel_ticks, validate
+from runtime.validate import ValidationResult, Verdict, validate
 
 OPEN = m.Atom(EX + "open", (m.Const(EX + "door"),))
 
@@ -229,15 +229,6 @@ def test_travel_time_follows_the_robot(d1, d2, ok):
     result = verdict(travel_model(), step(GO, 0, duration=d1, to="near"),
                      step(GO, d1, duration=d2, to="far"))
     assert result.ok is ok
-
-
-def test_travel_ticks_rounds_up_but_not_float_noise():
-    world = travel_model()[0].world
-    robot = world.robots[EX + "AMIGO"]
-    assert travel_ticks(world, robot, EX + "start", EX + "near") == 30
-    assert travel_ticks(world, robot, EX + "start", EX + "start") == 0
-    slow = m.Robot(robot.uri, robot.name, robot.types, robot.location, 0.7)
-    assert travel_ticks(world, slow, EX + "start", EX + "near") == 43  # 42.86 -> 43
 
 
 def test_one_target_location_at_a_time():
