@@ -12,11 +12,10 @@ import sys
 from pathlib import Path
 from typing import Annotated
 
-import click
 import typer
 
 from compiler import __version__
-from compiler.errors import OwlsError
+from compiler.errors import OwlsError, UsageError
 
 app = typer.Typer(
     add_completion=False,
@@ -137,7 +136,7 @@ def plan(
         _list_planners(json_out)
         return
     if not inputs:
-        raise click.UsageError("give OWL-S files or folders to plan for")
+        raise UsageError("plan: give OWL-S files or folders to plan for (or --list-planners)")
     from compiler.pipeline import compile_files
     from runtime.planning import plan_compiled
     from runtime.report import plan_json, render_plan, write_gantt
@@ -184,16 +183,11 @@ def validate(
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the `owlsplan` console script."""
+    """Entry point of the `owlsplan` console script; returns the exit code."""
     try:
-        app(args=argv, standalone_mode=False)
-    except click.exceptions.Exit as done:
-        return done.exit_code
-    except click.ClickException as err:  # usage errors
-        err.show()
-        return 2
-    except click.exceptions.Abort:
-        return 130
+        app(args=argv, prog_name="owlsplan")  # standalone: usage errors exit 2 by themselves
+    except SystemExit as done:
+        return done.code if isinstance(done.code, int) else (0 if done.code is None else 2)
     except OwlsError as err:
         if STATE["debug"]:
             raise
