@@ -456,9 +456,10 @@ class _Pddl:
             raise ModelError(self.where, f"expected a PDDL atom, found {_show(e)}")
         if e[0].lower() == "finished":
             return self._finished(e)
-        name, args = e[0], [self.term(a) for a in e[1:]]
+        name = e[0]
         uri, arity = _unique(self.where, "predicate", name, self.names.predicates,
                               self.scope.owner)
+        args = [self.term(a) for a in e[1:]]
         if len(args) != arity:
             kind = "class" if arity == 1 else "property"
             raise ModelError(self.where, f"{name} is a {kind}: it takes {arity} argument(s), "

@@ -205,7 +205,7 @@ def _internal_entities(source: str, subset: str) -> dict[str, str]:
     rest = _COMMENT.sub("", subset)
     for decl in _ENTITY_DECL.finditer(rest):
         value = decl.group("value")[1:-1]
-        if decl.group("pe") or any(c in value for c in "&%<"):
+        if decl.group("pe") or any(c in _SAFE_REF.sub("", value) for c in "&%<"):
             raise InputError(source, _NO_ENTITIES,
                              hint="only plain internal entities such as namespace abbreviations")
         entities[decl.group("name")] = value
@@ -226,6 +226,7 @@ def _replacement(source: str, name: str, entities: dict[str, str]) -> str:
 _ENTITY_DECL = re.compile(
     r"""<!ENTITY\s+(?P<pe>%\s*)?(?P<name>[A-Za-z_][\w.:-]*)\s+(?P<value>"[^"]*"|'[^']*')\s*>""")
 _ENTITY_REF = re.compile(r"&([A-Za-z_][\w.:-]*);")
+_SAFE_REF = re.compile(r"&(?:amp|lt|gt|quot|apos|#[0-9]+|#x[0-9A-Fa-f]+);")  # no expansion needed
 _COMMENT = re.compile(r"<!--.*?-->", re.S)
 _PREDEFINED = ("amp", "lt", "gt", "quot", "apos")
 
@@ -259,7 +260,7 @@ def _line_of(err: Exception, text: str) -> int | None:
     bad = re.match(r"Invalid line: (.*)", str(getattr(err, "msg", "")))
     if bad:
         for number, line in enumerate(text.splitlines(), 1):
-            if line.strip() == bad.group(1).strip():
+            if bad.group(1).strip() in line:
                 return number
     return None
 
