@@ -388,6 +388,7 @@ SWRL_ATOMS = {
 # --------------------------------------------------------------- PDDL ------
 SExpr = str | list  # a token, or a parenthesised list of s-expressions
 _TOKEN = re.compile(r'\(|\)|"[^"]*"|[^\s()]+')
+NOT_EFFECTS = ("or", "not", "imply", "exists", "forall", "when", "=", "<", "<=", ">", ">=")
 COMPARISONS = {"=": "=", "<": "<", "<=": "<=", ">": ">", ">=": ">="}
 
 
@@ -496,8 +497,12 @@ class _Pddl:
             return ()
         if isinstance(e, list) and e and isinstance(e[0], str) and e[0].lower() == "and":
             return tuple(eff for part in e[1:] for eff in self.effects(part))
-        if isinstance(e, list) and len(e) == 2 and isinstance(e[0], str) and e[0].lower() == "not":
+        head = e[0].lower() if isinstance(e, list) and e and isinstance(e[0], str) else ""
+        if head == "not" and len(e) == 2:
             return (m.Effect(self.atom(e[1]), positive=False),)
+        if head in NOT_EFFECTS:
+            raise ModelError(self.where, f"not a valid effect: {_show(e)}",
+                             hint="effects are conjunctions of atoms and (not atom)")
         return (m.Effect(self.atom(e)),)
 
 
