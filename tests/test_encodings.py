@@ -8,7 +8,7 @@ from pathlib import Path
 import enc_builders as eb
 import pytest
 import unified_planning.shortcuts as ups
-from builders import EX, sequence_of_two
+from builders import EX, action, perform, sequence_of_two
 from unified_planning.io import PDDLReader
 
 from compiler import model as m
@@ -167,3 +167,35 @@ def test_flat_rejects_a_recursive_composite() -> None:
     model.processes[top.uri] = m.CompositeProcess(top.uri, top.name, (), body=loop)
     with pytest.raises(UnsupportedError, match="--encoding htn"):
         create_encoding("flat").compile(model, goal)
+
+
+def _split_model() -> tuple[m.ProcessModel, m.Goal]:
+    """Sequence(A0, Split(A1, A2), A3)."""
+    acts = [action(f"A{i}") for i in range(4)]
+    p = [perform(a, f"p{i}") for i, a in enumerate(acts)]
+    body = m.Sequence(EX + "seq", (p[0], m.Split(EX + "split", (p[1], p[2])), p[3]))
+    return eb.model_of(body, acts)
+
+
+def test_htn_split_successors_wait_only_for_its_predecessors() -> None:
+    cp = create_encoding("htn").compile(*_split_model())
+    (method,) = [x for x in cp.problem.methods if x.name == "m_test"]
+    assert sorted(method.partial_order()) == [("s0", "s1"), ("s0", "s2"), ("s0", "s3")]
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+def test_split_children_all_run(encoding: str) -> None:
+    plan = solve(encoding, *_split_model())
+    first = plan.steps[0]
+    assert local(first) == "A0"
+    assert sorted(local(s) for s in plan.steps[1:]) == ["A1", "A2", "A3"]
+    assert all(s.start >= first.end for s in plan.steps[1:])
+
+
+def test_flat_problem_solves_with_tamer_without_metric() -> None:
+    cp = create_encoding("flat").compile(*eb.list_construct("splitjoin", 2))
+    cp.problem.clear_quality_metrics()  # tamer supports no optimisation metric
+    with ups.OneshotPlanner(name="tamer") as planner:
+        result = planner.solve(cp.problem, timeout=20)
+    plan = cp.decode(result.plan)
+    assert sorted(local(s) for s in plan.steps) == ["A1", "A2"]

@@ -46,8 +46,8 @@ def _timed(up_plan: Any) -> list[Timed]:
 
 
 def _ticks(x: Fraction | float | int) -> int:
-    """Round planner times to ticks; monotone, so orderings survive (aries adds epsilons)."""
-    return math.floor(Fraction(x) + Fraction(1, 2))
+    """Planner times to ticks: floor is monotone, so orderings survive aries' 0.1 epsilons."""
+    return math.floor(Fraction(x))
 
 
 def _duration(cp: CompiledProblem, info: ActionInfo | None, objs: list[str]) -> int:
