@@ -199,3 +199,11 @@ def test_flat_problem_solves_with_tamer_without_metric() -> None:
         result = planner.solve(cp.problem, timeout=20)
     plan = cp.decode(result.plan)
     assert sorted(local(s) for s in plan.steps) == ["A1", "A2"]
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+def test_goal_may_be_an_atomic_process_with_a_given_input(encoding: str) -> None:
+    model, _ = eb.list_construct("sequence", 1)
+    goal = m.Goal(EX + "A1", ((EX + "A1_robot", m.Const(PICO)),))
+    plan = solve(encoding, model, goal)
+    assert [(local(s), s.robot) for s in plan.steps] == [("A1", PICO)]
