@@ -7,7 +7,8 @@ Two bounds, the larger wins:
   from its start (triangle inequality: earlier detours only add time);
 - work: the fixed ticks of every unavoidable step needing hardware class C,
   shared among all hardware items of class C (robot bodies for steps with no
-  requirement).
+  requirement); and the steps at one location, which serves one at a time,
+  after the earliest arrival there.
 """
 
 from __future__ import annotations
@@ -34,11 +35,19 @@ def capable_robots(world: m.World, proc: m.AtomicProcess) -> list[m.Robot]:
     return [r for r in world.robots.values() if all(r.has_capability(c) for c in proc.requires)]
 
 
+def _targets(world: m.World, target: m.Term | None) -> list[str]:
+    """Locations a travel target may stand for: the one given, or every one of its class."""
+    if isinstance(target, m.Const):
+        return [str(target.value)] if target.value in world.locations else []
+    if isinstance(target, m.Var):
+        return [loc.uri for loc in world.locations.values() if target.type in loc.types]
+    return []
+
+
 def _release(world: m.World, proc: m.AtomicProcess, target: m.Term | None) -> int:
     """Earliest end of a driving step: the nearest capable robot's travel from its start."""
-    if target is None or not isinstance(target, m.Const) or target.value not in world.locations:
-        return 0
-    times = [world.travel_ticks(r.uri, r.location, str(target.value))
+    times = [world.travel_ticks(r.uri, r.location, loc)
+             for loc in _targets(world, target)
              for r in capable_robots(world, proc) if r.location in world.locations]
     return min(times, default=0)
 
@@ -49,6 +58,8 @@ class _Bounder:
     def __init__(self, model: m.ProcessModel):
         self.model = model
         self.work: dict[str, int] = defaultdict(int)  # hardware class ("" = robot) -> ticks
+        self.at_location: dict[str, int] = defaultdict(int)  # location -> ticks of steps there
+        self.arrival: dict[str, int] = {}  # location -> earliest arrival of any capable robot
         self.stack: list[str] = []
 
     def end(self, c: m.Construct, start: int, env: dict[str, m.Term], count: bool) -> int:
@@ -94,10 +105,16 @@ class _Bounder:
             for cls in proc.requires or ("",):
                 self.work[cls] += ticks
         target = args.get(proc.duration.travel_to) if proc.duration.travel_to else None
-        return max(start + ticks, _release(self.model.world, proc, target) + ticks)
+        release = _release(self.model.world, proc, target)
+        places = _targets(self.model.world, target)
+        if count and len(places) == 1:  # one location serves one step at a time
+            self.at_location[places[0]] += ticks
+            self.arrival[places[0]] = min(self.arrival.get(places[0], release), release)
+        return max(start + ticks, release + ticks)
 
     def work_bound(self) -> int:
-        world, best = self.model.world, 0
+        world = self.model.world
+        best = max((self.arrival[loc] + t for loc, t in self.at_location.items()), default=0)
         for cls, ticks in self.work.items():
             if cls:
                 units = sum(1 for r in world.robots.values() for h in r.hardware if cls in h.types)

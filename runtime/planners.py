@@ -50,15 +50,20 @@ class PlannerSpec:
     description: str = ""
     module: str = ""  # for engines we register ourselves
     cls: str = ""
+    anytime: bool = False  # stream improving plans; the parent keeps the last one in time
+    metrics: bool = True  # False: the engine rejects quality metrics, so they are dropped first
 
 
 PLANNERS: dict[str, PlannerSpec] = {
     spec.name: spec
     for spec in (
-        PlannerSpec("aries", "aries", ("htn", "flat"), "", "constraint-based; temporal HTN and PDDL"),
+        PlannerSpec("aries", "aries", ("htn", "flat"), "makespan",
+                    "constraint-based, anytime: improves the makespan until proven optimal or out of time",
+                    anytime=True),
         PlannerSpec("aries-opt", "aries-opt", ("htn",), "makespan",
                     "aries proving the optimal makespan (HTN)", "up_aries", "AriesOpt"),
-        PlannerSpec("tamer", "tamer", ("flat",), "", "temporal forward search; flat typing, no metrics"),
+        PlannerSpec("tamer", "tamer", ("flat",), "", "temporal forward search; flat typing, no metrics",
+                    metrics=False),
         PlannerSpec("fast-downward", "fast-downward", ("classical",), "", "classical heuristic search"),
         PlannerSpec("fast-downward-opt", "fast-downward-opt", ("classical",), "cost",
                     "classical A*; proves the sum of action costs, not makespan"),
@@ -133,36 +138,48 @@ def _map_status(up_status, optimal_engine: bool) -> PlanStatus:
     return table.get(up_status, PlanStatus.ERROR)
 
 
-def _solve_here(compiled, spec: PlannerSpec, timeout: float) -> PlanningOutcome:
-    """Solve in this process (the child) and decode the plan into model terms."""
-    from unified_planning.shortcuts import OneshotPlanner
-
-    up_environment()
-    with tempfile.TemporaryFile("w+") as stream:
-        t0 = time.perf_counter()
-        with OneshotPlanner(name=spec.engine) as engine:
-            result = engine.solve(compiled.problem, timeout=timeout, output_stream=stream)
-        seconds = time.perf_counter() - t0
-        stream.seek(0)
-        tail = stream.read()[-2000:]
+def _outcome(compiled, spec: PlannerSpec, result, seconds: float, tail: str = "") -> PlanningOutcome:
+    """Turn one UP result into an outcome with the plan in model terms."""
     status = _map_status(result.status, bool(spec.proves))
-    plan = None
-    if status.solved:
-        if result.plan is None:
-            return PlanningOutcome(PlanStatus.ERROR, spec.name, None, seconds, "solved without a plan", tail)
-        plan = compiled.decode(result.plan)
-        plan.planner = spec.name
+    if result.status.name == "INTERMEDIATE":
+        status = PlanStatus.SOLVED_SATISFICING
+    if not status.solved:
+        return PlanningOutcome(status, spec.name, None, seconds, "", tail)
+    if result.plan is None:
+        return PlanningOutcome(PlanStatus.ERROR, spec.name, None, seconds, "solved without a plan", tail)
+    plan = compiled.decode(result.plan)
+    plan.planner = spec.name
     return PlanningOutcome(status, spec.name, plan, seconds, "", tail)
 
 
+def _solve_here(conn, compiled, spec: PlannerSpec, timeout: float) -> None:
+    """Solve in this process (the child); send every outcome (improving plans for anytime)."""
+    from unified_planning.shortcuts import AnytimePlanner, OneshotPlanner
+
+    up_environment()
+    if not spec.metrics:  # we are a forked child: changing the problem here is private
+        compiled.problem.clear_quality_metrics()
+    t0 = time.perf_counter()
+    with tempfile.TemporaryFile("w+") as stream:
+        if spec.anytime:
+            with AnytimePlanner(name=spec.engine) as engine:
+                for result in engine.get_solutions(compiled.problem, timeout=timeout, output_stream=stream):
+                    conn.send(_outcome(compiled, spec, result, time.perf_counter() - t0))
+            return
+        with OneshotPlanner(name=spec.engine) as engine:
+            result = engine.solve(compiled.problem, timeout=timeout, output_stream=stream)
+        stream.seek(0)
+        conn.send(_outcome(compiled, spec, result, time.perf_counter() - t0, stream.read()[-2000:]))
+
+
 def _child(conn, compiled, spec: PlannerSpec, timeout: float) -> None:
-    """Child process body: lead a process group, solve, send the outcome back."""
+    """Child process body: lead a process group, solve, send outcomes, then a final None."""
     os.setpgid(0, 0)
     try:
-        outcome = _solve_here(compiled, spec, timeout)
+        _solve_here(conn, compiled, spec, timeout)
     except Exception as err:  # noqa: BLE001 - everything is reported to the parent
-        outcome = PlanningOutcome(PlanStatus.ERROR, spec.name, message=f"{type(err).__name__}: {err}")
-    conn.send(outcome)
+        conn.send(PlanningOutcome(PlanStatus.ERROR, spec.name, message=f"{type(err).__name__}: {err}"))
+    conn.send(None)
     conn.close()
 
 
@@ -172,6 +189,27 @@ def _kill_group(pid: int) -> None:
         os.killpg(pid, signal.SIGKILL)
     except (ProcessLookupError, PermissionError):
         pass
+
+
+def improve_deadline(first_plan_seconds: float, timeout: float) -> float:
+    """How long an anytime planner may keep improving: 3x the first plan's time, at least 1 s."""
+    return min(timeout, max(1.0, 3.0 * first_plan_seconds))
+
+
+def _collect(conn, t0: float, timeout: float) -> tuple[PlanningOutcome | None, bool]:
+    """Read outcomes until the child is done or out of time; the best one and whether it finished."""
+    best: PlanningOutcome | None = None
+    deadline = t0 + timeout + GRACE_SECONDS
+    while True:
+        if not conn.poll(max(0.0, deadline - time.perf_counter())):
+            return best, False
+        outcome = _receive(conn)
+        if outcome is None:
+            return best, True
+        if best is None or outcome.status.solved or not best.status.solved:
+            best = outcome
+        if best.status.solved and best.plan is not None and deadline > t0 + timeout:
+            deadline = t0 + improve_deadline(time.perf_counter() - t0, timeout)
 
 
 def solve(compiled, planner: str, timeout: float = DEFAULT_TIMEOUT) -> PlanningOutcome:
@@ -187,16 +225,18 @@ def solve(compiled, planner: str, timeout: float = DEFAULT_TIMEOUT) -> PlanningO
     proc = ctx.Process(target=_child, args=(child_end, compiled, spec, timeout), daemon=False)
     proc.start()
     child_end.close()
-    ready = parent.poll(timeout + GRACE_SECONDS)
-    outcome = _receive(parent) if ready else None
+    outcome, finished = _collect(parent, t0, timeout)
     _kill_group(proc.pid)
     proc.join(5)
     elapsed = time.perf_counter() - t0
     if outcome is None:
-        status = PlanStatus.TIMEOUT if not ready else PlanStatus.ERROR
-        why = f"no answer within {timeout:g} s" if not ready else f"crashed (exit code {proc.exitcode})"
+        status = PlanStatus.ERROR if finished or proc.exitcode not in (None, -9) else PlanStatus.TIMEOUT
+        why = f"no answer within {timeout:g} s" if status is PlanStatus.TIMEOUT else \
+            f"crashed (exit code {proc.exitcode})"
         return PlanningOutcome(status, spec.name, seconds=elapsed, message=f"{spec.name} {why}")
-    outcome.seconds = outcome.seconds or elapsed
+    if outcome.status.solved and not finished:
+        outcome.message = f"stopped improving after {elapsed:.1f} s"
+    outcome.seconds = elapsed
     return outcome
 
 

@@ -14,6 +14,7 @@ from compiler.errors import NoPlan, OwlsError
 from compiler.pipeline import Compilation
 from runtime.bounds import LowerBound, lower_bound
 from runtime.feasibility import no_plan_reason
+from runtime.improve import consolidate_robots
 from runtime.plan import Plan
 from runtime.planners import (
     DEFAULT_TIMEOUT,
@@ -109,6 +110,6 @@ def plan_compiled(
             continue
         proven = outcome.status is PlanStatus.SOLVED_OPTIMALLY and spec.proves == "makespan"
         total = sum(a.seconds for a in attempts)
-        return PlanResult(outcome.plan, comp, lower_bound(comp.model, comp.goal), proven, total,
-                          attempts, notes)
+        best = consolidate_robots(outcome.plan, comp.model, comp.goal)
+        return PlanResult(best, comp, lower_bound(comp.model, comp.goal), proven, total, attempts, notes)
     raise NoPlan(_failure_reason(attempts, timeout, goal_name))

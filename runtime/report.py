@@ -17,15 +17,25 @@ def _value(c: m.Const) -> Any:
     return local_name(str(c.value)) if c.is_individual else c.value
 
 
-def _composite_of(step: PlanStep, model: m.ProcessModel) -> str:
+def construct_owners(model: m.ProcessModel) -> dict[str, str]:
+    """Construct URI -> name of the composite process whose body holds it."""
+    owners: dict[str, str] = {}
+    for proc in model.composite:
+        if proc.body is not None:
+            for c in m.walk(proc.body):
+                owners.setdefault(c.uri, proc.name)
+    return owners
+
+
+def _composite_of(step: PlanStep, owners: dict[str, str]) -> str:
     """The innermost composite process a step came from (for grouping and colour)."""
     for uri in reversed(step.path):
-        if uri in model.processes:
-            return model.processes[uri].name
+        if uri in owners:
+            return owners[uri]
     return "-"
 
 
-def step_json(step: PlanStep, model: m.ProcessModel, tick: float) -> dict[str, Any]:
+def step_json(step: PlanStep, model: m.ProcessModel, tick: float, owners: dict[str, str]) -> dict[str, Any]:
     proc = model.processes.get(step.process)
     names = {p.uri: p.name for p in proc.parameters} if proc else {}
     return {
@@ -34,13 +44,14 @@ def step_json(step: PlanStep, model: m.ProcessModel, tick: float) -> dict[str, A
         "process": step.process, "name": proc.name if proc else local_name(step.process),
         "robot": step.robot, "robot_name": local_name(step.robot) if step.robot else None,
         "args": {names.get(uri, local_name(uri)): _value(v) for uri, v in step.args},
-        "composite": _composite_of(step, model), "path": list(step.path),
+        "composite": _composite_of(step, owners), "path": list(step.path),
     }
 
 
 def plan_json(result: PlanResult) -> dict[str, Any]:
     """The plan document printed by `plan --json` (format in docs/formats.md)."""
     plan, comp, tick = result.plan, result.compilation, result.plan.tick
+    owners = construct_owners(comp.model)
     return {
         "format": "owlsplan-plan/1",
         "tool": f"owlsplan {__version__}", "command": sys.argv[1:], "inputs": comp.model.sources,
@@ -51,10 +62,10 @@ def plan_json(result: PlanResult) -> dict[str, Any]:
         "makespan": {"ticks": plan.makespan, "seconds": round(plan.makespan * tick, 3)},
         "lower_bound": {"ticks": result.bound.ticks, "seconds": round(result.bound.ticks * tick, 3),
                         "chain": result.bound.chain, "work": result.bound.work},
-        "gap": round(result.gap, 4),
+        "gap": round(result.gap, 4) if result.bound.ticks > 0 else None,
         "robots_used": sorted(local_name(r) for r in plan.robots),
         "busy_ticks": plan.busy_time, "planning_seconds": round(result.planning_seconds, 3),
-        "steps": [step_json(s, comp.model, tick) for s in plan.steps],
+        "steps": [step_json(s, comp.model, tick, owners) for s in plan.steps],
         "attempts": [{"planner": a.planner, "status": a.status.value, "seconds": round(a.seconds, 3),
                       "message": a.message} for a in result.attempts],
         "notes": result.notes,
@@ -79,8 +90,8 @@ def render_plan(doc: dict[str, Any], console) -> None:
         console.print(table)
     ms, lb = doc["makespan"], doc["lower_bound"]
     proof = "proven optimal" if doc["optimal"] else "not proven optimal"
-    console.print(f"makespan {ms['seconds']:.1f} s; lower bound {lb['seconds']:.1f} s "
-                  f"(gap {doc['gap'] * 100:.0f}%); {proof}")
+    gap = "n/a" if doc["gap"] is None else f"{doc['gap'] * 100:.0f}%"
+    console.print(f"makespan {ms['seconds']:.1f} s; lower bound {lb['seconds']:.1f} s (gap {gap}); {proof}")
     console.print(f"planner {doc['planner']}, encoding {doc['encoding']}, "
                   f"robots used {len(doc['robots_used'])}, planning {doc['planning_seconds']:.2f} s; "
                   f"validated against the OWL-S program")
