@@ -17,16 +17,8 @@ from enum import Enum
 
 from compiler import model as m
 from runtime.plan import Plan, PlanStep
-from runtime.program import (
-    ProgressError,
-    Timeline,
-    initial_program,
-    is_final,
-    local,
-    progress,
-    step_env,
-    type_ok,
-)
+from runtime.program import ProgressError, initial_program, is_final, local, progress, type_ok
+from runtime.timeline import Timeline, step_env
 
 log = logging.getLogger(__name__)
 

@@ -1,0 +1,168 @@
+"""The world over time as executed steps make it: facts, condition evaluation, robot locations.
+
+A fact is a ground `Atom`. A step's effects happen at its end: the results
+whose condition holds in the state just before (deletes before adds, as in
+PDDL), plus the implicit finished(process, inputs) atom. Class atoms also
+hold for individuals whose (inferred) types include the class.
+"""
+
+from __future__ import annotations
+
+from bisect import bisect_right
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+from itertools import groupby
+
+from compiler import model as m
+from runtime.plan import PlanStep
+
+
+def same_value(a: m.Const, b: m.Const) -> bool:
+    """Whether two constants denote the same individual or data value."""
+    if a.is_individual or b.is_individual:
+        return a.is_individual and b.is_individual and a.value == b.value
+    return a.value == b.value or str(a.value) == str(b.value)
+
+
+@dataclass(frozen=True)
+class State:
+    """Ground facts at one moment, plus the world's static class memberships."""
+
+    facts: frozenset[m.Atom]
+    world: m.World
+
+    def candidates(self, atom: m.Atom) -> Iterator[m.Atom]:
+        """Facts that may match `atom`: same predicate, or class instances."""
+        for fact in self.facts:
+            if fact.predicate == atom.predicate:
+                yield fact
+        if len(atom.args) == 1:
+            for ind in self.world.instances(atom.predicate):
+                yield m.Atom(atom.predicate, (m.Const(ind.uri),))
+
+    def holds(self, cond: m.Condition, env: dict[m.Var, m.Const]) -> bool:
+        """Whether `cond` holds; unbound variables are read existentially."""
+        return next(solutions(cond, self, env), None) is not None
+
+
+def _unify(term: m.Term, value: m.Const, env: dict) -> dict | None:
+    if isinstance(term, m.Const):
+        return env if same_value(term, value) else None
+    if term in env:
+        return env if same_value(env[term], value) else None
+    return {**env, term: value}
+
+
+def _solve_atom(atom: m.Atom, state: State, env: dict) -> Iterator[dict]:
+    prefix = atom.predicate == m.FINISHED  # finished(P) means "some run of P finished"
+    for fact in state.candidates(atom):
+        if len(fact.args) != len(atom.args) and not (prefix and len(fact.args) > len(atom.args)):
+            continue
+        e: dict | None = env
+        for term, value in zip(atom.args, fact.args, strict=False):
+            e = _unify(term, value, e) if e is not None else None
+        if e is not None:
+            yield e
+
+
+def _compare(op: str, a: m.Const, b: m.Const) -> bool:
+    if op in ("=", "!="):
+        return same_value(a, b) == (op == "=")
+    x, y = float(a.value), float(b.value)
+    return {"<": x < y, "<=": x <= y, ">": x > y, ">=": x >= y}[op]
+
+
+def _solve_compare(c: m.Compare, state: State, env: dict) -> Iterator[dict]:
+    left, right = (env.get(t) if isinstance(t, m.Var) else t for t in (c.left, c.right))
+    if left is not None and right is not None and _compare(c.op, left, right):
+        yield env
+
+
+def _solve_and(c: m.And, state: State, env: dict) -> Iterator[dict]:
+    if not c.args:
+        yield env
+        return
+    for e in solutions(c.args[0], state, env):
+        yield from _solve_and(m.And(c.args[1:]), state, e)
+
+
+def _solve_or(c: m.Or, state: State, env: dict) -> Iterator[dict]:
+    for arg in c.args:
+        yield from solutions(arg, state, env)
+
+
+def _solve_not(c: m.Not, state: State, env: dict) -> Iterator[dict]:
+    if next(solutions(c.arg, state, env), None) is None:
+        yield env
+
+
+_SOLVERS: dict[type, Callable[..., Iterator[dict]]] = {
+    m.Atom: _solve_atom, m.Compare: _solve_compare, m.And: _solve_and,
+    m.Or: _solve_or, m.Not: _solve_not,
+}
+
+
+def solutions(cond: m.Condition, state: State, env: dict) -> Iterator[dict]:
+    """Every extension of `env` under which `cond` holds in `state`."""
+    return _SOLVERS[type(cond)](cond, state, env)
+
+
+def step_env(process: m.Process, step: PlanStep) -> dict[m.Var, m.Const]:
+    """Bind the process's parameter variables to the step's arguments."""
+    values = dict(step.args)
+    return {p.var: values[p.uri] for p in process.parameters if p.uri in values}
+
+
+def _ground(atom: m.Atom, env: dict) -> m.Atom | None:
+    args = tuple(env.get(a) if isinstance(a, m.Var) else a for a in atom.args)
+    return None if any(a is None for a in args) else m.Atom(atom.predicate, args)
+
+
+def apply_step(facts: set[m.Atom], process: m.AtomicProcess, step: PlanStep, world: m.World) -> None:
+    """Apply the step's end effects (results whose condition holds, plus finished)."""
+    env = step_env(process, step)
+    state = State(frozenset(facts), world)
+    effects = [e for r in process.results if state.holds(r.condition, env) for e in r.effects]
+    effects.append(process.finished_effect)
+    for positive in (False, True):  # deletes first, as in PDDL
+        for eff in effects:
+            atom = _ground(eff.atom, env)
+            if eff.positive is positive and atom is not None:
+                (facts.add if positive else facts.discard)(atom)
+
+
+class Timeline:
+    """The world over time implied by executed steps: facts and robot locations."""
+
+    def __init__(self, model: m.ProcessModel, steps: Iterable[PlanStep]):
+        self.world = model.world
+        self.steps = sorted(steps, key=lambda s: (s.end, s.start, s.process))
+        self._times: list[int] = []
+        self._states: list[frozenset[m.Atom]] = []
+        facts = set(self.world.facts)
+        for t, group in groupby(self.steps, key=lambda s: s.end):
+            for s in group:
+                proc = model.processes.get(s.process)
+                if isinstance(proc, m.AtomicProcess):
+                    apply_step(facts, proc, s, self.world)
+            self._times.append(t)
+            self._states.append(frozenset(facts))
+        self._initial = frozenset(self.world.facts)
+        self._travel = {s: model.processes.get(s.process) for s in self.steps}
+
+    def state_at(self, t: float) -> State:
+        """The state made by every step that ended at or before `t`."""
+        i = bisect_right(self._times, t)
+        return State(self._states[i - 1] if i else self._initial, self.world)
+
+    def location_at(self, robot: str, t: float) -> str | None:
+        """Where `robot` stands at `t`: the target of its last travel ended by then."""
+        where = self.world.robots[robot].location if robot in self.world.robots else None
+        for s in self.steps:
+            proc = self._travel[s]
+            if s.end > t:
+                break
+            if s.robot == robot and isinstance(proc, m.AtomicProcess) and proc.duration.travel_to:
+                target = dict(s.args).get(proc.duration.travel_to)
+                where = str(target.value) if target is not None else where
+        return where
