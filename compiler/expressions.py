@@ -230,6 +230,7 @@ def swrl_list(graph: Graph, node: Node) -> Node | None:
 
 
 def _language_key(name: str) -> str:
+    """Normalise a language name: upper case, no -Condition/-Expression."""
     key = name.upper()
     for suffix in ("-CONDITION", "-EXPRESSION", "_CONDITION", "_EXPRESSION"):
         key = key.removesuffix(suffix)
@@ -254,6 +255,7 @@ def _swrl_condition(reader: ExpressionReader, node: Node, scope: Scope, where: s
 
 def _swrl_effects(reader: ExpressionReader, node: Node, scope: Scope,
                   where: str) -> tuple[m.Effect, ...]:
+    """Read SWRL atoms as positive effects; comparisons are not effects."""
     atoms = _swrl_atoms(reader, node, scope, where)
     for atom in atoms:
         if not isinstance(atom, m.Atom):
@@ -356,6 +358,7 @@ def _property_atom(graph: Graph, atom: Node, scope: Scope, where: str) -> m.Cond
 
 
 def _compare_atom(op: str) -> Callable[[Graph, Node, Scope, str], m.Condition]:
+    """Make a reader for Same/DifferentIndividuals atoms."""
     def read(graph: Graph, atom: Node, scope: Scope, where: str) -> m.Condition:
         args = [_arg(graph, atom, a, scope, where) for a in (SWRL.argument1, SWRL.argument2)]
         return m.Compare(op, args[0], args[1])
@@ -363,6 +366,7 @@ def _compare_atom(op: str) -> Callable[[Graph, Node, Scope, str], m.Condition]:
 
 
 def _builtin_atom(graph: Graph, atom: Node, scope: Scope, where: str) -> m.Condition:
+    """Read a swrlb comparison builtin as a Compare."""
     builtin = graph.value(atom, SWRL.builtin)
     op = BUILTINS.get(local_name(str(builtin))) if str(builtin).startswith(str(SWRLB)) else None
     if op is None:
@@ -468,6 +472,7 @@ class _Pddl:
         return m.Atom(uri, tuple(args))
 
     def _finished(self, e: list) -> m.Atom:
+        """Read `(finished Process args...)` into a FINISHED atom."""
         if len(e) < 2 or not isinstance(e[1], str):
             raise ModelError(self.where, "(finished ...) needs a process name")
         process = _unique(self.where, "process", e[1], self.names.processes, self.scope.owner)
@@ -507,6 +512,7 @@ class _Pddl:
 
 
 def _number(token: str) -> m.Const | None:
+    """Read an integer or decimal PDDL constant, else None."""
     for kind, datatype in ((int, "integer"), (float, "decimal")):
         try:
             return m.Const(kind(token), m.XSD + datatype)
@@ -520,12 +526,14 @@ def _show(e: SExpr) -> str:
 
 
 def _pddl_condition(reader: ExpressionReader, node: Node, scope: Scope, where: str) -> m.Condition:
+    """Read a PDDL-string condition (empty body: TRUE)."""
     body = _pddl_body(reader, node, where)
     return m.TRUE if body is None else _Pddl(reader.names, scope, where).condition(body)
 
 
 def _pddl_effects(reader: ExpressionReader, node: Node, scope: Scope,
                   where: str) -> tuple[m.Effect, ...]:
+    """Read a PDDL-string effect."""
     return _Pddl(reader.names, scope, where).effects(_pddl_body(reader, node, where))
 
 

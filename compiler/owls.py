@@ -190,6 +190,7 @@ class ProcessReader:
         return text
 
     def _warn_if_undefined(self, cls: str, param: str) -> None:
+        """Warn once per class that no input file defines."""
         defined = (cls.startswith(m.XSD) or cls in self.world.superclasses
                    or (URIRef(cls), None, None) in self.graph)
         if not defined and cls not in self._warned:
@@ -214,12 +215,14 @@ class ProcessReader:
         return target
 
     def _realiser(self, node: URIRef) -> str | None:
+        """Return the process a SimpleProcess is realised by or expands to."""
         g = self.graph
         found = (g.value(node, PROCESS.realizedBy) or g.value(node, PROCESS.expandsTo)
                  or g.value(None, PROCESS.realizes, node) or g.value(None, PROCESS.collapsesTo, node))
         return str(found) if found is not None else None
 
     def _map_params(self, simple: str, target: str) -> None:
+        """Map a SimpleProcess's parameters to its target's by local name."""
         by_name = {local_name(p.uri): p.uri for p in self.params[target]}
         for p in self.params[simple]:
             if local_name(p.uri) in by_name:
@@ -390,6 +393,7 @@ class CompositeReader:
         return self.build(root)
 
     def _number(self, node: Node, default_id: str, path: tuple[Node, ...]) -> None:
+        """Give `node` and its sub-constructs ids; reject constructs containing themselves."""
         if node in path:
             raise ModelError(self.ids[node], "control construct contains itself",
                              hint="use Repeat-While or Repeat-Until for loops")
@@ -439,6 +443,7 @@ class CompositeReader:
         return CONSTRUCTS[self.kinds[node]](self, node, self.ids[node])
 
     def built_children(self, node: Node) -> dict[str, m.Construct | None]:
+        """Build the sub-constructs of `node`, keyed by id suffix."""
         return {suffix: self.build(child) for suffix, child in self.child_nodes(node)}
 
     def condition(self, node: Node, pred: URIRef) -> m.Condition:
@@ -450,10 +455,12 @@ class CompositeReader:
 
     # ------------------------------------------------------------ performs -
     def perform(self, node: Node, cid: str) -> m.Perform:
+        """Build a Perform with all its arguments resolved."""
         target = self._target(node, cid)
         return m.Perform(cid, process=target, args=tuple(self.perform_args(node).items()))
 
     def _target(self, node: Node, cid: str) -> str:
+        """Return the (alias-resolved) process a Perform runs; ModelError if undefined."""
         proc = self.graph.value(node, PROCESS.process)
         if proc is None:
             raise ModelError(cid, "Perform has no process:process", hint="name the process to run")
@@ -492,6 +499,7 @@ class CompositeReader:
         return terms
 
     def _to_param(self, binding: Node, cid: str, target: str, inputs: set[str]) -> str:
+        """Return the input an InputBinding binds; ModelError if the process lacks it."""
         to = str(self.graph.value(binding, PROCESS.toParam))
         mapped = self.r.param_alias.get(to, to)
         if mapped not in inputs:
@@ -500,6 +508,7 @@ class CompositeReader:
         return mapped
 
     def _param_of(self, source: Node, target: str, terms: dict[str, m.Term], cid: str) -> str:
+        """Return the performed process's parameter a ValueOf names."""
         var = str(self.graph.value(source, PROCESS.theVar))
         mapped = self.r.param_alias.get(var, var)
         if mapped not in terms:
@@ -525,6 +534,7 @@ class CompositeReader:
 
 
 def _list(cls: type) -> Callable[[CompositeReader, Node, str], m.Construct]:
+    """Make a builder for a construct with a list of children."""
     def build(reader: CompositeReader, node: Node, cid: str) -> m.Construct:
         kids = reader.built_children(node).values()
         return cls(cid, tuple(k for k in kids if k is not None))
@@ -532,18 +542,21 @@ def _list(cls: type) -> Callable[[CompositeReader, Node, str], m.Construct]:
 
 
 def _if(reader: CompositeReader, node: Node, cid: str) -> m.Construct:
+    """Build an If-Then-Else (else is optional)."""
     kids = reader.built_children(node)
     return m.IfThenElse(cid, reader.condition(node, PROCESS.ifCondition),
                         kids.get("then"), kids.get("else"))
 
 
 def _loop(cls: type, pred: URIRef) -> Callable[[CompositeReader, Node, str], m.Construct]:
+    """Make a builder for Repeat-While / Repeat-Until."""
     def build(reader: CompositeReader, node: Node, cid: str) -> m.Construct:
         return cls(cid, reader.condition(node, pred), reader.built_children(node).get("body"))
     return build
 
 
 def _produce(reader: CompositeReader, node: Node, cid: str) -> None:
+    """Skip a Produce: it only moves data, nothing to plan."""
     log.warning("%s: Produce is data flow only; skipped", cid)
     return None
 
@@ -580,6 +593,7 @@ def check_recursion(processes: dict[str, m.AtomicProcess | m.CompositeProcess]) 
 
 
 def _dfs(uri: str, edges: dict[str, list[str]], path: list[str], done: set[str]) -> None:
+    """Depth-first search for a Perform cycle through `path`."""
     if uri in path:
         cycle = " -> ".join(local_name(u) for u in path[path.index(uri):] + [uri])
         raise ModelError(uri, f"performs itself without a loop construct ({cycle})",

@@ -216,6 +216,7 @@ def _internal_entities(source: str, subset: str) -> dict[str, str]:
 
 
 def _replacement(source: str, name: str, entities: dict[str, str]) -> str:
+    """Return an entity's text; predefined XML entities stay for the parser."""
     if name in _PREDEFINED:
         return f"&{name};"
     if name not in entities:
@@ -318,6 +319,7 @@ def _check_imports(graph: Graph, graphs: list[Graph]) -> None:
 
 
 def _norm(iri: rdflib.term.Node) -> str:
+    """Compare ontology IRIs without a trailing '#' or '/'."""
     return str(iri).rstrip("#/")
 
 
@@ -359,6 +361,7 @@ def read_list(graph: Graph, head: rdflib.term.Node, owner: str) -> list[rdflib.t
 
 
 def _one_of(graph: Graph, node: rdflib.term.Node, preds: tuple[URIRef, ...]) -> rdflib.term.Node | None:
+    """Return the value of the first of `preds` that `node` has."""
     for pred in preds:
         value = graph.value(node, pred)
         if value is not None:
