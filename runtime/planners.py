@@ -152,24 +152,88 @@ def _outcome(compiled, spec: PlannerSpec, result, seconds: float, tail: str = ""
     return PlanningOutcome(status, spec.name, plan, seconds, "", tail)
 
 
+def with_deadline(problem, ticks: int):
+    """A copy of `problem` in which every action must end by `ticks` (a timed initial literal)."""
+    from unified_planning.shortcuts import BoolType, DurativeAction, EndTiming, Fluent, GlobalStartTiming
+
+    bounded = problem.clone()
+    open_ = Fluent("owlsplan_before_deadline", BoolType())
+    bounded.add_fluent(open_, default_initial_value=True)
+    bounded.add_timed_effect(GlobalStartTiming(ticks), open_, False)
+    for action in bounded.actions:
+        if isinstance(action, DurativeAction):
+            action.add_condition(EndTiming(), open_)
+        else:
+            action.add_precondition(open_)
+    bounded.clear_quality_metrics()
+    return bounded
+
+
+def _tighten(conn, compiled, spec: PlannerSpec, timeout: float, best: PlanningOutcome, t0: float) -> None:
+    """Improve by re-solving under ever tighter deadlines (when the engine's own optimiser fails)."""
+    from unified_planning.shortcuts import OneshotPlanner
+
+    base = compiled.problem
+    while time.perf_counter() - t0 < timeout:
+        # aries takes integer times only; its plans may end a fraction of a tick late
+        bounded = with_deadline(base, best.plan.makespan - 1)
+        try:
+            with OneshotPlanner(name=spec.engine) as engine:
+                result = engine.solve(bounded, timeout=max(0.1, timeout - (time.perf_counter() - t0)))
+        except Exception as err:  # noqa: BLE001 - keep the best plan so far
+            log.info("%s failed under a deadline: %s", spec.name, err)
+            break
+        if result.status.name == "UNSOLVABLE_PROVEN":
+            best.status = PlanStatus.SOLVED_OPTIMALLY
+        outcome = _outcome(compiled, spec, result, time.perf_counter() - t0)
+        if not outcome.status.solved or outcome.plan.makespan >= best.plan.makespan:
+            break
+        best = outcome
+        conn.send(best)
+    conn.send(best)
+
+
+def _anytime(conn, compiled, spec: PlannerSpec, timeout: float, stream) -> None:
+    """Stream the engine's improving plans; if its optimiser crashes, tighten deadlines instead."""
+    from unified_planning.shortcuts import AnytimePlanner
+
+    t0, best = time.perf_counter(), None
+    try:
+        with AnytimePlanner(name=spec.engine) as engine:
+            for result in engine.get_solutions(compiled.problem, timeout=timeout, output_stream=stream):
+                outcome = _outcome(compiled, spec, result, time.perf_counter() - t0)
+                best = outcome if outcome.status.solved else best
+                conn.send(outcome)
+    except Exception as err:  # noqa: BLE001 - e.g. a server panic while improving a plan
+        log.info("%s crashed while optimising (%s); tightening deadlines instead", spec.name, err)
+        if best is None:
+            best = _oneshot(compiled, spec, timeout, stream)
+            conn.send(best)
+        if best.status.solved:
+            _tighten(conn, compiled, spec, timeout, best, t0)
+
+
+def _oneshot(compiled, spec: PlannerSpec, timeout: float, stream) -> PlanningOutcome:
+    """One plain solve; the outcome carries the tail of the engine's log."""
+    from unified_planning.shortcuts import OneshotPlanner
+
+    t0 = time.perf_counter()
+    with OneshotPlanner(name=spec.engine) as engine:
+        result = engine.solve(compiled.problem, timeout=timeout, output_stream=stream)
+    stream.seek(0)
+    return _outcome(compiled, spec, result, time.perf_counter() - t0, stream.read()[-2000:])
+
+
 def _solve_here(conn, compiled, spec: PlannerSpec, timeout: float) -> None:
     """Solve in this process (the child); send every outcome (improving plans for anytime)."""
-    from unified_planning.shortcuts import AnytimePlanner, OneshotPlanner
-
     up_environment()
     if not spec.metrics:  # we are a forked child: changing the problem here is private
         compiled.problem.clear_quality_metrics()
-    t0 = time.perf_counter()
     with tempfile.TemporaryFile("w+") as stream:
         if spec.anytime:
-            with AnytimePlanner(name=spec.engine) as engine:
-                for result in engine.get_solutions(compiled.problem, timeout=timeout, output_stream=stream):
-                    conn.send(_outcome(compiled, spec, result, time.perf_counter() - t0))
-            return
-        with OneshotPlanner(name=spec.engine) as engine:
-            result = engine.solve(compiled.problem, timeout=timeout, output_stream=stream)
-        stream.seek(0)
-        conn.send(_outcome(compiled, spec, result, time.perf_counter() - t0, stream.read()[-2000:]))
+            _anytime(conn, compiled, spec, timeout, stream)
+        else:
+            conn.send(_oneshot(compiled, spec, timeout, stream))
 
 
 def _child(conn, compiled, spec: PlannerSpec, timeout: float) -> None:
