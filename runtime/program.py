@@ -21,7 +21,7 @@ Conventions (see the report in DESIGN.md terms):
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field, replace
 
 from compiler import model as m
@@ -124,6 +124,7 @@ class Static:
     model: m.ProcessModel
     labels: dict[str, str] = field(default_factory=dict)  # construct URI -> "Sequence seq"
     loop_locals: dict[str, frozenset[str]] = field(default_factory=dict)  # loop URI -> var ids
+    single_use: set[str] = field(default_factory=set)  # var ids that link nothing
 
     def label(self, uri: str) -> str:
         return self.labels.get(uri, local(uri))
@@ -154,7 +155,65 @@ def build_static(model: m.ProcessModel) -> Static:
         for c in m.walk(proc.body):
             static.labels[c.uri] = f"{KIND_NAMES.get(type(c), type(c).__name__)} {local(c.uri)}"
         static.loop_locals.update(_loop_locals(proc.body, {p.uri for p in proc.parameters}))
+        static.single_use.update(_single_use(model, proc))
     return static
+
+
+def _single_use(model: m.ProcessModel, proc: m.CompositeProcess) -> set[str]:
+    """Variables of a body used once, by an atomic Perform: they constrain no other step."""
+    uses: dict[str, int] = {}
+    atomic_uses: set[str] = set()
+    for c in m.walk(proc.body):  # type: ignore[arg-type]
+        terms = [t for _, t in c.args] if isinstance(c, m.Perform) else []
+        ids = [t.id for t in terms if isinstance(t, m.Var)] or sorted(own_vars(c))
+        for v in ids:
+            uses[v] = uses.get(v, 0) + 1
+        if isinstance(c, m.Perform) and isinstance(model.processes.get(c.process),
+                                                   m.AtomicProcess):
+            atomic_uses.update(ids)
+    params = {p.uri for p in proc.parameters}
+    return {v for v, n in uses.items() if n == 1 and v in atomic_uses and v not in params}
+
+
+def symmetry_key(node: Node, static: Static) -> object:
+    """A key equal for parts that behave alike from now on.
+
+    Two parallel branches with equal keys differ only in URIs, instance tags
+    and variables that link nothing, so trying a step on the second one
+    repeats the first.
+    """
+    if isinstance(node, Pending):
+        return ("Pending", _strip(node.construct, static), node.ready.t)
+    if isinstance(node, Waiting):
+        return ("Waiting", _strip(node.perform, static), node.ready.t)
+    if isinstance(node, (Done, Empty)):
+        return (type(node).__name__, end(node).t)
+    if isinstance(node, Seq):
+        return ("Seq", symmetry_key(node.current, static),
+                tuple(_strip(c, static) for c, _ in node.rest),
+                tuple(symmetry_key(d, static) for d in node.detached))
+    if isinstance(node, Par):
+        return ("Par", tuple(symmetry_key(b, static) for b in node.branches), node.ready.t)
+    if isinstance(node, AnyOrd):
+        current = symmetry_key(node.current, static) if node.current is not None else None
+        return ("AnyOrd", current, tuple(_strip(c, static) for c in node.pending), node.lock.t)
+    if isinstance(node, Guard):
+        return ("Guard", node.condition, node.expect, symmetry_key(node.body, static), node.ready.t)
+    return node
+
+
+def _strip(c: m.Construct | None, static: Static) -> object:
+    if c is None:
+        return None
+    if isinstance(c, m.Perform):
+        return ("Perform", c.process, tuple(
+            (u, "_" if isinstance(t, m.Var) and t.id.split(INSTANCE, 1)[0] in static.single_use
+             else t) for u, t in c.args))
+    if isinstance(c, m.LIST_CONSTRUCTS):
+        return (type(c).__name__, tuple(_strip(x, static) for x in c.children))
+    if isinstance(c, m.IfThenElse):
+        return ("If", c.condition, _strip(c.then, static), _strip(c.orelse, static))
+    return (type(c).__name__, c.uri, c.condition, _strip(c.body, static))  # loops keep their URI
 
 
 # --------------------------------------------------------------- nodes ----
@@ -505,9 +564,20 @@ def _too_early(node: Seq, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -
                    f"{missing}")
 
 
+def distinct(nodes: Iterable[Node], static: Static) -> Iterator[tuple[int, Node]]:
+    """The nodes (with their index) that are not a symmetric copy of an earlier one."""
+    keys: set[object] = set()
+    for i, n in enumerate(nodes):
+        key = symmetry_key(n, static)
+        if key not in keys:
+            keys.add(key)
+            yield i, n
+
+
 def _trans_par(node: Par, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> list[Config]:
     return [(replace(node, branches=_put(node.branches, i, c)), e)
-            for i, b in enumerate(node.branches) for c, e in _trans(b, env, step, ctx, seen)]
+            for i, b in distinct(node.branches, ctx.static)
+            for c, e in _trans(b, env, step, ctx, seen)]
 
 
 def _trans_any_order(node: AnyOrd, env: Bindings, step: PlanStep, ctx: Ctx,
@@ -519,10 +589,11 @@ def _trans_any_order(node: AnyOrd, env: Bindings, step: PlanStep, ctx: Ctx,
         if not _final(node.current, env, ctx, seen):
             return out
         lock = relabel(later(node.lock, end(node.current)), ctx.static.label(node.uri))
-    for i, child in enumerate(node.pending):
+    children = (Pending(c, node.tag, lock) for c in node.pending)
+    for i, child in distinct(children, ctx.static):
         rest = node.pending[:i] + node.pending[i + 1:]
         out += [(AnyOrd(node.uri, c, rest, node.tag, lock), e)
-                for c, e in _trans(Pending(child, node.tag, lock), env, step, ctx, seen)]
+                for c, e in _trans(child, env, step, ctx, seen)]
     return out
 
 

@@ -351,3 +351,29 @@ def test_final_of_split_waits_for_its_children():
     done, why = is_final(after)
     assert not done and "has not been executed" in why
     assert next_performs(after) == {EX + "p1", EX + "p2"}
+
+
+# ------------------------------------------------------------ symmetry ----
+def test_many_identical_branches_validate_quickly():
+    """Interchangeable anonymous branches are tried once, not in every order."""
+    n = 40
+    mg = single_model(lambda a: m.SplitJoin(EX + "sj", tuple(
+        m.Sequence(EX + f"s{i}", (perform(a[0], f"p{i}"), perform(a[1], f"q{i}")))
+        for i in range(n))), [A1, A2])
+    robots = ("AMIGO", "PICO")
+    steps = [s for i in range(n) for s in (step(A1, 200 * (i // 2), robots[i % 2]),
+                                           step(A2, 200 * (i // 2) + 100, robots[i % 2]))]
+    assert verdict(mg, *steps).ok
+    result = verdict(mg, *steps[:-1])
+    assert not result.ok and "has not been executed" in result.reason
+
+
+def test_shared_variable_breaks_the_symmetry():
+    """Split-Join(a1(?r), a1(?r), a1(?s)): the two ?r steps must share a robot."""
+    r = m.Var(EX + "r", OP + "Robot")
+    mg = single_model(lambda a: m.SplitJoin(EX + "sj", (
+        perform(a[0], "p1", robot=r), perform(a[0], "p2", robot=r), perform(a[0], "p3"))), [A1])
+    assert verdict(mg, step(A1, 0, "AMIGO"), step(A1, 0, "PICO"), step(A1, 100, "AMIGO")).ok
+    assert verdict(mg, step(A1, 0, "PICO"), step(A1, 0, "AMIGO"), step(A1, 100, "AMIGO")).ok
+    assert not verdict(mg, step(A1, 0, "AMIGO"), step(A1, 0, "PICO"), step(A1, 100, "PICO"),
+                       step(A1, 200, "AMIGO")).ok
