@@ -127,9 +127,11 @@ class Static:
     single_use: set[str] = field(default_factory=set)  # var ids that link nothing
 
     def label(self, uri: str) -> str:
+        """A construct for messages: "Sequence seq"."""
         return self.labels.get(uri, local(uri))
 
     def name(self, process_uri: str) -> str:
+        """A process's local name for messages."""
         proc = self.model.processes.get(process_uri)
         return proc.name if proc is not None else local(process_uri)
 
@@ -226,6 +228,7 @@ class Mark:
     via: str = ""  # the construct that orders after it, e.g. "Sequence seq"
 
     def because(self) -> str:
+        """The mark for messages: "a1 (Sequence seq) ends at t=100"."""
         via = f" ({self.via})" if self.via else ""
         return f"{self.step}{via} ends at t={self.t}"
 
@@ -239,6 +242,7 @@ def later(*marks: Mark) -> Mark:
 
 
 def relabel(mark: Mark, via: str) -> Mark:
+    """The same mark, now attributed to the construct `via` that imposes it."""
     return replace(mark, via=via) if mark.step else mark
 
 
@@ -347,6 +351,7 @@ class Ctx:
         return self.timeline.state_at(t).holds(cond, dict(env))
 
     def describe(self, step: PlanStep) -> str:
+        """A step for messages: "a2 by PICO at t=50"."""
         by = f" by {local(step.robot)}" if step.robot else ""
         return f"{self.static.name(step.process)}{by} at t={step.start}"
 

@@ -377,3 +377,18 @@ def test_shared_variable_breaks_the_symmetry():
     assert verdict(mg, step(A1, 0, "PICO"), step(A1, 0, "AMIGO"), step(A1, 100, "AMIGO")).ok
     assert not verdict(mg, step(A1, 0, "AMIGO"), step(A1, 0, "PICO"), step(A1, 100, "PICO"),
                        step(A1, 200, "AMIGO")).ok
+
+
+def test_agentless_web_service_skips_robot_checks():
+    lookup = m.AtomicProcess(uri=EX + "Lookup", name="Lookup", parameters=(),
+                             duration=m.Duration(7))
+    mg = single_model(lambda a: perform(a[0], "p"), [lookup])
+    assert verdict(mg, step(lookup, 0, robot=None)).ok
+    assert not verdict(mg, step(lookup, 0, robot=None, duration=8)).ok
+
+
+@pytest.mark.parametrize("body", [None, m.Sequence(EX + "empty", ())])
+def test_endless_empty_loop_terminates_as_unfinished(body):
+    mg = single_model(lambda a: m.RepeatWhile(EX + "w", m.TRUE, body), [A1])
+    result = verdict(mg)
+    assert not result.ok and "Repeat-While w" in result.reason
