@@ -14,6 +14,31 @@ from compiler.errors import InputError
 log = logging.getLogger(__name__)
 
 
+def _sparse_view(problem):
+    """The same problem whose `initial_values` skips false boolean defaults.
+
+    PDDL's closed world makes false facts implicit, but UP's writer asks for
+    every grounding of every fluent (193k for the cocktail party, 16 s).
+    The view shares all state with `problem`; only that property differs.
+    """
+    from unified_planning.model import FNode
+    from unified_planning.model.fluent import get_all_fluent_exp
+
+    class SparseInit(type(problem)):  # type: ignore[misc]
+        @property
+        def initial_values(self) -> dict[FNode, FNode]:
+            values = dict(self.explicit_initial_values)
+            for fluent, default in self.fluents_defaults.items():
+                if not fluent.type.is_bool_type():  # numeric defaults must be written out
+                    for exp in get_all_fluent_exp(self, fluent):
+                        values.setdefault(exp, default)
+            return values
+
+    view = object.__new__(SparseInit)
+    view.__dict__ = problem.__dict__
+    return view
+
+
 def write_problem(compiled: CompiledProblem, out_dir: Path) -> list[Path]:
     """Write domain.<ext>, problem.<ext> and names.json (PDDL name <-> OWL-S URI) to `out_dir`."""
     ext = ENCODINGS[compiled.encoding].file_extension
@@ -24,7 +49,7 @@ def write_problem(compiled: CompiledProblem, out_dir: Path) -> list[Path]:
                          hint="choose a writable --out folder") from err
     domain, problem, names = (out_dir / f"domain.{ext}", out_dir / f"problem.{ext}",
                               out_dir / "names.json")
-    writer = PDDLWriter(compiled.problem)
+    writer = PDDLWriter(_sparse_view(compiled.problem))
     writer.write_domain(str(domain))
     writer.write_problem(str(problem))
     table = {"encoding": compiled.encoding, "tick_seconds": compiled.tick,
