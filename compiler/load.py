@@ -21,6 +21,7 @@ def load(paths: Sequence[str | Path]) -> ProcessModel:
     graph, version = normalize(graph)
     world = build_world(graph)
     processes = read_processes(graph, world)
+    processes = dict(sorted(processes.items()))  # independent of hash order
     model = ProcessModel(processes=processes, world=world, sources=files, owls_version=version)
     log.info("%d files, %d atomic + %d composite processes, %d robots, %d locations",
              len(files), len(model.atomic), len(model.composite), len(world.robots),

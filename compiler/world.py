@@ -103,7 +103,8 @@ class _Reading:
 def build_world(graph: Graph) -> m.World:
     """Read robots, hardware, locations, things and ground facts from `graph`."""
     reading = _Reading(graph, superclass_closure(graph))
-    reading.types = _individual_types(graph, reading.closure)
+    # sorted, so names, objects and written files do not depend on hash order
+    reading.types = dict(sorted(_individual_types(graph, reading.closure).items(), key=lambda kv: str(kv[0])))
     reading.super_props = _property_closure(graph)
     _assign_names(reading)
     world = m.World(superclasses=reading.closure, tick=_tick(graph))
@@ -115,6 +116,9 @@ def build_world(graph: Graph) -> m.World:
         if uri not in world.robots and uri not in world.locations and uri not in mounted:
             world.things[uri] = _thing(reading, node, world.locations)
     world.facts = set(_facts(reading))
+    world.robots = dict(sorted(world.robots.items()))
+    world.locations = dict(sorted(world.locations.items()))
+    world.things = dict(sorted(world.things.items()))
     log.info("world: %d robots (%d hardware), %d locations, %d things, %d facts",
              len(world.robots), len(mounted), len(world.locations), len(world.things),
              len(world.facts))

@@ -39,6 +39,17 @@ def _sparse_view(problem):
     return view
 
 
+def _stable_writer(problem) -> PDDLWriter:
+    """A writer whose domain constants come out sorted (UP collects them in sets)."""
+    from unified_planning.io.pddl_writer import ObjectsExtractor
+
+    writer = PDDLWriter(_sparse_view(problem))
+    writer._populate_domain_objects(ObjectsExtractor())
+    writer.domain_objects = {t: sorted(objs, key=lambda o: o.name)
+                             for t, objs in writer.domain_objects.items()}
+    return writer
+
+
 def write_problem(compiled: CompiledProblem, out_dir: Path) -> list[Path]:
     """Write domain.<ext>, problem.<ext> and names.json (PDDL name <-> OWL-S URI) to `out_dir`."""
     ext = ENCODINGS[compiled.encoding].file_extension
@@ -49,7 +60,7 @@ def write_problem(compiled: CompiledProblem, out_dir: Path) -> list[Path]:
                          hint="choose a writable --out folder") from err
     domain, problem, names = (out_dir / f"domain.{ext}", out_dir / f"problem.{ext}",
                               out_dir / "names.json")
-    writer = PDDLWriter(_sparse_view(compiled.problem))
+    writer = _stable_writer(compiled.problem)
     writer.write_domain(str(domain))
     writer.write_problem(str(problem))
     table = {"encoding": compiled.encoding, "tick_seconds": compiled.tick,

@@ -189,7 +189,7 @@ class Builder:
         return out
 
     def _world_atoms(self) -> list[m.Atom]:
-        atoms = list(self.world.facts)
+        atoms = sorted(self.world.facts, key=repr)  # stable files for stable inputs
         for r in self.world.robots.values():
             if r.location:
                 atoms.append(m.Atom(AT, (m.Const(r.uri), m.Const(r.location))))
