@@ -90,10 +90,10 @@ def generate(
     seed: Annotated[int, typer.Option("--seed", help="Random seed; same seed, same world.")] = 0,
 ) -> None:
     """Write a reproducible world for a benchmark family."""
-    from compiler.generate import create_family
+    from compiler.generate import create_family, write_world
 
-    path = create_family(family)(out, robots=robots, guests=guests, seed=seed)
-    typer.echo(f"wrote {path}")
+    graph = create_family(family)(robots=robots, guests=guests, seed=seed)
+    typer.echo(f"wrote {write_world(graph, out)}")
 
 
 PlannerOpt = Annotated[str, typer.Option("--planner", help="Planner name or auto (see --list-planners).")]

@@ -5,8 +5,9 @@ file is parsed into its own graph first so that errors name the file and line,
 then the graphs are merged.
 
 World-file rule: a domain folder may hold a default world in files named
-`world.*` (e.g. `world.ttl`). If any explicitly given path holds no OWL-S
-process at all, it is a world-only input (e.g. a generated world) and the
+`world.*` (e.g. `world.ttl`). If any explicitly given path declares no OWL-S
+atomic process, it is a world input (e.g. a generated world, which may still
+hold the world's own top-level composite) and the
 `world.*` files found inside the *other* given folders are skipped, so
 `owlsplan plan worlds/party-4-12 domains/cocktail_party` plans in the
 generated world instead of the domain's default one.
@@ -44,7 +45,7 @@ DEFAULT_MAX_INPUT_BYTES = 50 * 1024 * 1024
 MAX_BYTES_ENV = "OWLSPLAN_MAX_INPUT_BYTES"
 VOCABULARY_IRI = "http://owlsplan.org/vocab"
 OWLS_PREFIX = "http://www.daml.org/services/owl-s/"
-PROCESS_CLASSES = ("AtomicProcess", "CompositeProcess", "SimpleProcess")
+ATOMIC_CLASSES = ("AtomicProcess", "SimpleProcess")
 # Ontologies owlsplan understands natively: importing them needs no file.
 BUILTIN_IMPORTS = (VOCABULARY_IRI, OWLS_PREFIX, "http://www.w3.org/2003/11/swrl",
                    "http://www.w3.org/2003/11/swrlb")
@@ -282,11 +283,11 @@ def quiet_rdflib() -> Iterator[None]:
 
 
 # --------------------------------------------------- world-file rule -------
-def has_process(graph: Graph) -> bool:
-    """Say whether a graph declares any OWL-S process (any OWL-S version)."""
+def has_atomic_process(graph: Graph) -> bool:
+    """Say whether a graph declares an OWL-S atomic (or simple) process, any OWL-S version."""
     for cls in graph.objects(None, RDF.type):
         text = str(cls)
-        if text.startswith(OWLS_PREFIX) and text.rsplit("#", 1)[-1] in PROCESS_CLASSES:
+        if text.startswith(OWLS_PREFIX) and text.rsplit("#", 1)[-1] in ATOMIC_CLASSES:
             return True
     return False
 
@@ -296,7 +297,7 @@ def _apply_world_rule(parsed: list[_Parsed]) -> list[_Parsed]:
     by_given: dict[Path, list[_Parsed]] = {}
     for p in parsed:
         by_given.setdefault(p.given, []).append(p)
-    world_only = {g for g, items in by_given.items() if not any(has_process(p.graph) for p in items)}
+    world_only = {g for g, items in by_given.items() if not any(has_atomic_process(p.graph) for p in items)}
     if not world_only:
         return parsed
     kept = []
