@@ -21,6 +21,7 @@ from compiler.encodings.actions import action_spec, durative
 from compiler.encodings.base import ActionInfo, CompiledProblem, Encoding
 from compiler.encodings.common import Builder
 from compiler.encodings.conditions import dnf
+from compiler.encodings.fastnames import index_names
 from compiler.encodings.htn_methods import MethodBuilder, VarNames
 from compiler.encodings.scan import finished_any_needed, goal_process, interface_vars, occurrences
 from compiler.encodings.scan import reachable as reachable_procs
@@ -44,7 +45,7 @@ class _HtnCompiler:
     def __init__(self, model: m.ProcessModel, goal: m.Goal) -> None:
         self.model, self.goal = model, goal
         self.names = NameTable()
-        self.problem = HierarchicalProblem(sanitize(goal.process))
+        self.problem = index_names(HierarchicalProblem(sanitize(goal.process)))
         self.b = Builder(model, self.problem, self.names)
         self.cp = CompiledProblem("htn", self.problem, self.names, tick=model.world.tick)
         self.vars = VarNames()

@@ -23,6 +23,7 @@ from compiler.encodings.actions import ActionSpec, Assign, action_spec
 from compiler.encodings.base import ActionInfo, CompiledProblem
 from compiler.encodings.common import Builder
 from compiler.encodings.conditions import condition_expr, condition_vars, dnf, term_expr
+from compiler.encodings.fastnames import index_names
 from compiler.encodings.program import Expander, Node
 from compiler.encodings.scan import finished_any_needed, goal_process, reachable
 from compiler.names import NameTable, sanitize
@@ -37,7 +38,7 @@ class PcCompiler:
     def __init__(self, encoding: str, model: m.ProcessModel, goal: m.Goal) -> None:
         self.encoding, self.model, self.goal = encoding, model, goal
         self.names = NameTable()
-        self.problem = ups.Problem(sanitize(goal.process))
+        self.problem = index_names(ups.Problem(sanitize(goal.process)))
         self.b = Builder(model, self.problem, self.names)
         self.cp = CompiledProblem(encoding, self.problem, self.names, tick=model.world.tick)
         self.specs: dict[str, ActionSpec] = {}
