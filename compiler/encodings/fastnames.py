@@ -36,4 +36,7 @@ def index_names(problem: Any) -> Any:
         if hasattr(problem, adder):
             setattr(problem, adder, recording(getattr(problem, adder)))
     problem.has_name = names.__contains__
+    problem._has_name_method = names.__contains__  # what UP's mixins call
+    if hasattr(problem, "_add_user_type_method"):
+        problem._add_user_type_method = problem._add_user_type
     return problem
