@@ -64,7 +64,7 @@ SourceReader = Callable[[Node, str], m.Term]  # (ValueOf node, where) -> term
 
 # ------------------------------------------------------------- versions ----
 def normalize(graph: Graph) -> tuple[Graph, str]:
-    """Return a copy with OWL-S 1.1 terms rewritten to 1.2 and SWRL XMLLiterals inlined as RDF.
+    """Rewrite OWL-S 1.1 terms to 1.2 (in a copy) and inline SWRL XMLLiterals as RDF (in place).
 
     Also return the OWL-S version(s) found ("1.1", "1.2" or "1.1+1.2"); 1.0 and
     other versions raise UnsupportedError.
@@ -78,7 +78,7 @@ def normalize(graph: Graph) -> tuple[Graph, str]:
     for version, example in sorted(versions.items()):
         if version not in SUPPORTED_VERSIONS:
             raise UnsupportedError(example, f"OWL-S {version}", hint="use OWL-S 1.1 or 1.2")
-    out = _rewrite_11(graph) if "1.1" in versions else graph + Graph()
+    out = _rewrite_11(graph) if "1.1" in versions else graph  # no copy: 1 s per 20k triples
     inline_swrl_literals(out)
     return out, "+".join(sorted(versions)) or "1.2"
 
