@@ -69,6 +69,8 @@ def parse_input(process: m.Process, model: m.ProcessModel, text: str) -> tuple[s
         raise UsageError(f"--input {text!r}: expected NAME=VALUE")
     key, value = (s.strip() for s in text.split("=", 1))
     params = [p for p in process.inputs if key in (p.name, local_name(p.uri), p.uri)]
+    if not params:  # `guest` for `TakeOrder_guest`: domains often prefix parameters
+        params = [p for p in process.inputs if p.name.lower().endswith("_" + key.lower())]
     if len(params) != 1:
         known = ", ".join(p.name for p in process.inputs) or "none"
         raise UsageError(f"--input {key}: {process.name} has no such input (inputs: {known})")
