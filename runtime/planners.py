@@ -14,6 +14,7 @@ import os
 import signal
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
@@ -226,6 +227,8 @@ def _oneshot(compiled, spec: PlannerSpec, timeout: float, stream) -> PlanningOut
 
 def _solve_here(conn, compiled, spec: PlannerSpec, timeout: float) -> None:
     """Solve in this process (the child); send every outcome (improving plans for anytime)."""
+    # engines warn about options they ignore (tamer: timeout); timeouts are ours to enforce
+    warnings.filterwarnings("ignore", category=UserWarning, module=r"(up_\w+|unified_planning)\.")
     up_environment()
     if not spec.metrics:  # we are a forked child: changing the problem here is private
         compiled.problem.clear_quality_metrics()
