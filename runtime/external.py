@@ -50,6 +50,7 @@ def read_plan_file(path: Path, compiled) -> Plan:
         raise InputError(str(path), "plan file has no actions")
     writer = PDDLWriter(compiled.problem)
     writer.get_domain()  # fixes the mangled names the plan refers to
+    writer.get_problem()  # ... including those of the objects
     try:
         up_plan = PDDLReader().parse_plan_string(compiled.problem, "\n".join(lines), writer.get_item_named)
     except Exception as err:  # noqa: BLE001 - UP raises many kinds on bad plans

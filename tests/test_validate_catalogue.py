@@ -18,7 +18,6 @@ import pytest
 from catalogue_checks import check_plan
 
 from cli import main
-from compiler.errors import InputError
 from compiler.pipeline import Compilation, compile_files
 from runtime.external import read_plan_file
 from runtime.validate import validate
@@ -28,12 +27,6 @@ PLAN_FILES = sorted(CATALOGUE.glob("*/plans/*.plan"))
 # folders that must carry both kinds (the seed's constructs and its resource/capability tests)
 REQUIRED = ("A1.1", "A1.2", "A1.3", "A1.4", "A1.5", "A1.6.1", "A1.6.2", "A1.7", "A1.8",
             "B1.2.6", "C3", "D1.1", "D2")
-# runtime/external.py: read_plan_file names only the domain's items (writer.get_domain()), so the
-# problem's objects (amigo, order_1, ...) are unknown; fixed by also calling writer.get_problem()
-READS_OBJECTS = pytest.mark.xfail(strict=True, raises=InputError,
-                                  reason="read_plan_file does not know the problem's objects")
-CLI_READS_OBJECTS = pytest.mark.xfail(strict=True, raises=AssertionError,
-                                      reason="read_plan_file does not know the problem's objects (exit 2)")
 
 
 @functools.cache
@@ -67,7 +60,6 @@ def test_folder_has_good_and_bad_plans(test_id: str) -> None:
     assert any(n.startswith("valid-") for n in names) and any(n.startswith("invalid-") for n in names)
 
 
-@READS_OBJECTS
 @pytest.mark.parametrize("path", PLAN_FILES, ids=_id)
 def test_plan_file_verdict(path: Path) -> None:
     """The validator accepts every valid-* plan and rejects every invalid-* one for its stated reason."""
@@ -83,7 +75,6 @@ def test_plan_file_verdict(path: Path) -> None:
     assert notes["reason"] in verdict.reason
 
 
-@READS_OBJECTS
 @pytest.mark.parametrize("path", [p for p in PLAN_FILES if p.name.startswith("valid-")], ids=_id)
 def test_valid_plans_meet_the_catalogue_facts(path: Path) -> None:
     """A validated plan satisfies every fact expected.json states for all valid plans."""
@@ -93,7 +84,6 @@ def test_valid_plans_meet_the_catalogue_facts(path: Path) -> None:
     assert check_plan(expected(test_id), plan, comp.model, optimal=False) == []
 
 
-@CLI_READS_OBJECTS
 @pytest.mark.parametrize(("name", "code", "start"), [
     ("valid-one-robot.plan", 0, "valid: 2 steps, makespan 20.0 s"),
     ("invalid-reversed.plan", 1, "invalid: Arbitrary_Action_2 by AMIGO at t=0 comes too early"),
