@@ -195,23 +195,36 @@ def _tighten(conn, compiled, spec: PlannerSpec, timeout: float, best: PlanningOu
 
 
 def _anytime(conn, compiled, spec: PlannerSpec, timeout: float, stream) -> None:
-    """Stream the engine's improving plans; if its optimiser crashes, tighten deadlines instead."""
+    """A plain solve first (robust and fast), then the engine's own optimiser, else deadlines.
+
+    aries 0.5's optimiser sometimes panics or hangs; the plain plan is already
+    with the parent by then, which stops waiting at its improvement deadline.
+    """
     from unified_planning.shortcuts import AnytimePlanner
 
-    t0, best = time.perf_counter(), None
+    t0 = time.perf_counter()
+    best = _oneshot(compiled, spec, timeout, stream)
+    conn.send(best)
+    if not best.status.solved:
+        return
     try:
         with AnytimePlanner(name=spec.engine) as engine:
             for result in engine.get_solutions(compiled.problem, timeout=timeout, output_stream=stream):
-                outcome = _outcome(compiled, spec, result, time.perf_counter() - t0)
-                best = outcome if outcome.status.solved else best
-                conn.send(outcome)
+                conn.send(_outcome(compiled, spec, result, time.perf_counter() - t0))
     except Exception as err:  # noqa: BLE001 - e.g. a server panic while improving a plan
         log.info("%s crashed while optimising (%s); tightening deadlines instead", spec.name, err)
-        if best is None:
-            best = _oneshot(compiled, spec, timeout, stream)
-            conn.send(best)
-        if best.status.solved:
-            _tighten(conn, compiled, spec, timeout, best, t0)
+        _tighten(conn, compiled, spec, timeout, best, t0)
+
+
+def _better(new: PlanningOutcome, old: PlanningOutcome | None) -> bool:
+    """Whether `new` should replace `old` as the best outcome so far."""
+    if old is None or not old.status.solved:
+        return new.status.solved or old is None
+    if not new.status.solved:
+        return False
+    if new.plan.makespan != old.plan.makespan:
+        return new.plan.makespan < old.plan.makespan
+    return new.status is PlanStatus.SOLVED_OPTIMALLY  # same makespan, now with a proof
 
 
 def _oneshot(compiled, spec: PlannerSpec, timeout: float, stream) -> PlanningOutcome:
@@ -273,7 +286,7 @@ def _collect(conn, t0: float, timeout: float) -> tuple[PlanningOutcome | None, b
         outcome = _receive(conn)
         if outcome is None:
             return best, True
-        if best is None or outcome.status.solved or not best.status.solved:
+        if _better(outcome, best):
             best = outcome
         if best.status.solved and best.plan is not None and deadline > t0 + timeout:
             deadline = t0 + improve_deadline(time.perf_counter() - t0, timeout)
