@@ -185,12 +185,18 @@ def demands(step: PlanStep, model: m.ProcessModel) -> list[Demand]:
         for cls in dict.fromkeys(proc.requires):
             items = sorted((h for h in robot.hardware if cls in h.types), key=lambda h: len(h.types))
             out.append(Demand(f"{robot.name}'s {local(cls)}", tuple(h.uri for h in items)))
-        if not proc.requires:  # no hardware named: the robot as a whole, one action at a time
-            out.append(Demand(f"robot {robot.name}", (robot.uri,)))
+        if not proc.requires:  # no hardware named: the robot as a whole
+            out += _whole_robot(robot)
     target = dict(step.args).get(proc.duration.travel_to) if proc.duration.travel_to else None
     if target is not None:
         out.append(Demand(f"location {local(str(target.value))}", ("loc:" + str(target.value),)))
     return out
+
+
+def _whole_robot(robot: m.Robot) -> list[Demand]:
+    """The robot token and every item it carries: no other action of the robot may overlap."""
+    what = f"robot {robot.name}"
+    return [Demand(what, (robot.uri,))] + [Demand(what, (h.uri,)) for h in robot.hardware]
 
 
 Holding = tuple[str, PlanStep]  # resource id, the step holding it

@@ -84,6 +84,13 @@ def shared_robot() -> tuple[m.ProcessModel, m.Goal]:
     return model_of(body, [a1, a2])
 
 
+def arm_and(other: str, requires: tuple[str, ...] = ()) -> tuple[m.ProcessModel, m.Goal]:
+    """Split-Join(Pick needs an Arm, `other`) with AMIGO alone."""
+    pick, second = action("Pick", 5, requires=("Arm",)), action(other, 5, requires=requires)
+    body = m.SplitJoin(EX + "sj", (perform(pick, "pick"), perform(second, "other")))
+    return model_of(body, [pick, second], robots=1)
+
+
 def every_construct() -> dict[str, tuple[m.ProcessModel, m.Goal]]:
     """One model per construct (list constructs with 1, 2 and 5 children)."""
     out = {f"{k}{n}": list_construct(k, n) for k in LIST_KINDS for n in (1, 2, 5)}

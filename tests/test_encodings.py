@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import enc_builders as eb
@@ -16,6 +17,7 @@ from compiler.encodings import ENCODINGS, create_encoding
 from compiler.errors import UnsupportedError, UsageError
 from compiler.write import write_problem
 from runtime.plan import Plan
+from runtime.validate import validate
 
 ups.get_environment().credits_stream = None
 PLANNER = {"htn": "aries", "flat": "aries", "classical": "fast-downward"}
@@ -150,6 +152,26 @@ def test_only_the_robot_with_arms_picks(encoding: str) -> None:
     plan = solve(encoding, *eb.capability())
     pick = next(s for s in plan.steps if local(s) == "Pick")
     assert pick.robot == AMIGO
+
+
+@pytest.mark.parametrize("encoding", ["htn", "flat"])
+def test_whole_robot_action_overlaps_no_hardware_action_of_its_robot(encoding: str) -> None:
+    model, goal = eb.arm_and("Wave")
+    plan = solve(encoding, model, goal)
+    a, b = sorted(plan.steps, key=lambda s: s.start)
+    assert a.robot == b.robot == AMIGO and a.end <= b.start
+    assert validate(plan, model, goal).ok
+
+
+@pytest.mark.parametrize("encoding", ["htn", "flat"])
+def test_hardware_actions_of_one_robot_may_overlap_on_different_items(encoding: str) -> None:
+    model, goal = eb.arm_and("Look", ("Camera",))
+    cp = create_encoding(encoding).compile(model, goal)
+    timed = [a for a in cp.problem.actions if isinstance(a, ups.DurativeAction)]
+    hardware = [a for a in timed if a.name.startswith(("Pick", "Look"))]
+    assert hardware and all("[start, end)" in map(str, a.conditions) for a in hardware)
+    overlapping = Plan([replace(s, start=0) for s in solve(encoding, model, goal).steps])
+    assert validate(overlapping, model, goal).ok
 
 
 @pytest.mark.parametrize("encoding", sorted(ENCODINGS))

@@ -206,6 +206,23 @@ def test_hardware_serves_one_step_at_a_time(proc, robots, ok):
         assert "overlaps" in result.reason and result.step.start == 50
 
 
+@pytest.mark.parametrize("second, robot, start, ok", [
+    (A1, "AMIGO", 50, False),  # a whole-robot step during an Arm step of the same robot
+    (A1, "AMIGO", 100, True),  # right after it
+    (A1, "PICO", 50, True),
+    (LOOK, "AMIGO", 50, True),  # another item of the same robot
+])
+def test_whole_robot_steps_overlap_nothing_of_their_robot(second, robot, start, ok):
+    both = single_model(lambda a: m.SplitJoin(EX + "sj", (perform(a[0], "p1"),
+                                                           perform(a[1], "p2"))), [PICK, second])
+    for first, later in ((step(PICK, 0), step(second, start, robot)),
+                         (step(second, 0, robot), step(PICK, start))):
+        result = verdict(both, first, later)
+        assert result.ok is ok
+        if not ok:
+            assert "overlaps" in result.reason and result.step == later
+
+
 @pytest.mark.parametrize("duration, ok", [(100, True), (99, False), (101, False)])
 def test_duration(duration, ok):
     result = verdict(single_model(lambda a: perform(a[0], "p"), [A1]), step(A1, 0, duration=duration))

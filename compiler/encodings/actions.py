@@ -40,6 +40,7 @@ class ActionSpec:
     param_uris: list[str | None]  # process parameter URI per UP parameter; None for extras
     robot_index: int | None = None
     pre: list[Any] = field(default_factory=list)  # at start
+    during: list[Any] = field(default_factory=list)  # from start until (not at) the end
     start_effects: list[Assign] = field(default_factory=list)
     end_effects: list[Assign] = field(default_factory=list)
     conditionals: list[Conditional] = field(default_factory=list)
@@ -90,7 +91,13 @@ def action_spec(b: Builder, proc: m.AtomicProcess, finished_any: set[str]) -> Ac
 
 
 def _add_agent(b: Builder, spec: ActionSpec) -> None:
-    """One hardware parameter per requirement (busy while running); else the robot is busy."""
+    """One hardware parameter per requirement (busy while running); else the whole robot.
+
+    A process that names no hardware needs the robot as a whole: it takes the
+    robot token, and every hardware action requires that token to stay free
+    while it runs (without taking it), so hardware actions overlap each other
+    on one robot only through different items, and never a whole-robot action.
+    """
     proc = spec.process
     if proc.agent is None:
         return
@@ -104,6 +111,7 @@ def _add_agent(b: Builder, spec: ActionSpec) -> None:
         spec.pre += [ups.Not(ups.Equals(first, other)) for other in hws[i + 1:]]
     if hws:
         _use_resource(b, spec, "hardware", hws)
+        _share_resource(b, spec, "robot", robot)
     else:
         _use_resource(b, spec, "robot", [robot])
 
@@ -123,6 +131,12 @@ def _use_resource(b: Builder, spec: ActionSpec, kind: str, members: list[Paramet
         spec.pre.append(free(x))
         spec.start_effects.append((free(x), ups.FALSE()))
         spec.end_effects.append((free(x), ups.TRUE()))
+
+
+def _share_resource(b: Builder, spec: ActionSpec, kind: str, member: Parameter) -> None:
+    """Require the resource free from start to end without taking it (others may share it)."""
+    if b.resources:
+        spec.during.append(b.free(kind)(member))
 
 
 def _add_travel(b: Builder, spec: ActionSpec) -> None:
@@ -184,6 +198,8 @@ def durative(b: Builder, spec: ActionSpec, name: str, pre: tuple[Any, ...] = (),
     for c in list(spec.pre) + list(pre):
         if not c.is_true():
             act.add_condition(ups.StartTiming(), c)
+    for c in spec.during:
+        act.add_condition(ups.RightOpenTimeInterval(ups.StartTiming(), ups.EndTiming()), c)
     for f, v in list(spec.start_effects) + list(start):
         act.add_effect(ups.StartTiming(), f, v)
     for f, v in list(spec.end_effects) + list(end):
