@@ -1,0 +1,63 @@
+"""Misbehaving unified-planning engines, for testing that planner failures are contained.
+
+Loaded by name through UP's factory (`add_engine(name, "fake_engines", cls)`),
+so they also work inside the forked planner child.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import time
+
+from unified_planning.engines import Engine, PlanGenerationResult, PlanGenerationResultStatus
+from unified_planning.engines.mixins import OneshotPlannerMixin
+from unified_planning.model import ProblemKind
+from unified_planning.plans import SequentialPlan
+
+PID_FILE_ENV = "OWLSPLAN_TEST_PID_FILE"
+
+
+class _Fake(Engine, OneshotPlannerMixin):
+    """Accepts every problem; subclasses decide how to misbehave."""
+
+    def __init__(self, **_options) -> None:
+        Engine.__init__(self)
+        OneshotPlannerMixin.__init__(self)
+
+    @property
+    def name(self) -> str:
+        return type(self).__name__
+
+    @staticmethod
+    def supported_kind() -> ProblemKind:
+        return ProblemKind()
+
+    @staticmethod
+    def supports(problem_kind: ProblemKind) -> bool:
+        return True
+
+
+class Hang(_Fake):
+    """Starts a helper process (which must not outlive us) and never answers."""
+
+    def _solve(self, problem, heuristic=None, timeout=None, output_stream=None):
+        helper = subprocess.Popen(["sleep", "600"])
+        with open(os.environ[PID_FILE_ENV], "w", encoding="utf-8") as f:
+            f.write(str(helper.pid))
+        time.sleep(600)
+
+
+class Crash(_Fake):
+    """Dies without a word, as a segfaulting native planner would."""
+
+    def _solve(self, problem, heuristic=None, timeout=None, output_stream=None):
+        os._exit(3)
+
+
+class Garbage(_Fake):
+    """Claims success with a plan that executes nothing of the program."""
+
+    def _solve(self, problem, heuristic=None, timeout=None, output_stream=None):
+        solved = PlanGenerationResultStatus.SOLVED_SATISFICING
+        return PlanGenerationResult(solved, SequentialPlan([]), self.name)

@@ -1,0 +1,88 @@
+"""Planner registry and containment: hangs, crashes, orphans and garbage are reported, not inherited."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import pytest
+from fake_engines import PID_FILE_ENV
+
+from compiler.pipeline import compile_files
+from runtime import planners
+from runtime.planners import PLANNERS, PlannerSpec, PlanStatus, solve
+from runtime.planning import plan_compiled
+
+A1_1 = Path(__file__).resolve().parent.parent / "domains" / "catalogue" / "A1.1"
+FAKES = {name: PlannerSpec(name, name, ("htn",), module="fake_engines", cls=cls)
+         for name, cls in (("fake-hang", "Hang"), ("fake-crash", "Crash"), ("fake-garbage", "Garbage"))}
+
+
+@pytest.fixture(scope="module")
+def compiled():
+    return compile_files([A1_1], encoding="htn")
+
+
+@pytest.fixture
+def fakes(monkeypatch):
+    """Register the misbehaving engines for one test; shorten the kill grace period."""
+    monkeypatch.setattr(planners, "PLANNERS", {**PLANNERS, **FAKES})
+    monkeypatch.setattr(planners, "GRACE_SECONDS", 0.5)
+    planners.up_environment()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+@pytest.mark.parametrize("name", sorted(PLANNERS))
+def test_every_registered_planner_is_installed_and_named(name: str) -> None:
+    spec = planners.create_planner(name)
+    assert planners.installed(spec), f"{name} is registered but its engine is missing"
+    assert spec.encodings and set(spec.encodings) <= {"htn", "flat", "classical"}
+
+
+def test_hanging_planner_times_out_and_leaves_no_process(fakes, compiled, tmp_path, monkeypatch) -> None:
+    pid_file = tmp_path / "pid"
+    monkeypatch.setenv(PID_FILE_ENV, str(pid_file))
+    t0 = time.perf_counter()
+    outcome = solve(compiled.compiled, "fake-hang", timeout=1.0)
+    assert outcome.status is PlanStatus.TIMEOUT and outcome.plan is None
+    assert time.perf_counter() - t0 < 5
+    pid = int(pid_file.read_text())
+    for _ in range(50):  # the killed helper may take a moment to be reaped by init
+        if not _alive(pid):
+            break
+        time.sleep(0.05)
+    assert not _alive(pid), "the planner's helper process survived"
+
+
+def test_crashing_planner_is_reported(fakes, compiled) -> None:
+    outcome = solve(compiled.compiled, "fake-crash", timeout=5.0)
+    assert outcome.status is PlanStatus.ERROR
+    assert "crashed (exit code 3)" in outcome.message
+
+
+def test_garbage_plan_is_never_shown_and_auto_falls_back(fakes, compiled, monkeypatch) -> None:
+    monkeypatch.setitem(planners.AUTO_ORDER, "htn", ("fake-garbage", "aries"))
+    result = plan_compiled(compiled, planner="auto", timeout=10.0)
+    assert result.plan.planner == "aries"
+    assert [a.planner for a in result.attempts] == ["fake-garbage", "aries"]
+    assert "fake-garbage returned an invalid plan" in result.notes[0]
+
+
+def test_garbage_plan_from_a_chosen_planner_is_an_error(fakes, compiled) -> None:
+    from runtime.planning import PlannerFailure
+
+    with pytest.raises(PlannerFailure, match="fake-garbage returned an invalid plan"):
+        plan_compiled(compiled, planner="fake-garbage", timeout=10.0)
+
+
+def test_wrong_encoding_is_refused_before_solving(compiled) -> None:
+    outcome = solve(compiled.compiled, "tamer", timeout=5.0)
+    assert outcome.status is PlanStatus.ERROR and "does not take the htn encoding" in outcome.message
