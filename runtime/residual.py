@@ -1,0 +1,293 @@
+"""The remaining program after executed steps, as a model and goal the encodings compile (replanning).
+
+`residual(model, goal, executed, now)` progresses the goal program past the
+executed steps with the validator's interpreter (runtime.program), turns
+what remains of one configuration back into a control construct, and wraps
+it in a synthetic composite over a world that is the current state. Any
+encoding compiles the result like any other goal, and `validate` checks its
+plans against the same residual program.
+
+What the caller says about time: every step passed in has ended (its
+modelled or observed effects hold); a step still running must be passed
+either as done, with its modelled effects, or not at all. Committed running
+actions (fixed start, resources still busy) are the executive's business:
+it passes them as done once they end, and keeps their resources out of new
+plans until then. The residual problem's time 0 is `now`.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, replace
+from enum import Enum
+from typing import Any
+
+from compiler import model as m
+from compiler.encodings.common import AT
+from compiler.errors import ModelError
+from runtime import program as pg
+from runtime.plan import PlanStep
+from runtime.timeline import step_env
+
+log = logging.getLogger(__name__)
+
+URI_MARK = "-r"  # residual constructs get "<uri>-r<n>": unique, and never a model construct's URI
+VAR_MARK = "~"  # a second instance of a variable in the residual: "<id>~<n>"
+
+
+# ------------------------------------------------------------ outcomes ----
+class StepStatus(Enum):
+    """What became of one dispatched step."""
+
+    SUCCEEDED = "succeeded"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """One executed step, whether it succeeded, and the outputs observed (parameter URI -> value)."""
+
+    step: PlanStep
+    status: StepStatus = StepStatus.SUCCEEDED
+    outputs: tuple[tuple[str, m.Const], ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.status is StepStatus.FAILED and self.outputs:
+            raise ValueError(f"failed step {self.step.process} cannot have observed outputs")
+
+    @property
+    def succeeded(self) -> bool:
+        return self.status is StepStatus.SUCCEEDED
+
+    def observed_step(self) -> PlanStep:
+        """The step with observed outputs in place of the planned (e.g. assumed) values."""
+        if not self.outputs:
+            return self.step
+        args = dict(self.step.args) | dict(self.outputs)
+        return replace(self.step, args=tuple(args.items()))
+
+
+def as_result(item: StepResult | PlanStep | tuple) -> StepResult:
+    """Accept a StepResult, a bare (succeeded) PlanStep or a (step, succeeded, outputs) tuple."""
+    if isinstance(item, StepResult):
+        return item
+    if isinstance(item, PlanStep):
+        return StepResult(item)
+    step, ok, *rest = item
+    status = ok if isinstance(ok, StepStatus) else (
+        StepStatus.SUCCEEDED if ok else StepStatus.FAILED)
+    outputs = rest[0] if rest else ()
+    outputs = tuple(outputs.items()) if isinstance(outputs, dict) else tuple(outputs)
+    return StepResult(step, status, outputs)
+
+
+# ------------------------------------------------------------ residual ----
+@dataclass
+class Residual:
+    """The remaining program as a plannable model and goal, from the current state."""
+
+    model: m.ProcessModel  # the model's processes plus the synthetic composite; world = now
+    goal: m.Goal  # the synthetic composite, inputs bound to the values already chosen
+    done: bool  # the program may stop here: nothing is left that must run
+    now: int = 0  # the instant the residual problem's time 0 stands for
+    program: pg.Program | None = None  # the goal program progressed past the succeeded steps
+    remaining: m.Construct | None = None  # the synthetic composite's body
+
+
+def residual(model: m.ProcessModel, goal: m.Goal,
+             executed: Iterable[StepResult | PlanStep | tuple], now: int = 0) -> Residual:
+    """The program left after `executed` (sorted or not), compiled-ready from the current state.
+
+    Failed steps do not count as executed: their Perform stays in the remaining
+    program (a loop such as `while not finished(a2) do a2` retries it), they have
+    no effects, and their finished atom is retracted. When the interpreter keeps
+    several configurations (ambiguous executions), the one chosen is: a final one
+    if any (then `done`), else the one with the fewest constructs left, ties by
+    the interpreter's order (earlier branches first); the others are dropped,
+    which is safe because every call progresses the original program again.
+    """
+    results = [as_result(x) for x in executed]
+    succeeded = [r.observed_step() for r in results if r.succeeded]
+    program = pg.progress(pg.initial_program(model, goal), succeeded)
+    (node, env), done = _pick(program)
+    body = _remaining(node)
+    bind = _binder(model, goal, env, body)
+    body = _fresh_uris(pg.subst_construct(body, bind))
+    proc = _synthetic(model, goal, body)
+    world = current_world(model.world, program, [r.step for r in results if not r.succeeded])
+    processes = {**model.processes, proc.uri: proc}
+    rest = m.ProcessModel(processes, world, list(model.sources), model.owls_version)
+    log.info("residual after %d steps (%d failed): %d constructs left, done=%s", len(results),
+             len(results) - len(succeeded), _size(body), done)
+    return Residual(rest, m.Goal(proc.uri, _goal_inputs(model, goal, env)), done, now,
+                    program, body)
+
+
+def _size(c: m.Construct | None) -> int:
+    return 0 if c is None else sum(1 for _ in m.walk(c))
+
+
+def _pick(program: pg.Program) -> tuple[pg.Config, bool]:
+    """One configuration (see `residual`) and whether it is final."""
+    ranked = []
+    for i, config in enumerate(program.configs):
+        final = pg.final(replace(program, configs=(config,)))
+        ranked.append((not final, _size(_remaining(config[0])), i, config))
+    best = min(ranked, key=lambda r: r[:3])
+    if len(ranked) > 1:
+        log.debug("%d configurations, chose #%d", len(ranked), best[2])
+    return best[3], not best[0]
+
+
+# --------------------------------------------------- node -> construct ----
+def _remaining(node: pg.Node) -> m.Construct | None:
+    """What is left of an interpreter node, as a construct (None: nothing)."""
+    return _REMAINING[type(node)](node)
+
+
+def _group(kind: type, uri: str, parts: list[m.Construct | None]) -> m.Construct | None:
+    """`kind(parts)` without the empty parts; one part stands for itself."""
+    kept = tuple(p for p in parts if p is not None)
+    if len(kept) <= 1:
+        return kept[0] if kept else None
+    return kind(uri, kept)
+
+
+def _remaining_seq(node: pg.Seq) -> m.Construct | None:
+    # released Split branches run alongside the rest; whatever contains the Sequence waits for them
+    main = _group(m.Sequence, node.uri, [_remaining(node.current)] + [c for c, _ in node.rest])
+    return _group(m.SplitJoin, node.uri, [_remaining(d) for d in node.detached] + [main])
+
+
+def _remaining_par(node: pg.Par) -> m.Construct | None:
+    return _group(m.SplitJoin, node.uri, [_remaining(b) for b in node.branches])
+
+
+def _remaining_any_order(node: pg.AnyOrd) -> m.Construct | None:
+    # the child under way holds the lock: it finishes before any other child starts
+    current = _remaining(node.current) if node.current is not None else None
+    return _group(m.Sequence, node.uri,
+                  [current, _group(m.AnyOrder, node.uri, list(node.pending))])
+
+
+def _remaining_guard(node: pg.Guard) -> m.Construct | None:
+    body = _remaining(node.body)
+    if node.expect:
+        return m.IfThenElse(node.uri, node.condition, body, None)
+    return m.IfThenElse(node.uri, node.condition, None, body)
+
+
+_REMAINING: dict[type, Callable[[Any], m.Construct | None]] = {
+    pg.Empty: lambda n: None, pg.Done: lambda n: None,
+    pg.Waiting: lambda n: n.perform, pg.Pending: lambda n: n.construct,
+    pg.Seq: _remaining_seq, pg.Par: _remaining_par, pg.AnyOrd: _remaining_any_order,
+    pg.Guard: _remaining_guard,
+}
+
+
+# ------------------------------------------------------------ variables ---
+def _goal_var(param: m.Parameter) -> m.Var:
+    """The variable the interpreter gives a free goal parameter."""
+    return m.Var(param.uri + pg.INSTANCE + "goal", param.type)
+
+
+def _binder(model: m.ProcessModel, goal: m.Goal, env: pg.Bindings,
+            body: m.Construct | None) -> Callable[[m.Var], m.Term]:
+    """Bound variables -> their constants; free ones -> clean ids (goal parameters: their own)."""
+    values = dict(env)
+    names = {_goal_var(p).id: p.uri for p in model.process(goal.process).parameters}
+    taken = set(names.values())
+    for c in m.walk(body) if body is not None else ():
+        for vid in sorted(pg.own_vars(c)):
+            if vid not in names:
+                names[vid] = _clean_id(vid, taken)
+                taken.add(names[vid])
+
+    def bind(v: m.Var) -> m.Term:
+        return values[v] if v in values else m.Var(names.get(v.id, v.id), v.type)
+    return bind
+
+
+def _clean_id(vid: str, taken: set[str]) -> str:
+    """An id without the interpreter's instance tags (which the validator's loop renaming strips)."""
+    base = vid.split(pg.INSTANCE, 1)[0]
+    name, n = base, 1
+    while name in taken:
+        n += 1
+        name = f"{base}{VAR_MARK}{n}"
+    return name
+
+
+def _goal_inputs(model: m.ProcessModel, goal: m.Goal,
+                 env: pg.Bindings) -> tuple[tuple[str, m.Term], ...]:
+    """The goal's given inputs plus those the executed steps bound."""
+    given, values = dict(goal.inputs), dict(env)
+    for p in model.process(goal.process).inputs:
+        if p.uri not in given and _goal_var(p) in values:
+            given[p.uri] = values[_goal_var(p)]
+    return tuple(given.items())
+
+
+# --------------------------------------------------------------- shapes ---
+def _fresh_uris(c: m.Construct | None) -> m.Construct | None:
+    """Every construct renamed `<uri>-r<n>` (pre-order): encodings key tasks and locks by URI."""
+    counter = iter(range(10**9))
+
+    def rename(x: m.Construct | None) -> m.Construct | None:
+        if x is None:
+            return None
+        uri = f"{x.uri}{URI_MARK}{next(counter)}"
+        if isinstance(x, m.LIST_CONSTRUCTS):
+            return replace(x, uri=uri, children=tuple(rename(k) for k in x.children))
+        if isinstance(x, m.IfThenElse):
+            return replace(x, uri=uri, then=rename(x.then), orelse=rename(x.orelse))
+        if isinstance(x, (m.RepeatWhile, m.RepeatUntil)):
+            return replace(x, uri=uri, body=rename(x.body))
+        return replace(x, uri=uri)
+    return rename(c)
+
+
+def _synthetic(model: m.ProcessModel, goal: m.Goal, body: m.Construct | None) -> m.CompositeProcess:
+    """A composite with the goal's parameters whose body is the remaining program."""
+    original = model.process(goal.process)
+    names = {p.name for p in model.processes.values()}
+    name, n = f"{original.name}_rest", 1
+    while name in names:
+        n += 1
+        name = f"{original.name}_rest{n}"
+    return m.CompositeProcess(uri=f"{original.uri}-{name}", name=name,
+                              parameters=original.parameters, body=body)
+
+
+# ---------------------------------------------------------------- world ---
+def current_world(world: m.World, program: pg.Program, failed: list[PlanStep]) -> m.World:
+    """The world after the program's steps: robots where they drove to, facts as effects left them."""
+    robots = {uri: replace(r, location=program.location(uri)) for uri, r in world.robots.items()}
+    # a robot's position lives in Robot.location; stale at-facts would contradict it
+    facts = {f for f in program.facts if not (f.predicate == AT and f.args
+                                              and str(f.args[0].value) in robots)}
+    for step in failed:
+        atom = _finished_atom(program.model, step)
+        if atom is not None and not _redone(atom, step, program):
+            facts.discard(atom)
+    return replace(world, robots=robots, facts=facts)
+
+
+def _finished_atom(model: m.ProcessModel, step: PlanStep) -> m.Atom | None:
+    """The ground finished(process, inputs) atom a step would have set."""
+    proc = model.processes.get(step.process)
+    if not isinstance(proc, m.AtomicProcess):
+        raise ModelError(step.process, "failed step of an unknown atomic process",
+                         "report only steps of the model's atomic processes")
+    env = step_env(proc, step)
+    args = tuple(env.get(a, a) if isinstance(a, m.Var) else a for a in proc.finished_effect.atom.args)
+    if any(isinstance(a, m.Var) for a in args):
+        return None
+    return m.Atom(m.FINISHED, args)  # type: ignore[arg-type]
+
+
+def _redone(atom: m.Atom, failed: PlanStep, program: pg.Program) -> bool:
+    """Whether a succeeded step set `atom` again after the failure ended."""
+    return any(s.end >= failed.end and _finished_atom(program.model, s) == atom
+               for s in program.steps)
