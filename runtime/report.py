@@ -110,7 +110,7 @@ def write_gantt(doc: dict[str, Any], path: Path) -> Path:
     groups = sorted({s["composite"] for s in doc["steps"]})
     cmap = plt.get_cmap("tab20")
     colour = {g: cmap(i % 20) for i, g in enumerate(groups)}
-    fig, ax = plt.subplots(figsize=(10, 1.2 + 0.6 * len(robots)))
+    fig, ax = plt.subplots(figsize=(11, 1.4 + 0.6 * max(len(robots), len(groups) / 3)))
     for s in doc["steps"]:
         row = robots.index(s["robot_name"] or "(no robot)")
         ax.barh(row, max(s["duration_s"], 0.05), left=s["start_s"], color=colour[s["composite"]],
@@ -121,8 +121,8 @@ def write_gantt(doc: dict[str, Any], path: Path) -> Path:
     ax.set_title(f"{local_name(doc['goal'])}: makespan {doc['makespan']['seconds']:.1f} s "
                  f"({doc['planner']}, {doc['encoding']})")
     handles = [plt.Rectangle((0, 0), 1, 1, color=colour[g]) for g in groups]
-    ax.legend(handles, groups, loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=min(len(groups), 5),
-              fontsize=8, frameon=False)
+    ax.legend(handles, groups, title="composite", loc="upper left", bbox_to_anchor=(1.01, 1.0),
+              fontsize=8, title_fontsize=8, frameon=False)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
