@@ -20,13 +20,13 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
-from enum import Enum
 from typing import Any
 
 from compiler import model as m
 from compiler.encodings.common import AT
 from compiler.errors import ModelError
 from runtime import program as pg
+from runtime.execution import StepResult, StepStatus
 from runtime.plan import PlanStep
 from runtime.timeline import step_env
 
@@ -37,49 +37,31 @@ VAR_MARK = "~"  # a second instance of a variable in the residual: "<id>~<n>"
 
 
 # ------------------------------------------------------------ outcomes ----
-class StepStatus(Enum):
-    """What became of one dispatched step."""
-
-    SUCCEEDED = "succeeded"
-    FAILED = "failed"
+Executed = StepResult | PlanStep | tuple
+"""A StepResult, a bare PlanStep (succeeded as planned) or a (step, succeeded, outputs) tuple."""
 
 
-@dataclass(frozen=True)
-class StepResult:
-    """One executed step, whether it succeeded, and the outputs observed (parameter URI -> value)."""
-
-    step: PlanStep
-    status: StepStatus = StepStatus.SUCCEEDED
-    outputs: tuple[tuple[str, m.Const], ...] = ()
-
-    def __post_init__(self) -> None:
-        if self.status is StepStatus.FAILED and self.outputs:
-            raise ValueError(f"failed step {self.step.process} cannot have observed outputs")
-
-    @property
-    def succeeded(self) -> bool:
-        return self.status is StepStatus.SUCCEEDED
-
-    def observed_step(self) -> PlanStep:
-        """The step with observed outputs in place of the planned (e.g. assumed) values."""
-        if not self.outputs:
-            return self.step
-        args = dict(self.step.args) | dict(self.outputs)
-        return replace(self.step, args=tuple(args.items()))
-
-
-def as_result(item: StepResult | PlanStep | tuple) -> StepResult:
-    """Accept a StepResult, a bare (succeeded) PlanStep or a (step, succeeded, outputs) tuple."""
+def as_result(item: Executed) -> StepResult:
+    """Read one executed item as a StepResult (tuples: succeeded is a bool or a StepStatus)."""
     if isinstance(item, StepResult):
         return item
     if isinstance(item, PlanStep):
-        return StepResult(item)
+        return StepResult(item, StepStatus.SUCCEEDED, item.start, item.end)
     step, ok, *rest = item
     status = ok if isinstance(ok, StepStatus) else (
         StepStatus.SUCCEEDED if ok else StepStatus.FAILED)
     outputs = rest[0] if rest else ()
     outputs = tuple(outputs.items()) if isinstance(outputs, dict) else tuple(outputs)
-    return StepResult(step, status, outputs)
+    message = "" if status is StepStatus.SUCCEEDED else f"reported {status.value}"
+    return StepResult(step, status, step.start, step.end, outputs, message)
+
+
+def as_executed(result: StepResult) -> PlanStep:
+    """The step as it happened: real start and end, observed outputs in place of planned values."""
+    outputs = result.outputs if result.ok else ()
+    args = dict(result.step.args) | dict(outputs)
+    return replace(result.step, start=result.start, duration=result.end - result.start,
+                   args=tuple(args.items()))
 
 
 # ------------------------------------------------------------ residual ----
@@ -95,30 +77,34 @@ class Residual:
     remaining: m.Construct | None = None  # the synthetic composite's body
 
 
-def residual(model: m.ProcessModel, goal: m.Goal,
-             executed: Iterable[StepResult | PlanStep | tuple], now: int = 0) -> Residual:
+def residual(model: m.ProcessModel, goal: m.Goal, executed: Iterable[Executed],
+             now: int = 0) -> Residual:
     """The program left after `executed` (sorted or not), compiled-ready from the current state.
 
-    Failed steps do not count as executed: their Perform stays in the remaining
-    program (a loop such as `while not finished(a2) do a2` retries it), they have
-    no effects, and their finished atom is retracted. When the interpreter keeps
+    Succeeded steps count with their real start and end and observed outputs
+    (an observed output binds the Perform's variable, so later steps use it in
+    place of the assumed value). Failed and refused steps do not count as
+    executed: their Perform stays in the remaining program (a loop such as
+    `while not finished(a2) do a2` retries it) and they have no effects; a
+    failure also retracts the step's finished atom (a refusal never started). When the interpreter keeps
     several configurations (ambiguous executions), the one chosen is: a final one
     if any (then `done`), else the one with the fewest constructs left, ties by
     the interpreter's order (earlier branches first); the others are dropped,
     which is safe because every call progresses the original program again.
     """
     results = [as_result(x) for x in executed]
-    succeeded = [r.observed_step() for r in results if r.succeeded]
+    succeeded = [as_executed(r) for r in results if r.ok]
     program = pg.progress(pg.initial_program(model, goal), succeeded)
     (node, env), done = _pick(program)
     body = _remaining(node)
     bind = _binder(model, goal, env, body)
     body = _fresh_uris(pg.subst_construct(body, bind))
     proc = _synthetic(model, goal, body)
-    world = current_world(model.world, program, [r.step for r in results if not r.succeeded])
+    failed = [as_executed(r) for r in results if r.status is StepStatus.FAILED]
+    world = current_world(model.world, program, failed)
     processes = {**model.processes, proc.uri: proc}
     rest = m.ProcessModel(processes, world, list(model.sources), model.owls_version)
-    log.info("residual after %d steps (%d failed): %d constructs left, done=%s", len(results),
+    log.info("residual after %d steps (%d did not succeed): %d constructs left, done=%s", len(results),
              len(results) - len(succeeded), _size(body), done)
     return Residual(rest, m.Goal(proc.uri, _goal_inputs(model, goal, env)), done, now,
                     program, body)

@@ -18,15 +18,23 @@ from compiler.encodings import create_encoding
 from compiler.load import load
 from compiler.pipeline import Compilation, resolve_goal
 from runtime import program as pg
+from runtime.execution import StepResult, StepStatus
 from runtime.plan import Plan, PlanStep
 from runtime.planning import plan_compiled
-from runtime.residual import Residual, StepResult, StepStatus, as_result, residual
+from runtime.residual import Residual, as_result, residual
 from runtime.validate import validate
 
 CATALOGUE = Path(__file__).resolve().parents[1] / "domains" / "catalogue"
 TIMEOUT = 10.0
 PAIRS = [("htn", "aries"), ("flat", "tamer"), ("classical", "fast-downward")]
-FAILED = StepStatus.FAILED
+FAILED, REFUSED = StepStatus.FAILED, StepStatus.REFUSED
+
+
+def outcome(s: PlanStep, status: StepStatus = FAILED, end: int | None = None,
+            outputs: tuple[tuple[str, m.Const], ...] = ()) -> StepResult:
+    """How a step went (a failure or refusal carries a message)."""
+    message = "" if status is StepStatus.SUCCEEDED else "simulated " + status.value
+    return StepResult(s, status, s.start, s.end if end is None else end, outputs, message)
 
 
 @functools.cache
@@ -103,7 +111,7 @@ def test_failed_step_in_while_loop_is_retried(encoding: str, planner: str) -> No
                    in str(f.args[0].value) for f in res.model.world.facts)
     assert names(replan(res, encoding, planner)) == ["Arbitrary_Action_2", "Arbitrary_Action_3"]
     again = replace_start(a2, 200)
-    res = residual(model, goal, [a1, StepResult(a2, FAILED), again], now=300)
+    res = residual(model, goal, [a1, outcome(a2), again], now=300)
     assert names(replan(res, encoding, planner)) == ["Arbitrary_Action_3"]
     robot = dict(res.goal.inputs)[model.process(goal.process).inputs[0].uri]
     assert robot == m.Const(ind(model, "AMIGO"))  # the loop's robot is the goal's: now chosen
@@ -118,9 +126,9 @@ def replace_start(s: PlanStep, start: int) -> PlanStep:
 def test_loop_until_finished(test_id: str, name: str) -> None:
     model, goal = folder(test_id)
     first = step(model, name, 0)
-    failed = residual(model, goal, [StepResult(first, FAILED)], now=100)
+    failed = residual(model, goal, [outcome(first)], now=100)
     assert not failed.done and names(replan(failed)) == [name]
-    assert residual(model, goal, [StepResult(first, FAILED), replace_start(first, 100)], 200).done
+    assert residual(model, goal, [outcome(first), replace_start(first, 100)], 200).done
 
 
 def test_split_join_after_one_child_keeps_the_other() -> None:
@@ -156,7 +164,7 @@ def test_travel_starts_from_where_the_robot_drove() -> None:
 def test_capability_still_decides_the_robot_after_a_failure() -> None:
     model, goal = folder("D1.1")
     pick = step(model, "Arbitrary_Action_1", 0)
-    res = residual(model, goal, [StepResult(pick, FAILED)], now=100)
+    res = residual(model, goal, [outcome(pick)], now=100)
     assert [s.robot for s in replan(res).steps] == [ind(model, "AMIGO")]
 
 
@@ -268,7 +276,7 @@ def test_observed_output_replaces_the_assumed_value(form: str) -> None:
     model, goal, take, serve = order_model()
     planned = bstep(take, 0, extra=((take.outputs[0].uri, m.Const(EX + "cola")),))
     observed = ((take.outputs[0].uri, m.Const(EX + "water")),)
-    done = StepResult(planned, outputs=observed) if form == "result" else \
+    done = outcome(planned, StepStatus.SUCCEEDED, outputs=observed) if form == "result" else \
         (planned, True, dict(observed))
     res = residual(model, goal, [done], now=100)
     (rest,) = [c for c in m.walk(res.remaining) if isinstance(c, m.Perform)]  # type: ignore
@@ -291,8 +299,25 @@ def test_no_steps_plans_the_whole_goal() -> None:
     assert names(replan(res)) == ["Arbitrary_Action_1", "Arbitrary_Action_2"]
 
 
-def test_failed_step_cannot_carry_outputs() -> None:
+def test_tuples_and_bare_steps_read_as_results() -> None:
     model, goal, take, _ = order_model()
-    with pytest.raises(ValueError, match="failed step"):
-        StepResult(bstep(take, 0), FAILED, ((take.outputs[0].uri, m.Const(EX + "water")),))
-    assert as_result((bstep(take, 0), FAILED)).status is FAILED
+    s = bstep(take, 0)
+    assert as_result((s, False)).status is FAILED and as_result((s, REFUSED)).status is REFUSED
+    assert as_result(s).ok and as_result((s, True, {"x": m.Const(1, m.XSD + "int")})).outputs
+
+
+@pytest.mark.parametrize("status,plan", [(FAILED, ["Arbitrary_Action_2", "Arbitrary_Action_3"]),
+                                         (REFUSED, ["Arbitrary_Action_3"])])
+def test_a_failure_retracts_finished_a_refusal_does_not(status: StepStatus, plan: list) -> None:
+    """E2 after a1, a2 and a later try of a2: a failure undoes finished(a2), the loop runs again."""
+    model, goal = folder("E2")
+    a1, a2 = step(model, "Arbitrary_Action_1", 0), step(model, "Arbitrary_Action_2", 100)
+    res = residual(model, goal, [a1, a2, outcome(replace_start(a2, 200), status)], now=300)
+    assert names(replan(res)) == plan
+
+
+def test_real_times_count_not_the_planned_ones() -> None:
+    model, goal = folder("A1.1")
+    a1 = step(model, "Arbitrary_Action_1", 0)
+    res = residual(model, goal, [outcome(a1, StepStatus.SUCCEEDED, end=170)], now=170)
+    assert res.program.now == 170 and not res.done  # type: ignore[union-attr]
