@@ -17,6 +17,7 @@ plans until then. The residual problem's time 0 is `now`.
 
 from __future__ import annotations
 
+import itertools
 import logging
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
@@ -71,7 +72,7 @@ class Residual:
 
     model: m.ProcessModel  # the model's processes plus the synthetic composite; world = now
     goal: m.Goal  # the synthetic composite, inputs bound to the values already chosen
-    done: bool  # the program may stop here: nothing is left that must run
+    done: bool  # the remaining program may stop in the current state: nothing must still run
     now: int = 0  # the instant the residual problem's time 0 stands for
     program: pg.Program | None = None  # the goal program progressed past the succeeded steps
     remaining: m.Construct | None = None  # the synthetic composite's body
@@ -88,14 +89,14 @@ def residual(model: m.ProcessModel, goal: m.Goal, executed: Iterable[Executed],
     `while not finished(a2) do a2` retries it) and they have no effects; a
     failure also retracts the step's finished atom (a refusal never started). When the interpreter keeps
     several configurations (ambiguous executions), the one chosen is: a final one
-    if any (then `done`), else the one with the fewest constructs left, ties by
+    if any, else the one with the fewest constructs left, ties by
     the interpreter's order (earlier branches first); the others are dropped,
     which is safe because every call progresses the original program again.
     """
     results = [as_result(x) for x in executed]
     succeeded = [as_executed(r) for r in results if r.ok]
     program = pg.progress(pg.initial_program(model, goal), succeeded)
-    (node, env), done = _pick(program)
+    node, env = _pick(program)
     body = _remaining(node)
     bind = _binder(model, goal, env, body)
     body = _fresh_uris(pg.subst_construct(body, bind))
@@ -104,18 +105,20 @@ def residual(model: m.ProcessModel, goal: m.Goal, executed: Iterable[Executed],
     world = current_world(model.world, program, failed)
     processes = {**model.processes, proc.uri: proc}
     rest = m.ProcessModel(processes, world, list(model.sources), model.owls_version)
-    log.info("residual after %d steps (%d did not succeed): %d constructs left, done=%s", len(results),
-             len(results) - len(succeeded), _size(body), done)
-    return Residual(rest, m.Goal(proc.uri, _goal_inputs(model, goal, env)), done, now,
-                    program, body)
+    rest_goal = m.Goal(proc.uri, _goal_inputs(model, goal, env))
+    # final in the current state: a retracted finished atom may reopen a loop the steps closed
+    done = pg.final(pg.initial_program(rest, rest_goal))
+    log.info("residual after %d steps (%d did not succeed): %d constructs left, done=%s",
+             len(results), len(results) - len(succeeded), _size(body), done)
+    return Residual(rest, rest_goal, done, now, program, body)
 
 
 def _size(c: m.Construct | None) -> int:
     return 0 if c is None else sum(1 for _ in m.walk(c))
 
 
-def _pick(program: pg.Program) -> tuple[pg.Config, bool]:
-    """One configuration (see `residual`) and whether it is final."""
+def _pick(program: pg.Program) -> pg.Config:
+    """One configuration (see `residual`)."""
     ranked = []
     for i, config in enumerate(program.configs):
         final = pg.final(replace(program, configs=(config,)))
@@ -123,7 +126,7 @@ def _pick(program: pg.Program) -> tuple[pg.Config, bool]:
     best = min(ranked, key=lambda r: r[:3])
     if len(ranked) > 1:
         log.debug("%d configurations, chose #%d", len(ranked), best[2])
-    return best[3], not best[0]
+    return best[3]
 
 
 # --------------------------------------------------- node -> construct ----
@@ -218,7 +221,7 @@ def _goal_inputs(model: m.ProcessModel, goal: m.Goal,
 # --------------------------------------------------------------- shapes ---
 def _fresh_uris(c: m.Construct | None) -> m.Construct | None:
     """Every construct renamed `<uri>-r<n>` (pre-order): encodings key tasks and locks by URI."""
-    counter = iter(range(10**9))
+    counter = itertools.count()
 
     def rename(x: m.Construct | None) -> m.Construct | None:
         if x is None:

@@ -316,6 +316,14 @@ def test_a_failure_retracts_finished_a_refusal_does_not(status: StepStatus, plan
     assert names(replan(res)) == plan
 
 
+def test_a_failure_after_success_reopens_the_loop() -> None:
+    model, goal = folder("A1.7")
+    a1 = step(model, "Arbitrary_Action_1", 0)
+    assert residual(model, goal, [a1], now=100).done
+    res = residual(model, goal, [a1, outcome(replace_start(a1, 100))], now=200)
+    assert not res.done and names(replan(res)) == ["Arbitrary_Action_1"]
+
+
 def test_real_times_count_not_the_planned_ones() -> None:
     model, goal = folder("A1.1")
     a1 = step(model, "Arbitrary_Action_1", 0)
