@@ -3,7 +3,8 @@
 A fact is a ground `Atom`. A step's effects happen at its end: the results
 whose condition holds in the state just before (deletes before adds, as in
 PDDL), plus the implicit finished(process, inputs) atom. Class atoms also
-hold for individuals whose (inferred) types include the class.
+hold for individuals whose (inferred) types include the class, and `op:at`
+atoms for where robots stand (nowhere while they drive, as in the encodings).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from dataclasses import dataclass
 from itertools import groupby
 
 from compiler import model as m
+from compiler.world import AT
 from runtime.plan import PlanStep
 
 
@@ -30,15 +32,23 @@ class State:
 
     facts: frozenset[m.Atom]
     world: m.World
+    positions: frozenset[m.Atom] | None = None  # at(robot, location): replaces the world's
 
     def candidates(self, atom: m.Atom) -> Iterator[m.Atom]:
-        """Facts that may match `atom`: same predicate, or class instances."""
+        """Facts that may match `atom`: same predicate, robot positions, or class instances."""
         for fact in self.facts:
-            if fact.predicate == atom.predicate:
+            if fact.predicate == atom.predicate and not self._moved(fact):
                 yield fact
+        if atom.predicate == AT:
+            yield from self.positions or ()
         if len(atom.args) == 1:
             for ind in self.world.instances(atom.predicate):
                 yield m.Atom(atom.predicate, (m.Const(ind.uri),))
+
+    def _moved(self, fact: m.Atom) -> bool:
+        """A world fact placing a robot, when the timeline knows where robots are instead."""
+        return self.positions is not None and fact.predicate == AT and \
+            str(fact.args[0].value) in self.world.robots  # type: ignore[union-attr]
 
     def holds(self, cond: m.Condition, env: dict[m.Var, m.Const]) -> bool:
         """Whether `cond` holds; unbound variables are read existentially."""
@@ -151,18 +161,30 @@ class Timeline:
         self._travel = {s: model.processes.get(s.process) for s in self.steps}
 
     def state_at(self, t: float) -> State:
-        """The state made by every step that ended at or before `t`."""
+        """The state made by every step that ended at or before `t`, with robot positions."""
         i = bisect_right(self._times, t)
-        return State(self._states[i - 1] if i else self._initial, self.world)
+        return State(self._states[i - 1] if i else self._initial, self.world, self._positions(t))
+
+    def _positions(self, t: float) -> frozenset[m.Atom]:
+        moving = {s.robot for s in self.steps if s.start < t < s.end and self._drives(s)}
+        out = set()
+        for robot in self.world.robots:
+            where = None if robot in moving else self.location_at(robot, t)
+            if where is not None:
+                out.add(m.Atom(AT, (m.Const(robot), m.Const(where))))
+        return frozenset(out)
+
+    def _drives(self, step: PlanStep) -> bool:
+        proc = self._travel[step]
+        return isinstance(proc, m.AtomicProcess) and proc.duration.travel_to is not None
 
     def location_at(self, robot: str, t: float) -> str | None:
         """Where `robot` stands at `t`: the target of its last travel ended by then."""
         where = self.world.robots[robot].location if robot in self.world.robots else None
         for s in self.steps:
-            proc = self._travel[s]
             if s.end > t:
                 break
-            if s.robot == robot and isinstance(proc, m.AtomicProcess) and proc.duration.travel_to:
-                target = dict(s.args).get(proc.duration.travel_to)
+            if s.robot == robot and self._drives(s):
+                target = dict(s.args).get(self._travel[s].duration.travel_to)  # type: ignore
                 where = str(target.value) if target is not None else where
         return where

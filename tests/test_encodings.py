@@ -16,6 +16,7 @@ from compiler import model as m
 from compiler.encodings import ENCODINGS, create_encoding
 from compiler.errors import UnsupportedError, UsageError
 from compiler.write import write_problem
+from runtime import planners
 from runtime.plan import Plan
 from runtime.validate import validate
 
@@ -96,7 +97,9 @@ def test_sequence_runs_in_order(encoding: str, n: int) -> None:
 
 @pytest.mark.parametrize("encoding", ["htn", "flat"])
 def test_split_join_runs_concurrently_on_two_robots(encoding: str) -> None:
-    plan = solve(encoding, *eb.list_construct("splitjoin", 2))
+    cp = create_encoding(encoding).compile(*eb.list_construct("splitjoin", 2))
+    plan = planners.solve(cp, "aries", 20).plan  # a plain solve need not be the shortest
+    assert plan is not None
     assert sorted(local(s) for s in plan.steps) == ["A1", "A2"]
     assert plan.robots == {AMIGO, PICO}
     assert plan.makespan == 100
@@ -229,3 +232,44 @@ def test_goal_may_be_an_atomic_process_with_a_given_input(encoding: str) -> None
     goal = m.Goal(EX + "A1", ((EX + "A1_robot", m.Const(PICO)),))
     plan = solve(encoding, model, goal)
     assert [(local(s), s.robot) for s in plan.steps] == [("A1", PICO)]
+
+
+# ------------------------------------------------------------- families --
+PARTY = Path(__file__).parent.parent / "domains" / "cocktail_party"
+PICK_HAND = Path(__file__).parent / "data" / "encodings" / "pick_hand.ttl"
+
+
+def _pick_hand(encoding: str):
+    from compiler.pipeline import compile_files
+
+    return compile_files([PARTY / "process.ttl", PARTY / "world.ttl", PICK_HAND], encoding,
+                         "PickHand")
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+def test_things_get_one_type_per_family(encoding: str) -> None:
+    problem = _pick_hand(encoding).compiled.problem
+    (hand,) = [a for a in problem.actions if a.name.startswith("HandOver")]
+    kinds = {p.name.rsplit("_", 1)[-1]: p.type.name for p in hand.parameters}
+    assert (kinds["drink"], kinds["guest"], kinds["kind"]) == ("drink", "guest", "drinkkind")
+
+
+
+def test_a_class_without_members_joins_the_family_it_is_used_with() -> None:
+    from compiler.encodings.common import Builder
+    from compiler.names import NameTable
+
+    model = _pick_hand("htn").model
+    b = Builder(model, ups.Problem("p"), NameTable())
+    party = "http://owlsplan.org/domains/cocktail_party#"
+    assert b.kind_of_class(party + "SpottedDrink") == b.kind_of_class(party + "Drink") == "drink"
+    assert b.kind_of_class(party + "EmptyDrink") == "drink"
+    assert b.kind_of_class(party + "Guest") == "guest"
+
+
+@pytest.mark.parametrize("encoding", ["htn", "flat"])
+def test_three_thing_parameters_plan(encoding: str) -> None:
+    comp = _pick_hand(encoding)
+    plan = planners.solve(comp.compiled, "aries", 20).plan
+    assert plan is not None and [local(s) for s in plan.steps] == ["PickUp", "HandOver"]
+    assert validate(plan, comp.model, comp.goal).ok

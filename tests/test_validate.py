@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 from builders import EX, OP, action, composite, perform, sequence_of_two, single_model
 from val_builders import A1, A2, A3, of_construct, plan, step, then_a3
@@ -245,6 +247,24 @@ def travel_model():
 def test_travel_time_follows_the_robot(d1, d2, ok):
     result = verdict(travel_model(), step(GO, 0, duration=d1, to="near"),
                      step(GO, d1, duration=d2, to="far"))
+    assert result.ok is ok
+
+
+def _work_near():
+    """Sequence(GoTo near, Work): Work needs its robot at `near` (op:at), as PlaceOnTray does."""
+    base = action("Work")
+    robot = base.parameters[0].var
+    work = replace(base, preconditions=m.Atom(OP + "at", (robot, m.Const(EX + "near"))))
+    model, goal = single_model(lambda a: m.Sequence(EX + "seq", (
+        perform(a[0], "go", to=m.Const(EX + "near")), perform(a[1], "work"))), [GO, work])
+    model.world.facts.add(m.Atom(OP + "at", (m.Const(EX + "AMIGO"), m.Const(EX + "start"))))
+    return (model, goal), work
+
+
+@pytest.mark.parametrize("robot, ok", [("AMIGO", True), ("PICO", False)])
+def test_robot_positions_follow_travel(robot, ok):
+    model_goal, work = _work_near()
+    result = verdict(model_goal, step(GO, 0, duration=130, to="near"), step(work, 130, robot))
     assert result.ok is ok
 
 

@@ -1,7 +1,9 @@
 """Shared modelling of every encoding: kinds, objects, world fluents, initial state.
 
-Typing is flat (tamer needs it): five UP types, one per kind of individual
-(robot, location, hardware, thing, value). Class membership is a static unary
+Typing is flat (tamer needs it): one UP type per kind of individual (robot,
+location, hardware, value, and `thing` for things no class names), plus one
+type per family of things (compiler.encodings.families), so that parameter
+domains stay small. Class membership is a static unary
 fluent `is_<Class>(x)`; properties are binary fluents, overloaded by argument
 kinds when one property links different kinds (`at` for robots and things).
 Data literals are objects of type `value`; numeric comparisons between them
@@ -20,6 +22,7 @@ import unified_planning.shortcuts as ups
 from unified_planning.model import Fluent, Object, Parameter
 
 from compiler import model as m
+from compiler.encodings.families import THING, Families
 from compiler.errors import ModelError
 from compiler.names import NameTable
 
@@ -50,6 +53,11 @@ class Builder:
     def __init__(self, model: m.ProcessModel, problem: Any, names: NameTable) -> None:
         self.model, self.world, self.problem, self.names = model, model.world, problem, names
         self.types = {k: ups.UserType(names.add(k, "type", "kind:" + k)) for k in KINDS}
+        self.families = Families(model, lambda cls: self._root_kind(cls) is None)
+        self.family_kind = {THING: THING}  # family root -> kind (its type's name)
+        for root, base in sorted(self.families.names.items(), key=lambda x: x[1]):
+            kind = names.fresh(base, "type", "family:" + root)
+            self.types[kind], self.family_kind[root] = ups.UserType(kind), kind
         self.objects: dict[str, Object] = {}  # individual URI or literal key -> object
         self.consts: dict[str, m.Const] = {}  # object name -> model constant
         self.fluents: dict[tuple, Fluent] = {}
@@ -62,9 +70,9 @@ class Builder:
 
     # ------------------------------------------------------------ kinds --
     def kind_of_individual(self, ind: m.Individual) -> str:
-        """Robot, hardware, location or thing, by the model class of `ind`."""
+        """Robot, hardware, location, or the family of a thing, by the model class of `ind`."""
         kinds = {m.Robot: "robot", m.Hardware: "hardware", m.Location: "location"}
-        return kinds.get(type(ind), "thing")
+        return kinds.get(type(ind)) or self.family_kind[self.families.of_thing(ind.uri)]
 
     def kind_of_class(self, cls: str) -> str:
         """The kind whose objects a parameter typed by `cls` ranges over."""
@@ -72,14 +80,18 @@ class Builder:
             self._kind_cache[cls] = self._infer_kind(cls)
         return self._kind_cache[cls]
 
-    def _infer_kind(self, cls: str) -> str:
+    def _root_kind(self, cls: str) -> str | None:
+        """value, robot, location or hardware when `cls` is one of those; None for thing classes."""
         if cls.startswith(m.XSD):
             return "value"
         for root, kind in ROOT_CLASSES.items():
             if self.world.is_subclass(cls, root):
                 return kind
-        members = self.world.instances(cls)
-        return self.kind_of_individual(members[0]) if members else "thing"
+        members = [i for i in self.world.instances(cls) if not isinstance(i, m.Thing)]
+        return self.kind_of_individual(members[0]) if members else None
+
+    def _infer_kind(self, cls: str) -> str:
+        return self._root_kind(cls) or self.family_kind[self.families.of_class(cls)]
 
     def kind_of_term(self, term: m.Term) -> str:
         if isinstance(term, m.Var):
@@ -89,7 +101,7 @@ class Builder:
         try:
             return self.kind_of_individual(self.world.individual(str(term.value)))
         except KeyError:
-            return "thing"
+            return self.family_kind[self.families.of_thing(str(term.value))]
 
     def utype(self, kind: str) -> Any:
         return self.types[kind]
@@ -112,7 +124,8 @@ class Builder:
             return self.objects[key]
         if const.is_individual:
             log.warning("%s is no individual of the world: added as a thing", key)
-            return self._add_object(key, key, "thing", const)
+            kind = self.family_kind[self.families.of_thing(key)]
+            return self._add_object(key, key, kind, const)
         return self._add_object(key, "v_" + str(const.value), "value", const)
 
     # ---------------------------------------------------------- fluents --
