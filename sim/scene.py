@@ -115,6 +115,8 @@ def _add_objects(scene: Scene, world: m.World, where: dict[str, str], rng: rando
         rgba = _can_colour(world, world.things[uri])
         body = _cylinder(scene.client, CAN_RADIUS, CAN_HEIGHT, (0, 0, 0), rgba, CAN_MASS)
         place_on_table(scene, body, loc, slots.get(loc, 0), rng.uniform(-0.005, 0.005))
+        # cans standing on a table sleep: most of the physics cost otherwise
+        scene.client.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING)
         slots[loc] = slots.get(loc, 0) + 1
         scene.objects[uri] = body
 
