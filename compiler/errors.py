@@ -17,34 +17,28 @@ class InputError(OwlsError):
     """A file could not be read or parsed."""
 
     def __init__(self, source: str, what: str, line: int | None = None, hint: str = ""):
-        where = f"{source}:{line}" if line is not None else source
-        msg = f"{where}: {what}"
-        if hint:
-            msg += f" ({hint})"
-        super().__init__(msg)
+        super().__init__(_line(f"{source}:{line}" if line is not None else source, what, hint))
         self.source, self.line = source, line
 
 
-class UnsupportedError(OwlsError):
-    """A construct, expression language or version owlsplan does not handle."""
-
-    def __init__(self, uri: str, what: str, hint: str = ""):
-        msg = f"{uri}: unsupported {what}"
-        if hint:
-            msg += f" ({hint})"
-        super().__init__(msg)
-        self.uri = uri
+def _line(where: str, what: str, hint: str) -> str:
+    """`where: what (hint)`: the one line a user reads."""
+    return f"{where}: {what}" + (f" ({hint})" if hint else "")
 
 
 class ModelError(OwlsError):
     """The OWL-S model is readable but wrong: dangling reference, cycle, ..."""
 
     def __init__(self, uri: str, what: str, hint: str = ""):
-        msg = f"{uri}: {what}"
-        if hint:
-            msg += f" ({hint})"
-        super().__init__(msg)
+        super().__init__(_line(uri, what, hint))
         self.uri = uri
+
+
+class UnsupportedError(ModelError):
+    """A construct, expression language or version owlsplan does not handle."""
+
+    def __init__(self, uri: str, what: str, hint: str = ""):
+        super().__init__(uri, f"unsupported {what}", hint)
 
 
 class UsageError(OwlsError):
