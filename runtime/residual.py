@@ -251,16 +251,39 @@ def _synthetic(model: m.ProcessModel, goal: m.Goal, body: m.Construct | None) ->
 
 # ---------------------------------------------------------------- world ---
 def current_world(world: m.World, program: pg.Program, failed: list[PlanStep]) -> m.World:
-    """The world after the program's steps: robots where they drove to, facts as effects left them."""
+    """The world after the program's steps: robots where they drove to, facts as effects left them.
+
+    A failed or refused step changes nothing (a failed drive leaves its robot
+    where it was) except that a failure retracts the step's finished atom.
+    """
     robots = {uri: replace(r, location=program.location(uri)) for uri, r in world.robots.items()}
-    # a robot's position lives in Robot.location; stale at-facts would contradict it
-    facts = {f for f in program.facts if not (f.predicate == AT and f.args
-                                              and str(f.args[0].value) in robots)}
+    # robots' at-facts follow their travel (the timeline tracks it apart from the facts)
+    facts = {f for f in program.facts if not _places(f, robots)}
+    facts |= {m.Atom(AT, (m.Const(u), m.Const(r.location))) for u, r in robots.items() if r.location}
     for step in failed:
         atom = _finished_atom(program.model, step)
         if atom is not None and not _redone(atom, step, program):
             facts.discard(atom)
-    return replace(world, robots=robots, facts=facts)
+    return replace(world, robots=robots, facts=facts, things=_things(world.things, facts))
+
+
+def _places(fact: m.Atom, individuals: dict) -> bool:
+    """Whether `fact` is at(x, location) for one of `individuals`."""
+    return fact.predicate == AT and len(fact.args) == 2 and str(fact.args[0].value) in individuals
+
+
+def _things(things: dict[str, m.Thing], facts: set[m.Atom]) -> dict[str, m.Thing]:
+    """Things whose location follows the at-facts (a picked-up drink is nowhere; encodings read the field)."""
+    places: dict[str, list[str]] = {}
+    for f in facts:
+        if _places(f, things):
+            places.setdefault(str(f.args[0].value), []).append(str(f.args[1].value))
+    out = {}
+    for uri, thing in things.items():
+        here = sorted(places.get(uri, []))
+        keep = thing.location in here or (thing.location is None and not here)
+        out[uri] = thing if keep else replace(thing, location=here[0] if here else None)
+    return out
 
 
 def _finished_atom(model: m.ProcessModel, step: PlanStep) -> m.Atom | None:
@@ -271,9 +294,7 @@ def _finished_atom(model: m.ProcessModel, step: PlanStep) -> m.Atom | None:
                          "report only steps of the model's atomic processes")
     env = step_env(proc, step)
     args = tuple(env.get(a, a) if isinstance(a, m.Var) else a for a in proc.finished_effect.atom.args)
-    if any(isinstance(a, m.Var) for a in args):
-        return None
-    return m.Atom(m.FINISHED, args)  # type: ignore[arg-type]
+    return None if any(isinstance(a, m.Var) for a in args) else m.Atom(m.FINISHED, args)
 
 
 def _redone(atom: m.Atom, failed: PlanStep, program: pg.Program) -> bool:

@@ -329,3 +329,33 @@ def test_real_times_count_not_the_planned_ones() -> None:
     a1 = step(model, "Arbitrary_Action_1", 0)
     res = residual(model, goal, [outcome(a1, StepStatus.SUCCEEDED, end=170)], now=170)
     assert res.program.now == 170 and not res.done  # type: ignore[union-attr]
+
+
+def pick_model() -> tuple[m.ProcessModel, m.Goal, m.AtomicProcess]:
+    """Pick(robot, can, place): needs at(can, place), then the robot holds the can."""
+    params = tuple(m.Parameter(EX + f"Pick_{n}", n, t, m.Role.INPUT) for n, t in (
+        ("robot", OP + "Robot"), ("can", EX + "Can"), ("place", OP + "Location")))
+    robot, can, place = (p.var for p in params)
+    at = m.Atom(OP + "at", (can, place))
+    pick = m.AtomicProcess(EX + "Pick", "Pick", params, preconditions=at, results=(
+        m.Result(effects=(m.Effect(at, False), m.Effect(m.Atom(EX + "holding", (robot, can))))),),
+        agent=params[0].uri, duration=m.Duration(50))
+    model, goal = single_model(lambda a: m.Sequence(EX + "seq", (
+        perform(a[0], "p1"), perform(a[0], "p2"))), [pick])
+    model.world.things[EX + "can"] = m.Thing(EX + "can", "can", frozenset({EX + "Can"}), EX + "near")
+    model.world.facts.add(m.Atom(OP + "at", (m.Const(EX + "can"), m.Const(EX + "near"))))
+    return model, goal, pick
+
+
+def test_effects_move_things_and_facts() -> None:
+    model, goal, pick = pick_model()
+    args = tuple((p.uri, m.Const(EX + v)) for p, v in zip(pick.inputs, ("AMIGO", "can", "near"),
+                                                               strict=True))
+    first = PlanStep(0, 50, pick.uri, args, EX + "AMIGO")
+    res = residual(model, goal, [first], now=50)
+    world = res.model.world
+    assert world.things[EX + "can"].location is None  # encodings read the field: no stale at(can)
+    assert m.Atom(EX + "holding", (m.Const(EX + "AMIGO"), m.Const(EX + "can"))) in world.facts
+    assert m.Atom(OP + "at", (m.Const(EX + "AMIGO"), m.Const(EX + "start"))) in world.facts
+    verdict = validate(Plan([first]), res.model, res.goal)  # the can is no longer at `near`
+    assert not verdict.ok and "precondition" in verdict.reason
