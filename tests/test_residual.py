@@ -24,7 +24,8 @@ from runtime.planning import plan_compiled
 from runtime.residual import Residual, as_result, residual
 from runtime.validate import validate
 
-CATALOGUE = Path(__file__).resolve().parents[1] / "domains" / "catalogue"
+DOMAINS = Path(__file__).resolve().parents[1] / "domains"
+CATALOGUE = DOMAINS / "catalogue"
 TIMEOUT = 10.0
 PAIRS = [("htn", "aries"), ("flat", "tamer"), ("classical", "fast-downward")]
 FAILED, REFUSED = StepStatus.FAILED, StepStatus.REFUSED
@@ -38,9 +39,10 @@ def outcome(s: PlanStep, status: StepStatus = FAILED, end: int | None = None,
 
 
 @functools.cache
-def folder(test_id: str) -> tuple[m.ProcessModel, m.Goal]:
-    model = load([CATALOGUE / test_id])
-    return model, resolve_goal(model, None)
+def folder(test_id: str, goal: str | None = None) -> tuple[m.ProcessModel, m.Goal]:
+    path = CATALOGUE / test_id if (CATALOGUE / test_id).is_dir() else DOMAINS / test_id
+    model = load([path])
+    return model, resolve_goal(model, goal)
 
 
 def named(model: m.ProcessModel, name: str) -> m.AtomicProcess:
@@ -166,6 +168,17 @@ def test_capability_still_decides_the_robot_after_a_failure() -> None:
     pick = step(model, "Arbitrary_Action_1", 0)
     res = residual(model, goal, [outcome(pick)], now=100)
     assert [s.robot for s in replan(res).steps] == [ind(model, "AMIGO")]
+
+
+@pytest.mark.parametrize("status,left", [(StepStatus.SUCCEEDED, ["empty_2"]),
+                                         (FAILED, ["empty_1", "empty_2"])])
+def test_seed_experiment_failed_detection_keeps_looking(status: StepStatus, left: list) -> None:
+    """FindEmptyDrinks: a failed DetectDrink (nothing seen) keeps its loop; a success ends it."""
+    model, goal = folder("cocktail_party", "FindEmptyDrinks")
+    detect = step(model, "DetectDrink", 0, "AMIGO", drink="empty_1", location="side_table_1")
+    res = residual(model, goal, [outcome(detect, status)], now=detect.end)
+    drink = next(p.uri for p in named(model, "DetectDrink").inputs if p.name.endswith("drink"))
+    assert sorted(str(s.arg(drink).value).rsplit("#", 1)[-1] for s in replan(res).steps) == left
 
 
 def test_feedback_loop_hands_out_each_action_in_turn() -> None:
