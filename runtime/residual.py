@@ -84,14 +84,17 @@ def residual(model: m.ProcessModel, goal: m.Goal, executed: Iterable[Executed],
 
     Succeeded steps count with their real start and end and observed outputs
     (an observed output binds the Perform's variable, so later steps use it in
-    place of the assumed value). Failed and refused steps do not count as
-    executed: their Perform stays in the remaining program (a loop such as
-    `while not finished(a2) do a2` retries it) and they have no effects; a
-    failure also retracts the step's finished atom (a refusal never started). When the interpreter keeps
-    several configurations (ambiguous executions), the one chosen is: a final one
-    if any, else the one with the fewest constructs left, ties by
-    the interpreter's order (earlier branches first); the others are dropped,
-    which is safe because every call progresses the original program again.
+    place of the assumed value); variables bound by them become constants of
+    the remaining program. Failed and refused steps do not count as executed:
+    their Perform stays in the remaining program (a loop such as `while not
+    finished(a2) do a2` retries it) and they have no effects; a failure also
+    retracts the step's finished atom (a refusal never started).
+
+    When the interpreter keeps several configurations (ambiguous executions),
+    the one chosen is a final one if any, else the one with the fewest
+    constructs left, ties by the interpreter's order (earlier branches first).
+    Dropping the others is safe: every call progresses the original program
+    again from all executed steps.
     """
     results = [as_result(x) for x in executed]
     succeeded = [as_executed(r) for r in results if r.ok]

@@ -140,6 +140,16 @@ def test_split_join_after_one_child_keeps_the_other() -> None:
     assert names(replan(res, "flat", "tamer")) == ["Arbitrary_Action_2"]
 
 
+@pytest.mark.parametrize("robot", ["AMIGO", "PICO"])
+def test_a_variable_bound_in_one_branch_binds_the_others(robot: str) -> None:
+    """B1.2.2: one robot variable across Split branches; after a1 by `robot` every step is its."""
+    model, goal = folder("B1.2.2")
+    res = residual(model, goal, [step(model, "Arbitrary_Action_1", 0, robot)], now=100)
+    plan = replan(res)
+    assert sorted(names(plan)) == [f"Arbitrary_Action_{i}" for i in (2, 3, 4)]
+    assert {s.robot for s in plan.steps} == {ind(model, robot)}
+
+
 def test_choice_of_single_actions_is_done_after_one() -> None:
     model, goal = folder("A1.4")
     assert residual(model, goal, [step(model, "Arbitrary_Action_2", 0, "PICO")], 100).done
