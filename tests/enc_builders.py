@@ -91,6 +91,19 @@ def arm_and(other: str, requires: tuple[str, ...] = ()) -> tuple[m.ProcessModel,
     return model_of(body, [pick, second], robots=1)
 
 
+def two_rounds() -> tuple[m.ProcessModel, m.Goal]:
+    """Split-Join(Round, Round); Round(?r) = Any-Order(A1(?r), A2(?r)): one lock per Round."""
+    a1, a2 = action("A1"), action("A2")
+    r = m.Parameter(EX + "Round_robot", "robot", OP + "Robot", m.Role.INPUT)
+    body = m.AnyOrder(EX + "any", (perform(a1, "p1", robot=r.var), perform(a2, "p2", robot=r.var)))
+    rnd = composite("Round", body, (r,))
+    model, goal = model_of(m.SplitJoin(EX + "sj", (m.Perform(EX + "r1", process=rnd.uri),
+                                                   m.Perform(EX + "r2", process=rnd.uri))),
+                           [a1, a2])
+    model.processes[rnd.uri] = rnd
+    return model, goal
+
+
 def every_construct() -> dict[str, tuple[m.ProcessModel, m.Goal]]:
     """One model per construct (list constructs with 1, 2 and 5 children)."""
     out = {f"{k}{n}": list_construct(k, n) for k in LIST_KINDS for n in (1, 2, 5)}

@@ -129,6 +129,25 @@ def test_any_order_never_overlaps(encoding: str) -> None:
     assert a.end <= b.start
 
 
+@pytest.mark.parametrize("encoding", ["htn", "flat"])
+def test_any_order_lock_is_per_instance(encoding: str) -> None:
+    model, goal = eb.two_rounds()
+    cp = create_encoding(encoding).compile(model, goal)
+    with ups.OneshotPlanner(name="aries") as planner:  # a shared lock needs 400 ticks
+        result = planner.solve(planners.with_deadline(cp.problem, 210), timeout=20)
+    assert result.plan is not None, result.status
+    plan = cp.decode(result.plan)
+    assert validate(plan, model, goal).ok and len(plan.robots) == 2
+
+
+def test_htn_any_order_locks_one_object_per_instance() -> None:
+    cp = create_encoding("htn").compile(*eb.two_rounds())
+    locks = [o.name for o in cp.problem.all_objects if o.type.name == "lock"]
+    assert len(locks) == 2
+    acquire = next(a for a in cp.problem.actions if a.name.startswith("acquire_"))
+    assert [p.type.name for p in acquire.parameters] == ["lock"]
+
+
 @pytest.mark.parametrize("encoding", sorted(ENCODINGS))
 @pytest.mark.parametrize(("door_open", "branch"), [(True, "A_then"), (False, "A_else")])
 def test_if_then_else_picks_branch_by_condition(encoding: str, door_open: bool,

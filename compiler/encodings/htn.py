@@ -23,12 +23,20 @@ from compiler.encodings.common import Builder
 from compiler.encodings.conditions import dnf
 from compiler.encodings.fastnames import index_names
 from compiler.encodings.htn_methods import MethodBuilder, VarNames
-from compiler.encodings.scan import finished_any_needed, goal_process, interface_vars, occurrences
+from compiler.encodings.scan import (
+    any_order_owners,
+    finished_any_needed,
+    goal_process,
+    instances,
+    interface_vars,
+    occurrences,
+)
 from compiler.encodings.scan import reachable as reachable_procs
 from compiler.names import NameTable, sanitize
 
 log = logging.getLogger(__name__)
 NODE_TASKS = (m.Choice, m.IfThenElse, m.RepeatWhile, m.RepeatUntil)
+MAX_LOCKS = 16  # lock objects per Any-Order: at most this many of its instances run at once
 
 
 class HtnEncoding(Encoding):
@@ -52,10 +60,13 @@ class _HtnCompiler:
         self.actions: dict[str, Any] = {}  # process URI -> action
         self.tasks: dict[str, Task] = {}  # process or construct URI -> task
         self.specs: dict[str, Any] = {}
+        self.lock_type: Any = None  # UP type of Any-Order locks, made on first use
 
     def run(self) -> CompiledProblem:
         root = goal_process(self.model, self.goal)
         procs = reachable_procs(self.model, root.uri)
+        self.runs = instances(self.model, root.uri, MAX_LOCKS)
+        self.owners = any_order_owners(self.model)
         finished_any = finished_any_needed(procs)
         for p in procs:
             if isinstance(p, m.AtomicProcess):
@@ -89,10 +100,11 @@ class _HtnCompiler:
         self.cp.actions[name] = ActionInfo(proc.uri, tuple(spec.param_uris), spec.robot_index,
                                            spec.ticks, spec.travel)
 
-    def control_action(self, base: str, uri: str, pre: list, start: list, end: list) -> Any:
+    def control_action(self, base: str, uri: str, pre: list, start: list, end: list,
+                       params: tuple[Any, ...] = ()) -> Any:
         """A zero-duration bookkeeping action (lock acquire/release); decode drops it."""
         name = self.names.fresh(base, "action", uri)
-        act = ups.DurativeAction(name)
+        act = ups.DurativeAction(name, {p.name: p.type for p in params})
         act.set_fixed_duration(0)
         for c in pre:
             act.add_condition(ups.StartTiming(), c)
@@ -164,18 +176,34 @@ class _HtnCompiler:
         _NODE_BUILDERS[type(node)](self, node, task, iface, ctx)
         return task, iface
 
-    def lock_actions(self, node: m.AnyOrder) -> tuple[Any, Any]:
-        """Zero-duration acquire/release of the Any-Order lock (made once per construct)."""
+    def lock_actions(self, node: m.AnyOrder) -> tuple[Any, Any, Any]:
+        """Acquire/release of an Any-Order lock ?l, and the lock type (made once per construct).
+
+        Every instance of the construct (e.g. two Performs of its composite)
+        holds a lock of its own: the method inlining it takes ?l as a parameter,
+        from a pool of one lock object per instance that may run at once.
+        """
         key = node.uri + "#lock"
         if key not in self.actions:
-            busy = self.b.fluent(("lock", node.uri), "busy_" + sanitize(node.uri), node.uri, ())
-            t, f = ups.TRUE(), ups.FALSE()
+            ltype = self._lock_type()
+            for i in range(self.runs.get(self.owners.get(node.uri, ""), 1)):
+                name = self.names.fresh(f"lock_{sanitize(node.uri)}_{i}", "object", node.uri)
+                self.problem.add_object(name, ltype)
+            lock = ups.Parameter("l", ltype)
+            busy = self.b.fluent(("lock", node.uri), "busy_" + sanitize(node.uri), node.uri,
+                                 (ltype.name,))
             acq = self.control_action("acquire_" + sanitize(node.uri), node.uri,
-                                      [ups.Not(busy())], [(busy(), t)], [])
+                                      [ups.Not(busy(lock))], [(busy(lock), ups.TRUE())], [], (lock,))
             rel = self.control_action("release_" + sanitize(node.uri), node.uri, [], [],
-                                      [(busy(), f)])
-            self.actions[key] = (acq, rel)
+                                      [(busy(lock), ups.FALSE())], (lock,))
+            self.actions[key] = (acq, rel, ltype)
         return self.actions[key]
+
+    def _lock_type(self) -> Any:
+        if self.lock_type is None:
+            name = self.names.fresh("lock", "type", "kind:lock")
+            self.b.types[name] = self.lock_type = ups.UserType(name)
+        return self.lock_type
 
 
 class _Context:

@@ -142,11 +142,12 @@ class MethodBuilder:
 
     def _any_order(self, c: m.AnyOrder, preds: Idents, path: tuple[str, ...],
                    ctx: _Context) -> Idents:
-        """Each child between acquire and release of the construct's lock."""
-        acquire, release = self.hc.lock_actions(c)
+        """Each child between acquire and release of this instance's lock ?l."""
+        acquire, release, ltype = self.hc.lock_actions(c)
+        lock = self.fresh_param("lock", ltype) if c.children else None
         lasts: Idents = set()
         for child in c.children:
-            acq = self.subtask(acquire, [], preds, path)
+            acq = self.subtask(acquire, [lock], preds, path)
             done = self.emit(child, {acq}, path, ctx)
-            lasts.add(self.subtask(release, [], done, path))
+            lasts.add(self.subtask(release, [lock], done, path))
         return lasts or preds

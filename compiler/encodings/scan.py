@@ -76,3 +76,28 @@ def interface_vars(node: m.Construct, total: Counter[m.Var], fixed: set[str]) ->
     """Variables of `node`'s subtree also used outside it, or bound from outside (`fixed`)."""
     inside = occurrences(node)
     return [v for v in inside if v.id in fixed or total[v] > inside[v]]
+
+
+def instances(model: m.ProcessModel, root: str, cap: int) -> dict[str, int]:
+    """How often each reachable process runs in one run of `root` (loops once; at most `cap`).
+
+    Counts flow along Performs in topological order; processes on a cycle
+    (recursive composites) get `cap`.
+    """
+    edges = {p.uri: performed(p) for p in reachable(model, root)}
+    waiting = Counter(c for kids in edges.values() for c in kids)
+    counts, ready = Counter({root: 1}), [u for u in edges if waiting[u] == 0]
+    while ready:
+        u = ready.pop()
+        for c in edges[u]:
+            counts[c] = min(cap, counts[c] + counts[u])
+            waiting[c] -= 1
+            if waiting[c] == 0:
+                ready.append(c)
+    return {u: counts[u] if waiting[u] <= 0 else cap for u in edges}
+
+
+def any_order_owners(model: m.ProcessModel) -> dict[str, str]:
+    """Any-Order construct URI -> URI of the composite whose body holds it."""
+    return {c.uri: p.uri for p in model.composite if p.body is not None
+            for c in m.walk(p.body) if isinstance(c, m.AnyOrder)}
