@@ -254,6 +254,18 @@ def test_choice_after_its_branch_started_keeps_that_branch() -> None:
     assert names(replan(res)) == ["Arbitrary_Action_2"]
 
 
+def test_if_then_else_decided_keeps_its_branch() -> None:
+    """The test (not finished(a3)) held when a1 started; later states cannot undo the decision."""
+    never = m.Not(m.Atom(m.FINISHED, (m.Const(A3.uri),)))
+    model, goal = single_model(lambda a: m.IfThenElse(
+        EX + "if", never, m.Sequence(EX + "then", (perform(a[0], "p1"), perform(a[1], "p2"))),
+        perform(a[2], "p3")), [A1, A2, A3])
+    res = residual(model, goal, [bstep(A1, 0)], now=100)
+    assert performed(res.remaining) == ["Arbitrary_Action_2"]
+    assert not any(isinstance(c, m.IfThenElse) for c in m.walk(res.remaining))  # type: ignore
+    assert names(replan(res, "flat", "tamer")) == ["Arbitrary_Action_2"]
+
+
 def test_ambiguous_execution_prefers_a_final_configuration() -> None:
     model, goal = single_model(lambda a: m.Choice(EX + "choice", (
         perform(a[0], "p1"), m.Sequence(EX + "seq", (perform(a[0], "p2"), perform(a[1], "p3"))))),
