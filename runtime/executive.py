@@ -1,0 +1,361 @@
+"""The online executive: plan the remaining program, dispatch what starts now, replan on every result.
+
+Loop (DESIGN.md "Runtime"): residual program from the results so far ->
+compile -> plan_compiled (wall time = replanning latency; the world's clock
+only moves in `advance`, so sim time is paused while planning) -> shift the
+plan to absolute time and check it combined with the history against the
+ORIGINAL goal -> dispatch every step due now -> advance to the next planned
+start or expected end -> replan after every result (success, failure,
+refusal: real times and observed outputs enter the next residual) and when
+a robot breaks down.
+
+Running steps are committed: the residual sees them as succeeded at their
+expected end, and the new plan is accepted only if the combined plan
+(history at real times + running steps + new steps) passes the validator's
+checks; else the new plan is delayed as a whole to the last expected end
+and checked again; else the executive waits for the running steps to end.
+A running step past its expected end holds back every planned step due at
+or after that end: they may depend on its effects.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from compiler import model as m
+from compiler.encodings import create_encoding
+from compiler.errors import NoPlan
+from compiler.pipeline import Compilation
+from runtime.execution import ExecutionWorld, StepResult, StepStatus, local
+from runtime.feasibility import no_plan_reason
+from runtime.journal import Journal, Record, RunStatus, RunSummary, result_json, step_json, summarize
+from runtime.plan import Plan, PlanStep
+from runtime.planning import PlannerFailure, plan_compiled
+from runtime.program import ProgressError, initial_program, is_final, progress
+from runtime.residual import Residual, as_executed, residual
+from runtime.timeline import Timeline
+from runtime.validate import check_step, resource_problem
+
+log = logging.getLogger(__name__)
+
+DEFAULT_TIMEOUT = 20.0  # seconds per planning call
+MAX_REPLANS = 200
+MAX_TICKS = 36_000  # one hour of sim time at 0.1 s per tick
+TRAIL_EVERY = 5  # ticks between journaled trajectory samples
+
+Listener = Callable[[Record], None]
+
+
+class _Stop(Exception):
+    """The run is over: DONE, or FAILED with the reason."""
+
+    def __init__(self, status: RunStatus, reason: str = ""):
+        super().__init__(reason)
+        self.status, self.reason = status, reason
+
+
+@dataclass
+class Decision:
+    """What one planning round decided: run `steps` (absolute times), wait, or stop because done."""
+
+    kind: str  # "plan" | "wait" | "done"
+    steps: list[PlanStep] = field(default_factory=list)
+    note: str = ""
+    planner: str = ""
+    searched: bool = False  # a planner ran (the round's wall time is a replanning latency)
+
+
+# ------------------------------------------------------------- helpers ----
+def without_robots(model: m.ProcessModel, broken: set[str]) -> m.ProcessModel:
+    """The model with broken robots (their hardware and facts naming them) removed from the world."""
+    if not broken:
+        return model
+    w = model.world
+    gone = set(broken) | {h.uri for r in broken if r in w.robots for h in w.robots[r].hardware}
+    robots = {u: r for u, r in w.robots.items() if u not in broken}
+    facts = {f for f in w.facts if not any(isinstance(a, m.Const) and a.value in gone for a in f.args)}
+    return replace(model, world=replace(w, robots=robots, facts=facts))
+
+
+def combined_problem(model: m.ProcessModel, goal: m.Goal, history: list[PlanStep],
+                     committed: list[PlanStep], new: list[PlanStep]) -> str:
+    """Why history + committed + new steps are not a legal, complete execution of `goal`, or ''.
+
+    The validator's checks, except the per-step checks of history and committed
+    steps: they already happened (or started), and real durations differ from
+    modelled ones under speed faults.
+    """
+    steps = Plan(history + committed + new, tick=model.world.tick).steps
+    timeline = Timeline(model, steps)
+    for step in new:
+        problem = check_step(step, model, timeline)
+        if problem:
+            return problem
+    try:
+        program = progress(initial_program(model, goal), steps)
+    except ProgressError as err:
+        return err.reason
+    conflict = resource_problem(steps, model)
+    if conflict:
+        return conflict[0]
+    return is_final(program)[1]
+
+
+def shifted(steps: list[PlanStep], offset: int) -> list[PlanStep]:
+    return [replace(s, start=s.start + offset) for s in steps]
+
+
+def fast_forward(world: ExecutionWorld, results: list[StepResult]) -> list[StepResult]:
+    """Rebuild a fresh world's state by replaying journaled results at their times; the replayed results.
+
+    Worlds are deterministic for a seed, so the replay reproduces the journal;
+    a mismatch is logged and the journal stays the record of what happened.
+    """
+    out: list[StepResult] = []
+    for r in sorted(results, key=lambda r: (r.step.start, r.step.process)):
+        while world.now() < r.step.start:
+            out += world.advance(r.step.start)
+        world.start(r.step)
+    end = max((r.end for r in results), default=0)
+    while world.now() < end:
+        out += world.advance(end)
+    out += world.advance(world.now())
+    seen = {(r.step, r.status, r.end) for r in results}
+    for r in out:
+        if (r.step, r.status, r.end) not in seen:
+            log.warning("replay of %s gave %s at t=%d, unlike the journal", local(r.step.process),
+                        r.status.value, r.end)
+    return out
+
+
+def describe(result: StepResult) -> str:
+    who = f" by {local(result.step.robot)}" if result.step.robot else ""
+    why = f": {result.message}" if result.message else ""
+    return f"{local(result.step.process)}{who} {result.status.value}{why}"
+
+
+# ----------------------------------------------------------- executive ----
+class Executive:
+    """Run a goal on an execution world, replanning after every result (see the module docstring)."""
+
+    def __init__(self, model: m.ProcessModel, goal: m.Goal, world: ExecutionWorld, planner: str = "auto",
+                 encoding: str = "htn", timeout: float = DEFAULT_TIMEOUT, journal: Journal | None = None,
+                 history: list[StepResult] | None = None, records: list[Record] | None = None,
+                 listener: Listener | None = None, max_replans: int = MAX_REPLANS,
+                 max_ticks: int = MAX_TICKS):
+        self.model, self.goal, self.world = model, goal, world
+        self.planner, self.timeout, self.journal, self.listener = planner, timeout, journal, listener
+        self.encoder, self.encoding = create_encoding(encoding), encoding
+        self.max_replans, self.max_ticks = max_replans, max_ticks
+        self.results: list[StepResult] = list(history or [])
+        self.records: list[Record] = list(records or [])
+        self.pending: list[PlanStep] = []
+        self.rounds = 0
+        self.known_broken = world.broken()
+        # a resumed world's past trail is in the journal already
+        self._seen = {r: len(world.trajectory(r)) if self.results else 0 for r in model.world.robots}
+
+    # ------------------------------------------------------------ loop ----
+    def run(self) -> RunSummary:
+        """Execute until the mission is done or cannot be completed; the summary (also journaled)."""
+        why = "resume" if self.results else "start"
+        try:
+            while True:
+                if why:
+                    self._replan(why)
+                why = self._dispatch()
+                if why:
+                    continue
+                if not self.pending and not self.world.running():
+                    why = "every planned step has ended"
+                    continue
+                why = self._advance()
+        except _Stop as stop:
+            return self._finish(stop.status, stop.reason)
+
+    def _replan(self, why: str) -> None:
+        """One planning round: the pending steps become the new plan's (or none while waiting)."""
+        if self.rounds > self.max_replans:
+            raise _Stop(RunStatus.FAILED, f"gave up after {self.max_replans} replans")
+        if self.rounds or why == "resume":
+            self._emit("replan", why=why)
+        self.rounds += 1
+        t0 = time.perf_counter()
+        decision = self._decide()
+        latency = time.perf_counter() - t0
+        self.pending = decision.steps
+        self._emit("plan", kind=decision.kind, note=decision.note, planner=decision.planner,
+                   encoding=self.encoding, searched=decision.searched, latency_s=round(latency, 4),
+                   makespan=max((s.end for s in decision.steps), default=None),
+                   steps=[step_json(s) for s in decision.steps])
+        if decision.note:
+            log.info("t=%d %s", self.world.now(), decision.note)
+        if decision.kind == "done":
+            raise _Stop(RunStatus.DONE)
+
+    # -------------------------------------------------------- planning ----
+    def _committed(self, now: int) -> list[PlanStep]:
+        """Running steps as they are expected to end (an overdue one: not before the next tick)."""
+        return [replace(s, duration=max(s.end, now + 1) - s.start) for s in self.world.running()]
+
+    def _decide(self) -> Decision:
+        """Plan the remaining program from now (see the module docstring)."""
+        now, committed = self.world.now(), self._committed(self.world.now())
+        done = [StepResult(s, StepStatus.SUCCEEDED, s.start, s.end) for s in committed]
+        res = residual(self.model, self.goal, self.results + done, now)
+        if res.done:
+            if committed:
+                return Decision("wait", note="the program may end once the running steps end")
+            return Decision("done", note="mission done")
+        world_now = without_robots(res.model, self.world.broken())
+        reason = self._no_plan_reason(res, world_now)
+        if reason:
+            return self._no_plan(reason, committed)
+        comp = Compilation(world_now, res.goal, self.encoder.compile(world_now, res.goal))
+        try:
+            result = plan_compiled(comp, self.planner, self.timeout)
+        except (NoPlan, PlannerFailure) as err:
+            return self._no_plan(getattr(err, "reason", str(err)), committed)
+        decision = self._accept(result.plan.steps, committed)
+        decision.planner, decision.searched = result.plan.planner, True
+        return decision
+
+    def _no_plan_reason(self, res: Residual, world_now: m.ProcessModel) -> str:
+        """The cheap checks' reason; 'left' when only broken robots had what is needed."""
+        reason = no_plan_reason(world_now, res.goal)
+        if reason and not no_plan_reason(res.model, res.goal):
+            reason = reason.replace("no robot has capabilit", "no robot left with capabilit")
+            reason = reason.replace("no robots in the world", "no robots left (the others broke down)")
+        return reason
+
+    def _no_plan(self, reason: str, committed: list[PlanStep]) -> Decision:
+        if committed:  # their results may change the picture (a failure reopens a loop, ...)
+            return Decision("wait", note=f"no plan now ({reason}); waiting for the running steps")
+        raise _Stop(RunStatus.FAILED, f"no plan: {reason}")
+
+    def _accept(self, relative: list[PlanStep], committed: list[PlanStep]) -> Decision:
+        """The new plan at absolute times if the combined plan is valid, else delayed, else wait."""
+        now = self.world.now()
+        history = [as_executed(r) for r in self.results if r.ok]
+        steps = shifted(relative, now)
+        problem = combined_problem(self.model, self.goal, history, committed, steps)
+        if not problem:
+            return Decision("plan", steps)
+        last = max((s.end for s in committed), default=now)
+        if last > now:
+            delayed = shifted(relative, last)
+            if not combined_problem(self.model, self.goal, history, committed, delayed):
+                return Decision("plan", delayed, f"plan delayed to t={last} (at once: {problem})")
+        if not committed:
+            raise _Stop(RunStatus.FAILED, f"the new plan does not continue the run: {problem}")
+        return Decision("wait", note=f"combined plan rejected ({problem}); waiting for the running steps")
+
+    # -------------------------------------------------------- dispatch ----
+    def _dispatch(self) -> str:
+        """Start every pending step due now whose robot is not broken; why to replan, or ''."""
+        now, broken = self.world.now(), self.world.broken()
+        overdue = min((s.end for s in self.world.running() if s.end <= now), default=None)
+        keep, why = [], ""
+        for s in self.pending:
+            if s.start > now or (overdue is not None and s.start >= overdue):
+                keep.append(s)
+            elif s.robot in broken:
+                why = f"{local(s.robot)} is broken: {local(s.process)} not dispatched"
+            else:
+                started = replace(s, start=now)
+                self.world.start(started)
+                self._emit("dispatch", planned=s.start, step=step_json(started))
+        self.pending = keep
+        return why
+
+    def _advance(self) -> str:
+        """Run the world to the next planned start or expected end; why to replan, or ''."""
+        now = self.world.now()
+        marks = [s.start for s in self.pending if s.start > now]
+        marks += [s.end for s in self.world.running() if s.end > now]
+        until = min(marks, default=self.max_ticks)
+        if min(until, self.max_ticks) <= now:
+            raise _Stop(RunStatus.FAILED, f"sim time limit of {self.max_ticks * self.model.world.tick:g} s "
+                                          "reached before the mission was done")
+        results = self.world.advance(min(until, self.max_ticks))
+        self._observe()
+        for r in results:
+            self.results.append(r)
+            self._emit("result", **result_json(r))
+        broke = self.world.broken() - self.known_broken
+        self.known_broken |= broke
+        if broke:
+            return f"{', '.join(sorted(map(local, broke)))} broke down"
+        return "; ".join(map(describe, results))
+
+    # --------------------------------------------------------- records ----
+    def _emit(self, type_: str, **fields) -> None:
+        record = {"type": type_, "t": self.world.now(), **fields}
+        self.records.append(record)
+        if self.journal is not None:
+            self.journal.write(record)
+        if self.listener is not None:
+            self.listener(record)
+
+    def _observe(self) -> None:
+        """Journal the robots' new trajectory samples (every TRAIL_EVERY ticks and the last)."""
+        trail = {}
+        for robot in self.model.world.robots:
+            samples = self.world.trajectory(robot)[self._seen[robot]:]
+            self._seen[robot] += len(samples)
+            kept = [s for s in samples if s[0] % TRAIL_EVERY == 0 or s is samples[-1]]
+            if kept:
+                trail[robot] = [[t, round(x, 3), round(y, 3), round(a, 3)] for t, x, y, a in kept]
+        if trail:
+            self._emit("observe", trail=trail)
+
+    def _finish(self, status: RunStatus, reason: str) -> RunSummary:
+        now = self.world.now()
+        summary = summarize(self.records, status, reason, now)
+        self._emit("end", summary=summary.to_json())
+        if status is RunStatus.FAILED:
+            log.warning("t=%d run failed: %s", now, reason)
+        return summary
+
+
+# -------------------------------------------------------------- starts ----
+def start_record(model: m.ProcessModel, goal: m.Goal, **provenance) -> Record:
+    """The journal's first line: provenance, goal, and the world layout that plots need."""
+    from compiler import __version__
+
+    w = model.world
+    layout = {
+        "robots": {u: r.name for u, r in w.robots.items()},
+        "locations": {loc.name: list(loc.coords[:2]) for loc in w.locations.values() if loc.coords},
+        "objects": {t.name: w.locations[t.location].name for t in w.things.values()
+                    if t.location in w.locations},
+    }
+    return {"type": "start", "format": "owlsplan-journal/1", "tool": f"owlsplan {__version__}",
+            **provenance, "goal": goal.process,
+            "goal_inputs": [[u, v.value, v.datatype] for u, v in goal.inputs if isinstance(v, m.Const)],
+            "tick_seconds": w.tick, "layout": layout}
+
+
+def resume_run(run_dir: Path, listener: Listener | None = None, gui: bool = False) -> Executive:
+    """An executive that continues the journaled run in `run_dir` (completed steps are not repeated)."""
+    from compiler.load import load
+    from runtime.execution import create_world, parse_fault
+    from runtime.journal import results_of
+
+    journal, records = Journal.reopen(run_dir)
+    start = records[0]
+    model = load([Path(p) for p in start["inputs"]])
+    goal = m.Goal(start["goal"], tuple((u, m.Const(v, dt)) for u, v, dt in start["goal_inputs"]))
+    extra = {"gui": gui} if start["world"] == "bullet" else {}
+    world = create_world(start["world"], model, seed=start["seed"],
+                         faults=[parse_fault(f) for f in start["faults"]], **extra)
+    history = results_of(records)
+    fast_forward(world, history)
+    resumed = {"type": "resume", "t": world.now(), "results": len(history)}
+    journal.write(resumed)
+    return Executive(model, goal, world, start["planner"], start["encoding"], start["timeout"], journal,
+                     history, records + [resumed], listener)
