@@ -182,6 +182,105 @@ def validate(
         raise typer.Exit(1)
 
 
+PlotOpt = Annotated[Path | None, typer.Option("--plot", help="Write a top-down PNG of robot trajectories.")]
+RunGanttOpt = Annotated[Path | None, typer.Option("--gantt", help="Write a Gantt PNG of the executed steps.")]
+FaultOpt = Annotated[list[str] | None, typer.Option("--fault", help="Inject a fault (docs/formats.md).")]
+
+
+def _run_pictures(records: list[dict], plot: Path | None, gantt: Path | None, out) -> None:
+    """Write the pictures asked for, from journal records."""
+    from runtime.plots import executed_gantt_doc, write_trajectories
+    from runtime.report import write_gantt
+
+    if plot is not None:
+        write_trajectories(records, plot)
+        print(f"wrote {plot}", file=out)
+    if gantt is not None:
+        write_gantt(executed_gantt_doc(records), gantt)
+        print(f"wrote {gantt}", file=out)
+
+
+def _run_end(summary, records: list[dict], run_dir: Path, json_out: bool, out) -> None:
+    """Print the summary (human lines or the one JSON document); exit 1 when the mission failed."""
+    from runtime.journal import summary_lines
+
+    if json_out:
+        doc = {"format": "owlsplan-run/1", "run": str(run_dir), **summary.to_json()}
+        typer.echo(json.dumps(doc, indent=2))
+    else:
+        for line in summary_lines(summary):
+            print(line, file=out)
+        print(f"journal: {run_dir}", file=out)
+    if not summary.ok:
+        raise typer.Exit(1)
+
+
+@app.command()
+def run(
+    inputs: Annotated[list[Path] | None, typer.Argument(help="OWL-S / world files or folders.")] = None,
+    goal: GoalOpt = None,
+    input: InputOpt = None,
+    encoding: EncodingOpt = "htn",
+    planner: PlannerOpt = "auto",
+    timeout: TimeoutOpt = 20.0,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the simulation.")] = 0,
+    fault: FaultOpt = None,
+    world: Annotated[str, typer.Option("--world", help="bullet | memory")] = "bullet",
+    gui: Annotated[bool, typer.Option("--gui", help="Show the PyBullet window.")] = False,
+    plot: PlotOpt = None,
+    gantt: RunGanttOpt = None,
+    runs_dir: Annotated[Path, typer.Option("--runs-dir", help="Folder for run journals.")] = Path("runs"),
+    resume: Annotated[Path | None, typer.Option("--resume", help="Continue the run journaled here.")] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Execute a goal on simulated robots, replanning after every step; journal under --runs-dir."""
+    from runtime.executive import new_run, resume_run
+    from runtime.journal import record_line
+
+    out = sys.stderr if json_out else sys.stdout
+
+    def show(record: dict) -> None:
+        line = record_line(record, tick)
+        if line is not None:
+            print(line, file=out, flush=True)
+
+    if resume is not None:
+        executive = resume_run(resume, listener=show, gui=gui)
+    elif not inputs:
+        raise UsageError("run: give OWL-S files or folders (or --resume runs/<id>)")
+    else:
+        executive = new_run(inputs, goal, tuple(input or ()), encoding, planner, timeout, seed,
+                            tuple(fault or ()), world, gui, runs_dir, tuple(sys.argv[1:]), show)
+    tick = executive.model.world.tick
+    try:
+        summary = executive.run()
+    finally:
+        executive.close()
+    _run_pictures(executive.records, plot, gantt, out)
+    _run_end(summary, executive.records, executive.journal.folder, json_out, out)
+
+
+@app.command()
+def replay(
+    run_dir: Annotated[Path, typer.Argument(help="A run folder (runs/<id>) or its journal.jsonl.")],
+    plot: PlotOpt = None,
+    gantt: RunGanttOpt = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Summary and pictures of a run from its journal only (no rerun)."""
+    from runtime.journal import read_journal, record_line, summarize
+
+    records = read_journal(run_dir)
+    out = sys.stderr if json_out else sys.stdout
+    tick = records[0].get("tick_seconds", 0.1)
+    for record in records if not json_out else ():
+        line = record_line(record, tick)
+        if line is not None:
+            print(line, file=out)
+    _run_pictures(records, plot, gantt, out)
+    _run_end(summarize(records), records, run_dir, json_out, out)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `owlsplan` console script; returns the exit code."""
     try:

@@ -313,6 +313,14 @@ class Executive:
         if trail:
             self._emit("observe", trail=trail)
 
+    def close(self) -> None:
+        """Close the journal and the world (a PyBullet world holds a physics client)."""
+        if self.journal is not None:
+            self.journal.close()
+        close = getattr(self.world, "close", None)
+        if close is not None:
+            close()
+
     def _finish(self, status: RunStatus, reason: str) -> RunSummary:
         now = self.world.now()
         summary = summarize(self.records, status, reason, now)
@@ -343,19 +351,44 @@ def start_record(model: m.ProcessModel, goal: m.Goal, **provenance) -> Record:
 def resume_run(run_dir: Path, listener: Listener | None = None, gui: bool = False) -> Executive:
     """An executive that continues the journaled run in `run_dir` (completed steps are not repeated)."""
     from compiler.load import load
-    from runtime.execution import create_world, parse_fault
     from runtime.journal import results_of
 
     journal, records = Journal.reopen(run_dir)
     start = records[0]
     model = load([Path(p) for p in start["inputs"]])
     goal = m.Goal(start["goal"], tuple((u, m.Const(v, dt)) for u, v, dt in start["goal_inputs"]))
-    extra = {"gui": gui} if start["world"] == "bullet" else {}
-    world = create_world(start["world"], model, seed=start["seed"],
-                         faults=[parse_fault(f) for f in start["faults"]], **extra)
+    world = _world(start["world"], model, start["seed"], start["faults"], gui)
     history = results_of(records)
     fast_forward(world, history)
     resumed = {"type": "resume", "t": world.now(), "results": len(history)}
     journal.write(resumed)
     return Executive(model, goal, world, start["planner"], start["encoding"], start["timeout"], journal,
                      history, records + [resumed], listener)
+
+
+def _world(name: str, model: m.ProcessModel, seed: int, faults: list[str], gui: bool) -> ExecutionWorld:
+    from runtime.execution import create_world, parse_fault
+
+    extra = {"gui": gui} if name == "bullet" else {}
+    return create_world(name, model, seed=seed, faults=[parse_fault(f) for f in faults], **extra)
+
+
+def new_run(inputs: list[Path], goal: str | None = None, goal_inputs: tuple[str, ...] = (),
+            encoding: str = "htn", planner: str = "auto", timeout: float = DEFAULT_TIMEOUT, seed: int = 0,
+            faults: tuple[str, ...] = (), world: str = "bullet", gui: bool = False,
+            runs_dir: Path = Path("runs"), command: tuple[str, ...] = (),
+            listener: Listener | None = None) -> Executive:
+    """An executive for a new run, journaled under runs_dir/<id>/ (its start record written)."""
+    from compiler.load import load
+    from compiler.pipeline import resolve_goal
+
+    model = load(inputs)
+    the_goal = resolve_goal(model, goal, goal_inputs)
+    the_world = _world(world, model, seed, list(faults), gui)  # bad faults fail before a folder exists
+    journal = Journal.create(runs_dir, local(the_goal.process))
+    start = start_record(model, the_goal, command=list(command), inputs=[str(p.resolve()) for p in inputs],
+                         seed=seed, faults=list(faults), world=world, encoding=encoding, planner=planner,
+                         timeout=timeout)
+    journal.write(start)
+    return Executive(model, the_goal, the_world, planner, encoding, timeout, journal, records=[start],
+                     listener=listener)

@@ -216,3 +216,50 @@ def summarize(records: list[Record], status: RunStatus | None = None, reason: st
                       round(statistics.median(latencies), 4), round(max(latencies), 4),
                       counts["succeeded"], counts["failed"], counts["refused"],
                       records[0].get("tick_seconds", 0.1))
+
+
+# ------------------------------------------------------------ for people --
+def _short(uri: str | None) -> str:
+    return str(uri).rsplit("#", 1)[-1].rsplit("/", 1)[-1] if uri else "-"
+
+
+def _call(step: Record) -> str:
+    """DetectDrink(empty_1, side_table_1): the step's individual arguments other than its robot."""
+    args = [_short(v) for _, v, dt in step["args"] if dt is None and v != step["robot"]]
+    args += [repr(v) for _, v, dt in step["args"] if dt is not None]
+    return f"{step['name']}({', '.join(args)})"
+
+
+def record_line(record: Record, tick: float) -> str | None:
+    """One line of live run output for a record (None: not shown)."""
+    t, kind = f"{record['t'] * tick:8.1f} s", record["type"]
+    if kind == "dispatch":
+        return f"{t}  {_short(record['step']['robot']):8} start     {_call(record['step'])}"
+    if kind == "result":
+        why = f": {record['message']}" if record["message"] else ""
+        span = f"{record['start'] * tick:.1f}-{record['end'] * tick:.1f} s"
+        return f"{t}  {_short(record['step']['robot']):8} {record['status']:9} {_call(record['step'])} " \
+               f"[{span}]{why}"
+    if kind == "replan":
+        return f"{t}  replan: {record['why']}"
+    if kind == "resume":
+        return f"{t}  resumed after {record['results']} journaled results"
+    if kind == "plan" and record["kind"] == "plan":
+        note = f"; {record['note']}" if record["note"] else ""
+        return f"{t}  plan: {len(record['steps'])} steps to t={record['makespan'] * tick:.1f} s " \
+               f"({record['planner']}, {record['latency_s']:.2f} s){note}"
+    if kind == "plan":
+        return f"{t}  {record['kind']}: {record['note']}"
+    return None
+
+
+def summary_lines(summary: RunSummary) -> list[str]:
+    """The closing lines of a run's output."""
+    tick = summary.tick
+    head = "mission done" if summary.ok else f"mission cannot be completed: {summary.reason}"
+    planned = "n/a" if summary.first_planned is None else f"{summary.first_planned * tick:.1f} s"
+    return [head,
+            f"executed makespan {summary.makespan * tick:.1f} s (first plan: {planned}); steps: "
+            f"{summary.succeeded} succeeded, {summary.failed} failed, {summary.refused} refused",
+            f"replans {summary.replans}; replanning latency median {summary.latency_median:.2f} s, "
+            f"max {summary.latency_max:.2f} s (wall time; sim time paused while planning)"]
