@@ -170,6 +170,37 @@ def test_cli_run_exit_codes_and_replay_rebuilds_the_summary(tmp_path: Path, caps
     assert run_cli("--runs-dir", str(tmp_path)) == 2
 
 
+def _descendants(pid: int) -> set[int]:
+    """Every live process below `pid` (planner children lead process groups of their own)."""
+    parents = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        parents[int(stat.parent.name)] = int(fields[1])
+    found, frontier = set(), {pid}
+    while frontier:
+        frontier = {p for p, parent in parents.items() if parent in frontier} - found
+        found |= frontier
+    return found
+
+
+def _kill_tree(pid: int) -> None:
+    """SIGKILL the run's process group and the groups its planner children lead."""
+    groups = {pid}
+    for child in _descendants(pid):
+        try:
+            groups.add(os.getpgid(child))
+        except ProcessLookupError:
+            pass
+    for group in groups:
+        try:
+            os.killpg(group, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+
+
 def _first_result_then_kill(cmd: list[str], runs: Path) -> Path:
     """Start a run in a subprocess, SIGKILL it once its journal holds a result line; the run folder."""
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -179,14 +210,14 @@ def _first_result_then_kill(cmd: list[str], runs: Path) -> Path:
         while time.monotonic() < deadline:
             journals = list(runs.glob("*/journal.jsonl"))
             if journals and '"type":"result"' in journals[0].read_text():
-                os.killpg(proc.pid, signal.SIGKILL)  # the run and its planner children
+                _kill_tree(proc.pid)  # kill -9, planners included (they would outlive the run)
                 proc.wait(10)
                 return journals[0].parent
             time.sleep(0.05)
         raise AssertionError("the run wrote no result within 60 s")
     finally:
         if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
+            _kill_tree(proc.pid)
 
 
 def test_killed_run_resumes_without_repeating_completed_steps(tmp_path: Path, capsys) -> None:
