@@ -45,6 +45,7 @@ log = logging.getLogger(__name__)
 DEFAULT_TIMEOUT = 20.0  # seconds per planning call
 MAX_REPLANS = 200
 MAX_TICKS = 36_000  # one hour of sim time at 0.1 s per tick
+MAX_SAME_FAILURES = 5  # the same step failing the same way this often: the world will not change its mind
 TRAIL_EVERY = 5  # ticks between journaled trajectory samples
 
 Listener = Callable[[Record], None]
@@ -146,11 +147,11 @@ class Executive:
                  encoding: str = "htn", timeout: float = DEFAULT_TIMEOUT, journal: Journal | None = None,
                  history: list[StepResult] | None = None, records: list[Record] | None = None,
                  listener: Listener | None = None, max_replans: int = MAX_REPLANS,
-                 max_ticks: int = MAX_TICKS):
+                 max_ticks: int = MAX_TICKS, max_same_failures: int = MAX_SAME_FAILURES):
         self.model, self.goal, self.world = model, goal, world
         self.planner, self.timeout, self.journal, self.listener = planner, timeout, journal, listener
         self.encoder, self.encoding = create_encoding(encoding), encoding
-        self.max_replans, self.max_ticks = max_replans, max_ticks
+        self.max_replans, self.max_ticks, self.max_same_failures = max_replans, max_ticks, max_same_failures
         self.results: list[StepResult] = list(history or [])
         self.records: list[Record] = list(records or [])
         self.pending: list[PlanStep] = []
@@ -286,11 +287,21 @@ class Executive:
         for r in results:
             self.results.append(r)
             self._emit("result", **result_json(r))
+            self._give_up_on_repeats(r)
         broke = self.world.broken() - self.known_broken
         self.known_broken |= broke
         if broke:
             return f"{', '.join(sorted(map(local, broke)))} broke down"
         return "; ".join(map(describe, results))
+
+    def _give_up_on_repeats(self, result: StepResult) -> None:
+        """Stop when a step failed MAX_SAME_FAILURES times with the same message (a loop retrying in vain)."""
+        if result.ok:
+            return
+        same = [r for r in self.results if not r.ok and r.step.process == result.step.process
+                and r.step.args == result.step.args and r.message == result.message]
+        if len(same) >= self.max_same_failures:
+            raise _Stop(RunStatus.FAILED, f"{describe(result)} ({len(same)} times; giving up)")
 
     # --------------------------------------------------------- records ----
     def _emit(self, type_: str, **fields) -> None:
@@ -326,7 +337,7 @@ class Executive:
         summary = summarize(self.records, status, reason, now)
         self._emit("end", summary=summary.to_json())
         if status is RunStatus.FAILED:
-            log.warning("t=%d run failed: %s", now, reason)
+            log.info("t=%d run failed: %s", now, reason)
         return summary
 
 

@@ -238,3 +238,11 @@ def test_killed_run_resumes_without_repeating_completed_steps(tmp_path: Path, ca
     assert sum(r["type"] == "resume" for r in records) == 1
     assert main(["replay", str(run_dir), "--json", "--plot", str(tmp_path / "t.png")]) == 0
     assert json.loads(capsys.readouterr().out) == out and (tmp_path / "t.png").stat().st_size > 0
+
+
+def test_a_loop_retrying_in_vain_gives_up_with_the_reason() -> None:
+    model, goal = problem(PARTY, goal="FindEmptyDrinks")
+    world = create_world("memory", model, faults=[parse_fault("object=empty_1 missing")])
+    summary = Executive(model, goal, world, timeout=TIMEOUT, max_same_failures=2).run()
+    assert summary.status is RunStatus.FAILED and summary.failed >= 2
+    assert "empty_1 not found at side_table_1 (2 times; giving up)" in summary.reason
