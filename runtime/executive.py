@@ -14,8 +14,9 @@ expected end, and the new plan is accepted only if the combined plan
 (history at real times + running steps + new steps) passes the validator's
 checks; else the new plan is delayed as a whole to the last expected end
 and checked again; else the executive waits for the running steps to end.
-A running step past its expected end holds back every planned step due at
-or after that end: they may depend on its effects.
+A running step past the end the last accepted plan assumed for it holds
+back every planned step due at or after that end: they may depend on its
+effects.
 """
 
 from __future__ import annotations
@@ -155,6 +156,7 @@ class Executive:
         self.results: list[StepResult] = list(history or [])
         self.records: list[Record] = list(records or [])
         self.pending: list[PlanStep] = []
+        self.assumed: dict[PlanStep, int] = {}  # running step -> the end the accepted plan assumed
         self.rounds = 0
         self.known_broken = world.broken()
         # a resumed world's past trail is in the journal already
@@ -201,7 +203,8 @@ class Executive:
     # -------------------------------------------------------- planning ----
     def _committed(self, now: int) -> list[PlanStep]:
         """Running steps as they are expected to end (an overdue one: not before the next tick)."""
-        return [replace(s, duration=max(s.end, now + 1) - s.start) for s in self.world.running()]
+        self.assumed = {s: max(s.end, now + 1) for s in self.world.running()}
+        return [replace(s, duration=end - s.start) for s, end in self.assumed.items()]
 
     def _decide(self) -> Decision:
         """Plan the remaining program from now (see the module docstring)."""
@@ -259,7 +262,8 @@ class Executive:
     def _dispatch(self) -> str:
         """Start every pending step due now whose robot is not broken; why to replan, or ''."""
         now, broken = self.world.now(), self.world.broken()
-        overdue = min((s.end for s in self.world.running() if s.end <= now), default=None)
+        ends = [self.assumed.get(s, s.end) for s in self.world.running()]
+        overdue = min((end for end in ends if end <= now), default=None)
         keep, why = [], ""
         for s in self.pending:
             if s.start > now or (overdue is not None and s.start >= overdue):
@@ -269,6 +273,7 @@ class Executive:
             else:
                 started = replace(s, start=now)
                 self.world.start(started)
+                self.assumed[started] = started.end
                 self._emit("dispatch", planned=s.start, step=step_json(started))
         self.pending = keep
         return why
