@@ -26,6 +26,7 @@ log = logging.getLogger(__name__)
 
 DEFAULT_TIMEOUT = 60.0
 GRACE_SECONDS = 5.0  # beyond the planner's own timeout before the child is killed
+MIN_IMPROVE_SECONDS = 0.5  # small problems: enough for aries to prove most optima, short for replanning
 
 
 class PlanStatus(Enum):
@@ -272,8 +273,8 @@ def _kill_group(pid: int) -> None:
 
 
 def improve_deadline(first_plan_seconds: float, timeout: float) -> float:
-    """How long an anytime planner may keep improving: 3x the first plan's time, at least 1 s."""
-    return min(timeout, max(1.0, 3.0 * first_plan_seconds))
+    """How long an anytime planner may keep improving: 3x the first plan's time, at least 0.5 s."""
+    return min(timeout, max(MIN_IMPROVE_SECONDS, 3.0 * first_plan_seconds))
 
 
 def _collect(conn, t0: float, timeout: float) -> tuple[PlanningOutcome | None, bool]:
