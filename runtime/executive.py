@@ -397,10 +397,14 @@ def new_run(inputs: list[Path], goal: str | None = None, goal_inputs: tuple[str,
     """An executive for a new run, journaled under runs_dir/<id>/ (its start record written)."""
     from compiler.load import load
     from compiler.pipeline import resolve_goal
+    from runtime.planners import create_planner
 
+    create_encoding(encoding)  # usage errors (encoding, planner, goal, faults) before a run folder exists
+    if planner != "auto":
+        create_planner(planner)
     model = load(inputs)
     the_goal = resolve_goal(model, goal, goal_inputs)
-    the_world = _world(world, model, seed, list(faults), gui)  # bad faults fail before a folder exists
+    the_world = _world(world, model, seed, list(faults), gui)
     journal = Journal.create(runs_dir, local(the_goal.process))
     start = start_record(model, the_goal, command=list(command), inputs=[str(p.resolve()) for p in inputs],
                          seed=seed, faults=list(faults), world=world, encoding=encoding, planner=planner,

@@ -168,6 +168,8 @@ def test_cli_run_exit_codes_and_replay_rebuilds_the_summary(tmp_path: Path, caps
     assert run_cli(str(PARTY), "--world", "memory", "--fault", "robot=NOBODY breaks at=1",
                    "--runs-dir", str(tmp_path)) == 2
     assert run_cli("--runs-dir", str(tmp_path)) == 2
+    assert run_cli(str(PARTY), "--encoding", "nope", "--runs-dir", str(tmp_path / "bad")) == 2
+    assert not (tmp_path / "bad").exists()  # usage errors leave no run folder behind
 
 
 def _descendants(pid: int) -> set[int]:
