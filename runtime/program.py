@@ -334,6 +334,7 @@ class Ctx:
     timeline: Timeline
     consumed: int = 0  # steps consumed before the current one (names instances)
     misses: list[tuple[int, PlanStep | None, str]] = field(default_factory=list)
+    now: float = float("inf")  # start of the step being consumed; no later test can matter
 
     def miss(self, step: PlanStep | None, why: str, rank: int = 1) -> None:
         """Remember why a candidate did not fit; the first of the lowest rank is reported."""
@@ -349,6 +350,15 @@ class Ctx:
 
     def holds(self, cond: m.Condition, t: int, env: Bindings) -> bool:
         return self.timeline.state_at(t).holds(cond, dict(env))
+
+    def holds_before_now(self, cond: m.Condition, t: int, env: Bindings, expect: bool) -> bool:
+        """Whether `cond` is `expect` at `t` or at some change of state after it, up to now.
+
+        A test with nothing to start after it (an empty branch, a loop exit) may be
+        made at any moment between becoming ready and the next step, as planners do.
+        """
+        times = [t] + self.timeline.changes(t, self.now)
+        return any(self.holds(cond, x, env) == expect for x in times)
 
     def describe(self, step: PlanStep) -> str:
         """A step for messages: "a2 by PICO at t=50"."""
@@ -372,9 +382,10 @@ def _enter_perform(p: Pending, ctx: Ctx) -> list[Node]:
     tag = f"{p.tag}/{local(perform.uri)}.{ctx.consumed}"
     bound = {param.var: perform.arg(param.uri) for param in proc.parameters
              if param.uri in dict(perform.args)}
-    fresh = renamer(tag)
+    fresh, alias = renamer(tag), output_aliases(proc)
 
     def f(v: m.Var) -> m.Term:
+        v = alias.get(v, v)
         return bound.get(v, fresh(v))
 
     body = subst_construct(proc.body, f)
@@ -382,6 +393,12 @@ def _enter_perform(p: Pending, ctx: Ctx) -> list[Node]:
     if proc.preconditions == m.TRUE:
         return [inner]
     return [Guard(perform.uri, subst_condition(proc.preconditions, f), True, inner, p.ready)]
+
+
+def output_aliases(proc: m.CompositeProcess) -> dict[m.Var, m.Var]:
+    """withOutput of unconditional results: the inner variable is the output parameter."""
+    return {term: proc.parameter(uri).var for r in proc.results if r.condition == m.TRUE
+            for uri, term in r.outputs if isinstance(term, m.Var)}
 
 
 def _enter_sequence(p: Pending, ctx: Ctx) -> list[Node]:
@@ -608,12 +625,13 @@ def _branch_words(g: Guard) -> str:
 
 def _trans_guard(g: Guard, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> list[Config]:
     out = _trans(g.body, env, step, ctx, seen)
-    if out and ctx.holds(g.condition, step.start, env) != g.expect:
+    # read with what the first step binds: a branch's variables are the ones its steps use
+    kept = [(c, e) for c, e in out if ctx.holds(g.condition, step.start, e) == g.expect]
+    if out and not kept:
         branch = "the part run when " + _branch_words(g)
         ctx.miss(step, f"{ctx.describe(step)} is in {branch} ({ctx.static.label(g.uri)}), "
                        f"but at t={step.start} it {'does not' if g.expect else 'does'}")
-        return []
-    return out  # the guard is discharged by the first step
+    return kept  # the guard is discharged by the first step
 
 
 def _trans_none(node: Node, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> list[Config]:
@@ -659,7 +677,7 @@ def _final_any_order(node: AnyOrd, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
 
 
 def _final_guard(g: Guard, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
-    if ctx.holds(g.condition, g.ready.t, env) == g.expect:
+    if ctx.holds_before_now(g.condition, g.ready.t, env, g.expect):
         return _final(g.body, env, ctx, seen)
     if _final(g.body, env, ctx.quiet(), seen):  # the guard alone stops it: say so first
         ctx.miss(None, f"{ctx.static.label(g.uri)} cannot end at t={g.ready.t}: its condition "
@@ -784,7 +802,7 @@ def progress(program: Program, executed: list[PlanStep]) -> Program:
     timeline = Timeline(program.model, program.steps + tuple(steps))
     configs = program.configs
     for i, step in enumerate(steps):
-        ctx = Ctx(program.static, timeline, consumed=len(program.steps) + i)
+        ctx = Ctx(program.static, timeline, consumed=len(program.steps) + i, now=step.start)
         following = dict.fromkeys(c for node, env in configs
                                   for c in _trans(node, env, step, ctx))
         if not following:

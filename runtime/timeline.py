@@ -2,7 +2,9 @@
 
 A fact is a ground `Atom`. A step's effects happen at its end: the results
 whose condition holds in the state just before (deletes before adds, as in
-PDDL), plus the implicit finished(process, inputs) atom. Class atoms also
+PDDL), plus the implicit finished(process, inputs) atom; except that a
+precondition the step deletes unconditionally is consumed when it starts
+(as in the encodings), so no overlapping step can use it too. Class atoms also
 hold for individuals whose (inferred) types include the class, and `op:at`
 atoms for where robots stand (nowhere while they drive, as in the encodings).
 """
@@ -128,17 +130,33 @@ def _ground(atom: m.Atom, env: dict) -> m.Atom | None:
     return None if any(a is None for a in args) else m.Atom(atom.predicate, args)
 
 
+def _conjuncts(cond: m.Condition) -> list[m.Condition]:
+    return [x for c in cond.args for x in _conjuncts(c)] if isinstance(cond, m.And) else [cond]
+
+
+def consumed(process: m.AtomicProcess, step: PlanStep) -> frozenset[m.Atom]:
+    """Ground preconditions the step deletes unconditionally: gone from its start on."""
+    env = step_env(process, step)
+    needed = {_ground(c, env) for c in _conjuncts(process.preconditions) if isinstance(c, m.Atom)}
+    deleted = {_ground(e.atom, env) for r in process.results if r.condition == m.TRUE
+               for e in r.effects if not e.positive}
+    return frozenset(a for a in needed & deleted if a is not None)
+
+
 def apply_step(facts: set[m.Atom], process: m.AtomicProcess, step: PlanStep, world: m.World) -> None:
     """Apply the step's end effects (results whose condition holds, plus finished)."""
-    env = step_env(process, step)
+    env, gone = step_env(process, step), consumed(process, step)
     state = State(frozenset(facts), world)
     effects = [e for r in process.results if state.holds(r.condition, env) for e in r.effects]
     effects.append(process.finished_effect)
     for positive in (False, True):  # deletes first, as in PDDL
         for eff in effects:
             atom = _ground(eff.atom, env)
-            if eff.positive is positive and atom is not None:
+            if eff.positive is positive and atom is not None and atom not in gone:
                 (facts.add if positive else facts.discard)(atom)
+
+
+Event = tuple[int, int, PlanStep]  # time, 0 for an end and 1 for a start, the step
 
 
 class Timeline:
@@ -147,23 +165,35 @@ class Timeline:
     def __init__(self, model: m.ProcessModel, steps: Iterable[PlanStep]):
         self.world = model.world
         self.steps = sorted(steps, key=lambda s: (s.end, s.start, s.process))
-        self._times: list[int] = []
+        self._travel = {s: model.processes.get(s.process) for s in self.steps}
+        self._times: list[tuple[int, int]] = []
         self._states: list[frozenset[m.Atom]] = []
         facts = set(self.world.facts)
-        for t, group in groupby(self.steps, key=lambda s: s.end):
-            for s in group:
-                proc = model.processes.get(s.process)
+        for when, group in groupby(self._events(), key=lambda e: e[:2]):
+            for _, start, s in group:
+                proc = self._travel[s]
                 if isinstance(proc, m.AtomicProcess):
-                    apply_step(facts, proc, s, self.world)
-            self._times.append(t)
+                    if start:
+                        facts -= consumed(proc, s)
+                    else:
+                        apply_step(facts, proc, s, self.world)
+            self._times.append(when)
             self._states.append(frozenset(facts))
         self._initial = frozenset(self.world.facts)
-        self._travel = {s: model.processes.get(s.process) for s in self.steps}
+
+    def _events(self) -> list[Event]:
+        ends = [(s.end, 0, s) for s in self.steps]
+        starts = [(s.start, 1, s) for s in self.steps]
+        return sorted(ends + starts, key=lambda e: (e[0], e[1], e[2].start, e[2].process))
 
     def state_at(self, t: float) -> State:
-        """The state made by every step that ended at or before `t`, with robot positions."""
-        i = bisect_right(self._times, t)
+        """The state when steps start at `t`: ends up to `t`, starts before it; robot positions."""
+        i = bisect_right(self._times, (t, 0))
         return State(self._states[i - 1] if i else self._initial, self.world, self._positions(t))
+
+    def changes(self, after: float, until: float) -> list[float]:
+        """Times in (after, until] at which the state may change (step starts and ends)."""
+        return sorted({t for t, _ in self._times if after < t <= until})
 
     def _positions(self, t: float) -> frozenset[m.Atom]:
         moving = {s.robot for s in self.steps if s.start < t < s.end and self._drives(s)}

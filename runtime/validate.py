@@ -18,7 +18,7 @@ from enum import Enum
 from compiler import model as m
 from runtime.plan import Plan, PlanStep
 from runtime.program import ProgressError, initial_program, is_final, local, progress, type_ok
-from runtime.timeline import Timeline, step_env
+from runtime.timeline import Timeline, consumed, step_env
 
 log = logging.getLogger(__name__)
 
@@ -174,7 +174,7 @@ class Demand:
 
 
 def demands(step: PlanStep, model: m.ProcessModel) -> list[Demand]:
-    """The hardware items (or the whole robot) and target location a step occupies."""
+    """The hardware items (or the whole robot), target location and used-up facts of a step."""
     proc = model.processes.get(step.process)
     if not isinstance(proc, m.AtomicProcess):  # reported by check_step
         return []
@@ -190,7 +190,13 @@ def demands(step: PlanStep, model: m.ProcessModel) -> list[Demand]:
     target = dict(step.args).get(proc.duration.travel_to) if proc.duration.travel_to else None
     if target is not None:
         out.append(Demand(f"location {local(str(target.value))}", ("loc:" + str(target.value),)))
+    for atom in sorted(consumed(proc, step), key=repr):  # e.g. a can two arms would hand over
+        out.append(Demand(f"the fact {_show(atom)} it uses up", ("fact:" + repr(atom),)))
     return out
+
+
+def _show(atom: m.Atom) -> str:
+    return f"{local(atom.predicate)}({', '.join(local(str(a.value)) for a in atom.args)})"
 
 
 def _whole_robot(robot: m.Robot) -> list[Demand]:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from builders import EX, OP, action, composite, default_world, perform
 
 from compiler import model as m
@@ -101,6 +103,28 @@ def two_rounds() -> tuple[m.ProcessModel, m.Goal]:
                                                    m.Perform(EX + "r2", process=rnd.uri))),
                            [a1, a2])
     model.processes[rnd.uri] = rnd
+    return model, goal
+
+
+def order_flow() -> tuple[m.ProcessModel, m.Goal]:
+    """Sequence(TakeOrder -> ?k, Serve(?k)); TakeOrder's output is Ask's (assumed: tea)."""
+    kind = EX + "Kind"
+    ask, serve = action("Ask"), action("Serve")
+    answer = m.Parameter(EX + "Ask_answer", "answer", kind, m.Role.OUTPUT)
+    ask = replace(ask, parameters=ask.parameters + (answer,), assumed=((answer.uri, m.Const(EX + "tea")),))
+    wanted = m.Parameter(EX + "Serve_kind", "kind", kind, m.Role.INPUT)
+    serve = replace(serve, parameters=serve.parameters + (wanted,))
+    order = m.Parameter(EX + "TakeOrder_order", "order", kind, m.Role.OUTPUT)
+    heard = m.Var(EX + "ask/answer", kind)
+    take = replace(composite("TakeOrder", perform(ask, "ask", answer=heard), (order,)),
+                   results=(m.Result(outputs=((order.uri, heard),)),))
+    k = m.Var(EX + "k", kind)
+    body = m.Sequence(EX + "seq", (m.Perform(EX + "take", take.uri, ((order.uri, k),)),
+                                   perform(serve, "serve", kind=k)))
+    model, goal = model_of(body, [ask, serve])
+    model.processes[take.uri] = take
+    for drink in ("tea", "coffee"):
+        model.world.things[EX + drink] = m.Thing(EX + drink, drink, frozenset({kind}))
     return model, goal
 
 

@@ -197,6 +197,26 @@ def test_hardware_actions_of_one_robot_may_overlap_on_different_items(encoding: 
 
 
 @pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+def test_a_composite_output_is_its_inner_value(encoding: str) -> None:
+    model, goal = eb.order_flow()
+    plan = solve(encoding, model, goal)
+    serve = next(s for s in plan.steps if local(s) == "Serve")
+    assert serve.arg(EX + "Serve_kind") == m.Const(EX + "tea")
+    assert validate(plan, model, goal).ok
+    wrong = Plan([replace(s, args=tuple((u, m.Const(EX + "coffee") if u == EX + "Serve_kind" else v)
+                                        for u, v in s.args)) for s in plan.steps])
+    assert not validate(wrong, model, goal).ok
+
+
+@pytest.mark.parametrize("encoding", ["htn", "flat"])
+def test_a_deleted_precondition_is_consumed_at_the_start(encoding: str) -> None:
+    problem = _pick_hand(encoding).compiled.problem
+    (hand,) = [a for a in problem.actions if a.name.startswith("HandOver")]
+    starts = {str(e.fluent) for t, effs in hand.effects.items() if t.is_from_start() for e in effs}
+    assert any(s.startswith("holding(") for s in starts)
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
 def test_travel_duration_from_coordinates(encoding: str) -> None:
     plan = solve(encoding, *eb.travel())
     (step,) = plan.steps
@@ -292,3 +312,15 @@ def test_three_thing_parameters_plan(encoding: str) -> None:
     plan = planners.solve(comp.compiled, "aries", 20).plan
     assert plan is not None and [local(s) for s in plan.steps] == ["PickUp", "HandOver"]
     assert validate(plan, comp.model, comp.goal).ok
+
+
+def test_the_cocktail_party_plans_and_validates() -> None:
+    from compiler.pipeline import compile_files
+
+    comp = compile_files([PARTY], "htn")  # flat plans too, in about 10 s: too slow for here
+    with ups.OneshotPlanner(name="aries") as planner:
+        result = planner.solve(comp.compiled.problem, timeout=30)
+    assert result.plan is not None, result.status
+    plan = comp.compiled.decode(result.plan)
+    assert validate(plan, comp.model, comp.goal).ok
+    assert sum(local(s) in ("HandOver", "Deliver") for s in plan.steps) == 4

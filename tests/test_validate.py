@@ -109,6 +109,66 @@ def test_if_then_else_takes_the_branch_the_state_says(door_open, branch, ok):
         assert "If-Then-Else if" in result.reason
 
 
+def _opener(name: str = "OpenDoor", precondition: m.Condition = m.TRUE,
+            effects: tuple[m.Effect, ...] = (m.Effect(OPEN),), ticks: int = 100) -> m.AtomicProcess:
+    """A one-robot action with the given precondition and effects."""
+    robot = m.Parameter(EX + f"{name}_robot", "robot", OP + "Robot", m.Role.INPUT)
+    return m.AtomicProcess(uri=EX + name, name=name, parameters=(robot,), agent=robot.uri,
+                           duration=m.Duration(ticks), preconditions=precondition,
+                           results=(m.Result(effects=effects),))
+
+
+@pytest.mark.parametrize("a3_start, ok", [(150, True), (100, False)])
+def test_an_empty_branch_may_be_tested_until_its_successor_starts(a3_start, ok):
+    """Split-Join(open_door, Sequence(a1, If(open, nothing, a2), a3)): no a2 once the door is open."""
+    opener = _opener(ticks=150)
+    body = m.SplitJoin(EX + "sj", (perform(opener, "p0"), m.Sequence(EX + "seq", (
+        perform(A1, "p1"), m.IfThenElse(EX + "if", OPEN, None, perform(A2, "p2")),
+        perform(A3, "p3")))))
+    mg = single_model(lambda _: body, [opener, A1, A2, A3])
+    result = verdict(mg, step(opener, 0, "PICO"), step(A1, 0), step(A3, a3_start))
+    assert result.ok is ok
+
+
+@pytest.mark.parametrize("second_start, ok", [(50, False), (0, False), (100, True)])
+def test_a_fact_a_step_deletes_is_used_up_when_it_starts(second_start, ok):
+    """Two takers of one open door: the second may not use it while the first still runs."""
+    taker = _opener("Take", OPEN, (m.Effect(OPEN, positive=False),))
+    reopen = _opener("Reopen")
+    body = m.Sequence(EX + "seq", (m.SplitJoin(EX + "sj", (perform(taker, "t1"),
+                                                           perform(taker, "t2"))),))
+    if second_start == 100:  # sequential: the door must be opened again in between
+        body = m.Sequence(EX + "seq", (perform(taker, "t1"), perform(reopen, "r"),
+                                       perform(taker, "t2")))
+    mg = single_model(lambda _: body, [taker, reopen])
+    mg[0].world.facts.add(OPEN)
+    steps = [step(taker, 0, "AMIGO"), step(taker, second_start, "PICO")]
+    if second_start == 100:
+        steps = [step(taker, 0), step(reopen, 100), step(taker, 200)]
+    assert verdict(mg, *steps).ok is ok
+
+
+def test_a_branch_condition_is_read_with_what_its_first_step_binds():
+    """If(not holding(?r, ?d)) then Grab(?r, ?d): AMIGO already holds x, and grabs y."""
+    holding = EX + "holding"
+    r, d = m.Var(EX + "r", OP + "Robot"), m.Var(EX + "d", EX + "Item")
+    robot = m.Parameter(EX + "Grab_robot", "robot", OP + "Robot", m.Role.INPUT)
+    item = m.Parameter(EX + "Grab_item", "item", EX + "Item", m.Role.INPUT)
+    grab = m.AtomicProcess(uri=EX + "Grab", name="Grab", parameters=(robot, item), agent=robot.uri,
+                           duration=m.Duration(100), results=(m.Result(effects=(
+                               m.Effect(m.Atom(holding, (robot.var, item.var))),)),))
+    body = m.IfThenElse(EX + "if", m.Not(m.Atom(holding, (r, d))),
+                        m.Perform(EX + "g", grab.uri, ((robot.uri, r), (item.uri, d))))
+    model, goal = single_model(lambda _: body, [grab])
+    for name in ("x", "y"):
+        model.world.things[EX + name] = m.Thing(EX + name, name, frozenset({EX + "Item"}))
+    model.world.facts.add(m.Atom(holding, (m.Const(EX + "AMIGO"), m.Const(EX + "x"))))
+    y = replace(step(grab, 0), args=step(grab, 0).args + ((item.uri, m.Const(EX + "y")),))
+    x = replace(y, args=step(grab, 0).args + ((item.uri, m.Const(EX + "x")),))
+    assert verdict((model, goal), y).ok
+    assert not verdict((model, goal), x).ok
+
+
 def test_if_condition_is_read_when_the_branch_starts():
     """Sequence(open_door, If(open, a1, a2)): a1, since the door is open once open_door ends."""
     opener = m.AtomicProcess(

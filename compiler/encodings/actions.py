@@ -82,6 +82,7 @@ def action_spec(b: Builder, proc: m.AtomicProcess, finished_any: set[str]) -> Ac
     _add_agent(b, spec)
     _add_travel(b, spec)
     _add_results(b, spec, scope)
+    _consume_at_start(spec)
     _add_outputs(b, spec, scope)
     finished = b.finished_fluent(proc)(*(scope[p.uri] for p in proc.inputs))
     spec.end_effects.append((finished, ups.TRUE()))
@@ -180,6 +181,25 @@ def _add_results(b: Builder, spec: ActionSpec, scope: dict[str, Any]) -> None:
             [[condition_expr(b, c, scope) for c in case] for case in dnf(result.condition)],
             [[condition_expr(b, c, scope) for c in case] for case in dnf(m.Not(result.condition))],
             effects))
+
+
+def _conjuncts(expr: Any) -> list[Any]:
+    if expr.is_and():
+        return [x for arg in expr.args for x in _conjuncts(arg)]
+    return [expr]
+
+
+def _consume_at_start(spec: ActionSpec) -> None:
+    """A precondition the process deletes is consumed when it starts, not when it ends.
+
+    Otherwise two overlapping actions could both use one fact (two arms hand
+    over and load the same can): each reads it at its start, and only the
+    ends delete it. The validator applies the same rule.
+    """
+    needed = {x for c in spec.pre for x in _conjuncts(c)}
+    consumed = [(f, v) for f, v in spec.end_effects if v.is_false() and f in needed]
+    spec.end_effects = [e for e in spec.end_effects if e not in consumed]
+    spec.start_effects += consumed
 
 
 def _add_outputs(b: Builder, spec: ActionSpec, scope: dict[str, Any]) -> None:

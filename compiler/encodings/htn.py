@@ -30,6 +30,7 @@ from compiler.encodings.scan import (
     instances,
     interface_vars,
     occurrences,
+    output_bindings,
 )
 from compiler.encodings.scan import reachable as reachable_procs
 from compiler.names import NameTable, sanitize
@@ -138,11 +139,22 @@ class _HtnCompiler:
             if self.b.is_narrow(p.type):
                 mb.precondition(self.b.class_fluent(p.type)(mb.param_for(p.var)))
         mb.precondition_of(proc.preconditions)
+        fixed = {p.uri for p in proc.parameters} | self._bind_outputs(proc, mb)
         if proc.body is not None:
-            ctx = _Context(occurrences(proc.body), {p.uri for p in proc.parameters})
-            mb.emit(proc.body, set(), (), ctx)
+            mb.emit(proc.body, set(), (), _Context(occurrences(proc.body), fixed))
         mb.commit()
         return task
+
+    def _bind_outputs(self, proc: m.CompositeProcess, mb: MethodBuilder) -> set[str]:
+        """withOutput: the inner variable is the output parameter; a constant fixes it."""
+        aliased = set()
+        for param, term in output_bindings(proc):
+            if isinstance(term, m.Var):
+                mb.scope[term.id] = mb.param_for(param.var)
+                aliased.add(term.id)
+            else:
+                mb.precondition(ups.Equals(mb.param_for(param.var), self.b.obj(term)))
+        return aliased
 
     # -------------------------------------------------------------- goal ---
     def _goal_network(self, root: m.AtomicProcess | m.CompositeProcess) -> None:

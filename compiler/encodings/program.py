@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from compiler import model as m
+from compiler.encodings.scan import output_bindings
 from compiler.errors import UnsupportedError
 from compiler.names import sanitize
 
@@ -64,6 +65,9 @@ class Expander:
             raise UnsupportedError(proc.uri, "recursive composite in a flat encoding",
                                    "use --encoding htn")
         self._stack.append(proc.uri)
+        for param, term in output_bindings(proc):  # withOutput: inner variable = the output
+            if isinstance(term, m.Var):
+                subst[term.id] = subst.get(param.uri, param.var)
         body = proc.body if proc.body is not None else m.Sequence(proc.uri + "#empty")
         node = self._node(body, path, subst, parent)
         self._stack.pop()

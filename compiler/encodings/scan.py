@@ -101,3 +101,9 @@ def any_order_owners(model: m.ProcessModel) -> dict[str, str]:
     """Any-Order construct URI -> URI of the composite whose body holds it."""
     return {c.uri: p.uri for p in model.composite if p.body is not None
             for c in m.walk(p.body) if isinstance(c, m.AnyOrder)}
+
+
+def output_bindings(proc: m.CompositeProcess) -> list[tuple[m.Parameter, m.Term]]:
+    """withOutput of a composite's unconditional results: output parameter <- inner term."""
+    return [(proc.parameter(uri), term) for r in proc.results if r.condition == m.TRUE
+            for uri, term in r.outputs]
