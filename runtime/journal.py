@@ -232,7 +232,7 @@ def _call(step: Record) -> str:
 
 def record_line(record: Record, tick: float) -> str | None:
     """One line of live run output for a record (None: not shown)."""
-    t, kind = f"{record['t'] * tick:8.1f} s", record["type"]
+    t, kind = f"{record.get('t', 0) * tick:8.1f} s", record["type"]
     if kind == "dispatch":
         return f"{t}  {_short(record['step']['robot']):8} start     {_call(record['step'])}"
     if kind == "result":

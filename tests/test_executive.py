@@ -240,6 +240,11 @@ def test_killed_run_resumes_without_repeating_completed_steps(tmp_path: Path, ca
     assert sum(r["type"] == "resume" for r in records) == 1
     assert main(["replay", str(run_dir), "--json", "--plot", str(tmp_path / "t.png")]) == 0
     assert json.loads(capsys.readouterr().out) == out and (tmp_path / "t.png").stat().st_size > 0
+    assert main(["replay", str(run_dir), "--gantt", str(tmp_path / "g.png")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert sum("start     Arbitrary_Action_" in line for line in lines) >= 4
+    assert lines[-4] == "mission done" and lines[-1] == f"journal: {run_dir}"
+    assert (tmp_path / "g.png").stat().st_size > 0
 
 
 def test_a_loop_retrying_in_vain_gives_up_with_the_reason() -> None:

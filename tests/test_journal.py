@@ -133,6 +133,11 @@ def test_live_lines(record: dict, text: str) -> None:
     assert text in record_line(record, 0.1)
 
 
+def test_records_without_a_line_give_none() -> None:
+    assert record_line(START, 0.1) is None  # the start record has no sim time
+    assert record_line({"type": "observe", "t": 3, "trail": {}}, 0.1) is None
+
+
 # ----------------------------------------------------------- pictures -----
 def test_trails_merge_observations_in_time_order_and_plot(tmp_path: Path) -> None:
     robot = EX + "AMIGO"
