@@ -12,8 +12,9 @@ a robot breaks down.
 Running steps are committed: the residual sees them as succeeded at their
 expected end, and the new plan is accepted only if the combined plan
 (history at real times + running steps + new steps) passes the validator's
-checks; else the new plan is delayed as a whole to the last expected end
-and checked again; else the executive waits for the running steps to end.
+checks; else the new plan is delayed as a whole to the earliest expected end
+of a running step at which it passes (the last one at worst); else the
+executive waits for the running steps to end.
 A running step past the end the last accepted plan assumed for it holds
 back every planned step due at or after that end: they may depend on its
 effects.
@@ -249,11 +250,10 @@ class Executive:
         problem = combined_problem(self.model, self.goal, history, committed, steps)
         if not problem:
             return Decision("plan", steps)
-        last = max((s.end for s in committed), default=now)
-        if last > now:
-            delayed = shifted(relative, last)
+        for end in sorted({s.end for s in committed if s.end > now}):  # the earliest that works
+            delayed = shifted(relative, end)
             if not combined_problem(self.model, self.goal, history, committed, delayed):
-                return Decision("plan", delayed, f"plan delayed to t={last} (at once: {problem})")
+                return Decision("plan", delayed, f"plan delayed to t={end} (at once: {problem})")
         if not committed:
             raise _Stop(RunStatus.FAILED, f"the new plan does not continue the run: {problem}")
         return Decision("wait", note=f"combined plan rejected ({problem}); waiting for the running steps")
