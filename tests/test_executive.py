@@ -14,6 +14,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -150,6 +151,20 @@ def test_combined_check_rejects_a_new_step_overlapping_a_running_one() -> None:
     early = PlanStep(a1.start + 50, a2.duration, a2.process, a2.args, a2.robot)
     assert "Arbitrary_Action_2" in combined_problem(model, goal, [], [a1], [early])
     assert combined_problem(model, goal, [], [a1], []).startswith("the goal program is unfinished")
+
+
+def test_a_plan_the_running_step_invalidates_is_delayed_or_waits() -> None:
+    model, goal = problem(CATALOGUE / "E1")
+    world = MemoryWorld(model)
+    ex = Executive(model, goal, world, timeout=TIMEOUT)
+    ex._replan("start")
+    a1, a2 = ex.pending
+    world.start(a1)  # running until t=100; a new plan made "from now" has a2 at once
+    decision = ex._accept([replace(a2, start=0)], ex._committed(0))
+    assert decision.kind == "plan" and [s.start for s in decision.steps] == [a1.end]
+    assert decision.note.startswith(f"plan delayed to t={a1.end}")
+    wrong = replace(a2, start=0, duration=a2.duration + 1)  # valid at no offset: wait for a1 to end
+    assert ex._accept([wrong], ex._committed(0)).kind == "wait"
 
 
 # ------------------------------------------------------ journal, resume ---
