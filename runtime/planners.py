@@ -272,12 +272,12 @@ def _kill_group(pid: int) -> None:
         pass
 
 
-def improve_deadline(first_plan_seconds: float, timeout: float) -> float:
-    """How long an anytime planner may keep improving: 3x the first plan's time, at least 0.5 s."""
-    return min(timeout, max(MIN_IMPROVE_SECONDS, 3.0 * first_plan_seconds))
+def improve_deadline(first_plan_seconds: float, timeout: float, factor: float = 3.0) -> float:
+    """When an anytime planner must stop improving: `factor` x the first plan's time, at least 0.5 s."""
+    return min(timeout, max(MIN_IMPROVE_SECONDS, factor * first_plan_seconds))
 
 
-def _collect(conn, t0: float, timeout: float) -> tuple[PlanningOutcome | None, bool]:
+def _collect(conn, t0: float, timeout: float, factor: float) -> tuple[PlanningOutcome | None, bool]:
     """Read outcomes until the child is done or out of time; the best one and whether it finished."""
     best: PlanningOutcome | None = None
     deadline = t0 + timeout + GRACE_SECONDS
@@ -290,11 +290,15 @@ def _collect(conn, t0: float, timeout: float) -> tuple[PlanningOutcome | None, b
         if _better(outcome, best):
             best = outcome
         if best.status.solved and best.plan is not None and deadline > t0 + timeout:
-            deadline = t0 + improve_deadline(time.perf_counter() - t0, timeout)
+            deadline = t0 + improve_deadline(time.perf_counter() - t0, timeout, factor)
 
 
-def solve(compiled, planner: str, timeout: float = DEFAULT_TIMEOUT) -> PlanningOutcome:
-    """Solve `compiled` with one planner in a contained child process."""
+def solve(compiled, planner: str, timeout: float = DEFAULT_TIMEOUT, improve: float = 3.0) -> PlanningOutcome:
+    """Solve `compiled` with one planner in a contained child process.
+
+    An anytime planner may improve its first plan for `improve` times as long
+    as that plan took (the executive replans with less).
+    """
     spec = create_planner(planner)
     if compiled.encoding not in spec.encodings:
         return PlanningOutcome(PlanStatus.ERROR, spec.name,
@@ -306,7 +310,7 @@ def solve(compiled, planner: str, timeout: float = DEFAULT_TIMEOUT) -> PlanningO
     proc = ctx.Process(target=_child, args=(child_end, compiled, spec, timeout), daemon=False)
     proc.start()
     child_end.close()
-    outcome, finished = _collect(parent, t0, timeout)
+    outcome, finished = _collect(parent, t0, timeout, improve)
     _kill_group(proc.pid)
     proc.join(5)
     elapsed = time.perf_counter() - t0

@@ -83,7 +83,8 @@ def _failure_reason(attempts: list[PlanningOutcome], timeout: float, goal: str) 
 
 
 def plan_compiled(
-    comp: Compilation, planner: str = "auto", timeout: float = DEFAULT_TIMEOUT, optimal: bool = False
+    comp: Compilation, planner: str = "auto", timeout: float = DEFAULT_TIMEOUT, optimal: bool = False,
+    improve: float = 3.0,
 ) -> PlanResult:
     """Find, validate and annotate a plan for a compiled problem; raise NoPlan if there is none."""
     goal_name = comp.model.process(comp.goal.process).name
@@ -93,7 +94,7 @@ def plan_compiled(
     attempts: list[PlanningOutcome] = []
     notes: list[str] = []
     for spec in _planners(comp.compiled.encoding, planner, optimal):
-        outcome = solve(comp.compiled, spec.name, timeout)
+        outcome = solve(comp.compiled, spec.name, timeout, improve)
         attempts.append(outcome)
         log.info("%s: %s in %.2f s %s", spec.name, outcome.status.value, outcome.seconds, outcome.message)
         if not outcome.status.solved:
