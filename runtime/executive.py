@@ -46,6 +46,7 @@ log = logging.getLogger(__name__)
 
 DEFAULT_TIMEOUT = 20.0  # seconds per planning call
 MAX_REPLANS = 200
+REPLAN_IMPROVE = 1.0  # anytime planners improve a replan for as long as its first plan took (plan: 3x)
 MAX_TICKS = 36_000  # one hour of sim time at 0.1 s per tick
 MAX_SAME_FAILURES = 5  # the same step failing the same way this often: the world will not change its mind
 TRAIL_EVERY = 5  # ticks between journaled trajectory samples
@@ -222,7 +223,7 @@ class Executive:
             return self._no_plan(reason, committed)
         comp = Compilation(world_now, res.goal, self.encoder.compile(world_now, res.goal))
         try:
-            result = plan_compiled(comp, self.planner, self.timeout)
+            result = plan_compiled(comp, self.planner, self.timeout, improve=REPLAN_IMPROVE)
         except (NoPlan, PlannerFailure) as err:
             return self._no_plan(getattr(err, "reason", str(err)), committed)
         decision = self._accept(result.plan.steps, committed)

@@ -72,13 +72,14 @@ def _check(outcome: PlanningOutcome, comp: Compilation) -> str:
     return "" if verdict.ok else verdict.reason
 
 
-def _failure_reason(attempts: list[PlanningOutcome], timeout: float, goal: str) -> str:
-    """One "no plan" line summarising what the planners said."""
+def _failure_reason(attempts: list[PlanningOutcome], timeout: float, goal: str, notes: list[str]) -> str:
+    """One "no plan" line summarising what the planners said (invalid plans included)."""
     if any(a.status is PlanStatus.UNSOLVABLE for a in attempts):
         return f"{attempts[0].planner} proved that {goal} has no plan"
-    if any(a.status is PlanStatus.TIMEOUT for a in attempts):
+    if any(a.status is PlanStatus.TIMEOUT for a in attempts) and not notes:
         return f"no plan found within {timeout:g} s"
-    said = "; ".join(f"{a.planner}: {a.message or a.status.value}" for a in attempts)
+    said = "; ".join(notes) if notes else "; ".join(
+        f"{a.planner}: {a.message or a.status.value}" for a in attempts)
     return f"every planner failed ({said})"
 
 
@@ -113,4 +114,4 @@ def plan_compiled(
         total = sum(a.seconds for a in attempts)
         best = consolidate_robots(outcome.plan, comp.model, comp.goal)
         return PlanResult(best, comp, lower_bound(comp.model, comp.goal), proven, total, attempts, notes)
-    raise NoPlan(_failure_reason(attempts, timeout, goal_name))
+    raise NoPlan(_failure_reason(attempts, timeout, goal_name, notes))
