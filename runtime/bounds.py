@@ -7,14 +7,16 @@ Two bounds, the larger wins:
   from its start (triangle inequality: earlier detours only add time);
 - work: the fixed ticks of every unavoidable step needing hardware class C,
   shared among all hardware items of class C (robot bodies for steps with no
-  requirement); and the steps at one location, which serves one at a time,
-  after the earliest arrival there.
+  requirement); the steps at one location, which serves one at a time,
+  after the earliest arrival there; and the steps only one robot can do that
+  drive it or need it whole, which never overlap on that robot. Of a Choice
+  or If-Then-Else only the work every alternative needs counts.
 """
 
 from __future__ import annotations
 
 import math
-from collections import defaultdict
+from collections import Counter
 from dataclasses import dataclass
 
 from compiler import model as m
@@ -52,75 +54,102 @@ def _release(world: m.World, proc: m.AtomicProcess, target: m.Term | None) -> in
     return min(times, default=0)
 
 
+Work = Counter  # ("hw", class) | ("loc", location) | ("robot", robot) -> ticks
+
+
+def _min_work(branches: list[Work]) -> Work:
+    """What every alternative needs: the elementwise minimum of their work."""
+    if not branches:
+        return Counter()
+    keys = set.intersection(*(set(b) for b in branches))
+    return Counter({k: min(b[k] for b in branches) for k in keys})
+
+
 class _Bounder:
     """Walks the goal program once, computing earliest ends and unavoidable work."""
 
     def __init__(self, model: m.ProcessModel):
         self.model = model
-        self.work: dict[str, int] = defaultdict(int)  # hardware class ("" = robot) -> ticks
-        self.at_location: dict[str, int] = defaultdict(int)  # location -> ticks of steps there
+        self.work: Work = Counter()
         self.arrival: dict[str, int] = {}  # location -> earliest arrival of any capable robot
         self.stack: list[str] = []
 
-    def end(self, c: m.Construct, start: int, env: dict[str, m.Term], count: bool) -> int:
-        """Earliest end of construct `c` started at `start`."""
+    def end(self, c: m.Construct, start: int, env: dict[str, m.Term]) -> int:
+        """Earliest end of construct `c` started at `start`; adds its unavoidable work."""
         if isinstance(c, m.Perform):
-            return self._perform(c, start, env, count)
+            return self._perform(c, start, env)
         if isinstance(c, m.Sequence):
-            return self._sequence(c.children, start, env, count)
+            return self._sequence(c.children, start, env)
         if isinstance(c, (m.SplitJoin, m.Split)):
-            return max((self.end(x, start, env, count) for x in c.children), default=start)
+            return max((self.end(x, start, env) for x in c.children), default=start)
         if isinstance(c, m.AnyOrder):
-            return self._sequence(c.children, start, env, count)  # never overlapping
+            return self._sequence(c.children, start, env)  # never overlapping
         if isinstance(c, m.Choice):
-            return min((self.end(x, start, env, False) for x in c.children), default=start)
+            return self._alternatives(list(c.children), start, env)
         if isinstance(c, m.IfThenElse):
-            branches = [c.then, c.orelse]
-            return min(self.end(x, start, env, False) if x else start for x in branches)
+            return self._alternatives([c.then, c.orelse], start, env)
         if isinstance(c, m.RepeatUntil) and c.body is not None:
-            return self.end(c.body, start, env, count)
+            return self.end(c.body, start, env)
         return start  # Repeat-While may run zero times
 
-    def _sequence(self, items: tuple[m.Construct, ...], start: int, env, count: bool) -> int:
+    def _alternatives(self, options: list[m.Construct | None], start: int, env) -> int:
+        """The earliest end of the quickest option; only work every option needs counts."""
+        outer, ends, works = self.work, [], []
+        for option in options:
+            self.work = Counter()
+            ends.append(self.end(option, start, env) if option is not None else start)
+            works.append(self.work)
+        self.work = outer + _min_work(works)
+        return min(ends, default=start)
+
+    def _sequence(self, items: tuple[m.Construct, ...], start: int, env) -> int:
         t = start
         for i, child in enumerate(items):
             if isinstance(child, m.Split):  # successors do not wait for a Split's children
-                return max(self.end(child, t, env, count), self._sequence(items[i + 1:], t, env, count))
-            t = self.end(child, t, env, count)
+                return max(self.end(child, t, env), self._sequence(items[i + 1:], t, env))
+            t = self.end(child, t, env)
         return t
 
-    def _perform(self, p: m.Perform, start: int, env: dict[str, m.Term], count: bool) -> int:
+    def _perform(self, p: m.Perform, start: int, env: dict[str, m.Term]) -> int:
         proc = self.model.process(p.process)
         args = {uri: env.get(t.id, t) if isinstance(t, m.Var) else t for uri, t in p.args}
         if isinstance(proc, m.CompositeProcess):
             if proc.uri in self.stack or proc.body is None:
                 return start
             self.stack.append(proc.uri)
-            inner = {uri: t for uri, t in args.items()}
-            result = self.end(proc.body, start, inner, count)
+            result = self.end(proc.body, start, args)
             self.stack.pop()
             return result
-        ticks = proc.duration.ticks
-        if count:
-            for cls in proc.requires or ("",):
-                self.work[cls] += ticks
         target = args.get(proc.duration.travel_to) if proc.duration.travel_to else None
-        release = _release(self.model.world, proc, target)
-        places = _targets(self.model.world, target)
-        if count and len(places) == 1:  # one location serves one step at a time
-            self.at_location[places[0]] += ticks
+        self._count(proc, target)
+        return max(start, _release(self.model.world, proc, target)) + proc.duration.ticks
+
+    def _count(self, proc: m.AtomicProcess, target: m.Term | None) -> None:
+        """Add one step's fixed ticks to every resource it is sure to occupy."""
+        world, ticks = self.model.world, proc.duration.ticks
+        for cls in proc.requires or ("",):
+            self.work["hw", cls] += ticks
+        places = _targets(world, target)
+        if len(places) == 1:  # one location serves one step at a time
+            self.work["loc", places[0]] += ticks
+            release = _release(world, proc, target)
             self.arrival[places[0]] = min(self.arrival.get(places[0], release), release)
-        return max(start + ticks, release + ticks)
+        capable = capable_robots(world, proc) if proc.agent else []
+        if len(capable) == 1 and (target is not None or not proc.requires):
+            self.work["robot", capable[0].uri] += ticks  # drives it, or needs it whole
 
     def work_bound(self) -> int:
-        world = self.model.world
-        best = max((self.arrival[loc] + t for loc, t in self.at_location.items()), default=0)
-        for cls, ticks in self.work.items():
-            if cls:
-                units = sum(1 for r in world.robots.values() for h in r.hardware if cls in h.types)
-            else:
-                units = len(world.robots)
-            best = max(best, math.ceil(ticks / units) if units else 0)
+        world, best = self.model.world, 0
+        for (kind, key), ticks in self.work.items():
+            if kind == "loc":
+                best = max(best, self.arrival.get(key, 0) + ticks)
+            elif kind == "robot":
+                best = max(best, ticks)
+            elif key:
+                units = sum(1 for r in world.robots.values() for h in r.hardware if key in h.types)
+                best = max(best, math.ceil(ticks / units) if units else 0)
+            elif world.robots:
+                best = max(best, math.ceil(ticks / len(world.robots)))
         return best
 
 
@@ -131,9 +160,9 @@ def lower_bound(model: m.ProcessModel, goal: m.Goal) -> LowerBound:
     env = {uri: t for uri, t in goal.inputs}
     if isinstance(proc, m.CompositeProcess):
         bounder.stack.append(proc.uri)
-        chain = bounder.end(proc.body, 0, env, True) if proc.body is not None else 0
+        chain = bounder.end(proc.body, 0, env) if proc.body is not None else 0
     else:
         args = tuple((p.uri, env.get(p.uri, p.var)) for p in proc.parameters)
-        chain = bounder.end(m.Perform(goal.process + "#goal", proc.uri, args), 0, {}, True)
+        chain = bounder.end(m.Perform(goal.process + "#goal", proc.uri, args), 0, {})
     work = bounder.work_bound()
     return LowerBound(max(chain, work), chain, work)

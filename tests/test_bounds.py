@@ -1,4 +1,7 @@
-"""Makespan lower bound and cheap no-plan checks, on models built in Python."""
+"""Makespan lower bound and cheap no-plan checks, on models built in Python and the catalogue."""
+
+import json
+from pathlib import Path
 
 import pytest
 from builders import EX, action, default_world, perform, sequence_of_two, single_model
@@ -70,3 +73,20 @@ def test_missing_object_class_is_named() -> None:
     bar = m.Location(EX + "bar", "bar", frozenset({EX + "OrderLocation"}), (1, 1))
     model.world.locations[bar.uri] = bar
     assert no_plan_reason(model, goal) == ""
+
+
+CATALOGUE = Path(__file__).resolve().parent.parent / "domains" / "catalogue"
+KNOWN_OPTIMA = {p.name: json.loads((p / "expected.json").read_text()) for p in sorted(CATALOGUE.iterdir())
+                if (p / "expected.json").exists()
+                and json.loads((p / "expected.json").read_text()).get("makespan_s") is not None}
+
+
+@pytest.mark.parametrize("folder", sorted(KNOWN_OPTIMA))
+def test_bound_never_exceeds_the_seed_optimum(folder: str) -> None:
+    from compiler.load import load
+    from compiler.pipeline import resolve_goal
+
+    expected = KNOWN_OPTIMA[folder]
+    model = load([CATALOGUE / folder])
+    bound = lower_bound(model, resolve_goal(model, expected["goal"]))
+    assert bound.ticks * model.world.tick <= expected["makespan_s"] + 1e-9
