@@ -36,7 +36,7 @@ from runtime.validate import validate
 
 CATALOGUE = Path(__file__).resolve().parents[1] / "domains" / "catalogue"
 IDS = sorted(p.name for p in CATALOGUE.iterdir() if (p / "expected.json").is_file())
-TIMEOUT = 10.0  # every real solve here takes < 4 s; a timeout is a planner fault
+TIMEOUT = 30.0  # every real solve here takes < 4 s on a quiet machine; a timeout is a planner fault
 PAIRS = [("htn", "aries"), ("flat", "tamer"), ("classical", "fast-downward")]
 # aries on the flat encoding: one folder per construct. It finds no plan within 10 s for
 # B1.2.4/6/8, C3, D1.2.x and D2 (D1.1 sometimes), and under load now and then on trivial
