@@ -27,6 +27,7 @@ from compiler import model as m
 from compiler.encodings.common import AT
 from compiler.errors import ModelError
 from runtime import program as pg
+from runtime.deadends import Situation, dead_end, situation
 from runtime.execution import StepResult, StepStatus
 from runtime.plan import PlanStep
 from runtime.timeline import step_env
@@ -91,8 +92,11 @@ def residual(model: m.ProcessModel, goal: m.Goal, executed: Iterable[Executed],
     retracts the step's finished atom (a refusal never started).
 
     When the interpreter keeps several configurations (ambiguous executions),
-    the one chosen is a final one if any, else the one with the fewest
-    constructs left, ties by the interpreter's order (earlier branches first).
+    the one chosen is a final one if any, else one that is no dead end
+    (runtime.deadends: a step needs a fact nothing can bring about any more,
+    e.g. a PickUp of an empty can read as fetching it for a guest), then the
+    one with the fewest constructs left, ties by the interpreter's order
+    (earlier branches first).
     Dropping the others is safe: every call progresses the original program
     again from all executed steps.
     """
@@ -121,15 +125,24 @@ def _size(c: m.Construct | None) -> int:
 
 
 def _pick(program: pg.Program) -> pg.Config:
-    """One configuration (see `residual`)."""
-    ranked = []
+    """One configuration (see `residual`); a reading that is a dead end only when all are."""
+    ranked, sit = [], situation(program.model, program.facts)
     for i, config in enumerate(program.configs):
         final = pg.final(replace(program, configs=(config,)))
-        ranked.append((not final, _size(_remaining(config[0])), i, config))
-    best = min(ranked, key=lambda r: r[:3])
+        body = _remaining(config[0])
+        dead = not final and len(program.configs) > 1 and _dead(sit, body, config[1])
+        ranked.append((not final, dead, _size(body), i, config))
+    best = min(ranked, key=lambda r: r[:4])
     if len(ranked) > 1:
-        log.debug("%d configurations, chose #%d", len(ranked), best[2])
-    return best[3]
+        log.debug("%d configurations (%d dead ends), chose #%d", len(ranked),
+                  sum(r[1] for r in ranked), best[3])
+    return best[4]
+
+
+def _dead(sit: Situation, body: m.Construct | None, env: pg.Bindings) -> bool:
+    """Whether a configuration's remaining program, with its bindings, is a dead end."""
+    values = dict(env)
+    return dead_end(sit, pg.subst_construct(body, lambda v: values.get(v, v)))
 
 
 # --------------------------------------------------- node -> construct ----
