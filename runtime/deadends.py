@@ -7,8 +7,9 @@ it to a tray path whose PlaceOnTray now needs a can the robot gave away).
 Readings that leave a step whose precondition neither holds now nor is an
 effect of any step still to come are dead ends no planner can finish. The
 check is a relaxation (conjuncts one by one, unbound variables match
-anything, robot positions and finished atoms always possible, static
-predicates jointly), so a reading found dead is really dead.
+anything, a robot may reach any target of a travelling step still to come,
+finished atoms always possible, static predicates jointly), so a reading
+found dead is really dead. Robots' positions must be among the facts.
 """
 
 from __future__ import annotations
@@ -67,6 +68,10 @@ def _effects(sit: Situation, c: m.Construct | None, stack: tuple[str, ...] = ())
             body = pg.subst_construct(proc.body, lambda v, a=args: a.get(v, v))
             yield from _effects(sit, body, stack + (proc.uri,))
             continue
+        if proc.duration.travel_to is not None:  # a travelling step puts its robot at the target
+            robot = args.get(proc.parameter(proc.agent).var) if proc.agent else None
+            target = args.get(proc.parameter(proc.duration.travel_to).var)
+            yield m.Atom(AT, (robot or m.Var("robot", ""), target or m.Var("target", "")))
         for result in proc.results:
             for e in result.effects:
                 if e.positive:
@@ -94,15 +99,10 @@ def _perform_dead(sit: Situation, p: m.Perform, effects: tuple[m.Atom, ...]) -> 
 
 
 def _possible(sit: Situation, atom: m.Atom, effects: tuple[m.Atom, ...]) -> bool:
-    """Whether `atom` holds now, or some later step may make it (robots move by any travel)."""
-    if atom.predicate == m.FINISHED or _robot_at(sit, atom):
+    """Whether `atom` holds now, or some later step may make it (or drive a robot there)."""
+    if atom.predicate == m.FINISHED:
         return True
     return sit.state.holds(atom, {}) or any(_matches(atom, e) for e in effects)
-
-
-def _robot_at(sit: Situation, atom: m.Atom) -> bool:
-    first = atom.args[0] if atom.args else None
-    return atom.predicate == AT and (isinstance(first, m.Var) or str(first.value) in sit.model.world.robots)
 
 
 def _dead(sit: Situation, c: m.Construct | None, effects: tuple[m.Atom, ...]) -> bool:

@@ -103,13 +103,13 @@ def residual(model: m.ProcessModel, goal: m.Goal, executed: Iterable[Executed],
     results = [as_result(x) for x in executed]
     succeeded = [as_executed(r) for r in results if r.ok]
     program = pg.progress(pg.initial_program(model, goal), succeeded)
-    node, env = _pick(program)
+    failed = [as_executed(r) for r in results if r.status is StepStatus.FAILED]
+    world = current_world(model.world, program, failed)
+    node, env = _pick(program, world)
     body = _remaining(node)
     bind = _binder(model, goal, env, body)
     body = _fresh_uris(pg.subst_construct(body, bind))
     proc = _synthetic(model, goal, body)
-    failed = [as_executed(r) for r in results if r.status is StepStatus.FAILED]
-    world = current_world(model.world, program, failed)
     processes = {**model.processes, proc.uri: proc}
     rest = m.ProcessModel(processes, world, list(model.sources), model.owls_version)
     rest_goal = m.Goal(proc.uri, _goal_inputs(model, goal, env))
@@ -124,9 +124,9 @@ def _size(c: m.Construct | None) -> int:
     return 0 if c is None else sum(1 for _ in m.walk(c))
 
 
-def _pick(program: pg.Program) -> pg.Config:
-    """One configuration (see `residual`); a reading that is a dead end only when all are."""
-    ranked, sit = [], situation(program.model, program.facts)
+def _pick(program: pg.Program, world: m.World) -> pg.Config:
+    """One configuration (see `residual`; `world` is now); a dead-end reading only when all are."""
+    ranked, sit = [], situation(program.model, frozenset(world.facts))
     for i, config in enumerate(program.configs):
         final = pg.final(replace(program, configs=(config,)))
         body = _remaining(config[0])

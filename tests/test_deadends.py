@@ -79,3 +79,14 @@ def test_a_composite_still_to_come_may_bring_the_fact_about() -> None:
     sit = situation(party())
     assert not dead_end(sit, m.Sequence("s", (cleanup, dispose["empty_1"])))
     assert dead_end(sit, m.Sequence("s", (cleanup, dispose["empty_2"])))
+
+
+def test_a_robot_must_be_able_to_reach_where_a_step_needs_it() -> None:
+    """PlaceOnTray at the bar needs PICO there: only a later travelling step of PICO (or anyone) brings it."""
+    held = m.Atom(CP + "holding", (m.Const(CP + "AMIGO"), m.Const(CP + "cola_1")))
+    sit = situation(party(), frozenset(party().world.facts | {held}))
+    load = perform("PlaceOnTray", robot="AMIGO", carrier="PICO", drink="cola_1", location="bar")
+    come = {who: perform("DriveTo", robot=who, location="bar") for who in ("AMIGO", "PICO")}
+    assert dead_end(sit, load)  # both robots stand at the dock
+    assert dead_end(sit, m.SplitJoin("j", (come["AMIGO"], load)))  # PICO still is not at the bar
+    assert not dead_end(sit, m.SplitJoin("j", (come["AMIGO"], come["PICO"], load)))
