@@ -6,10 +6,12 @@ guest whose drink "was already held", which leaves the PickUp that fetched
 it to a tray path whose PlaceOnTray now needs a can the robot gave away).
 Readings that leave a step whose precondition neither holds now nor is an
 effect of any step still to come are dead ends no planner can finish. The
-check is a relaxation (conjuncts one by one, unbound variables match
-anything, a robot may reach any target of a travelling step still to come,
-finished atoms always possible, static predicates jointly), so a reading
-found dead is really dead. Robots' positions must be among the facts.
+check is a relaxation, so a reading found dead is really dead: conjuncts
+one by one, unbound variables match anything, a robot may reach the target
+of any travelling step still to come that is its own or whose robot is
+unchosen and it has the capabilities, finished atoms are always possible,
+static predicates are checked jointly. Robots' positions must be among the
+facts.
 """
 
 from __future__ import annotations
@@ -68,14 +70,25 @@ def _effects(sit: Situation, c: m.Construct | None, stack: tuple[str, ...] = ())
             body = pg.subst_construct(proc.body, lambda v, a=args: a.get(v, v))
             yield from _effects(sit, body, stack + (proc.uri,))
             continue
-        if proc.duration.travel_to is not None:  # a travelling step puts its robot at the target
-            robot = args.get(proc.parameter(proc.agent).var) if proc.agent else None
-            target = args.get(proc.parameter(proc.duration.travel_to).var)
-            yield m.Atom(AT, (robot or m.Var("robot", ""), target or m.Var("target", "")))
+        yield from _arrivals(sit, proc, args)
         for result in proc.results:
             for e in result.effects:
                 if e.positive:
                     yield pg.subst_condition(e.atom, lambda v, a=args: a.get(v, v))  # type: ignore[misc]
+
+
+def _arrivals(sit: Situation, proc: m.AtomicProcess, args: dict[m.Var, m.Term]) -> Iterator[m.Atom]:
+    """at(robot, target) for a travelling step; an unchosen robot: each one with the capabilities."""
+    if proc.duration.travel_to is None:
+        return
+    target = args.get(proc.parameter(proc.duration.travel_to).var) or m.Var("target", "")
+    robot = args.get(proc.parameter(proc.agent).var) if proc.agent else None
+    if isinstance(robot, m.Const):
+        yield m.Atom(AT, (robot, target))
+        return
+    for r in sit.model.world.robots.values():
+        if all(r.has_capability(c) for c in proc.requires):
+            yield m.Atom(AT, (m.Const(r.uri), target))
 
 
 def _matches(need: m.Atom, have: m.Atom) -> bool:

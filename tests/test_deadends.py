@@ -90,3 +90,16 @@ def test_a_robot_must_be_able_to_reach_where_a_step_needs_it() -> None:
     assert dead_end(sit, load)  # both robots stand at the dock
     assert dead_end(sit, m.SplitJoin("j", (come["AMIGO"], load)))  # PICO still is not at the bar
     assert not dead_end(sit, m.SplitJoin("j", (come["AMIGO"], come["PICO"], load)))
+
+
+def test_an_unchosen_robot_travels_only_as_a_capable_one() -> None:
+    """CleanupDrink's PickUp needs an arm: it never brings PICO (a tray robot) to the bar; FindGuest may."""
+    held = m.Atom(CP + "holding", (m.Const(CP + "AMIGO"), m.Const(CP + "cola_1")))
+    sit = situation(party(), frozenset(party().world.facts | {held}))
+    load = perform("PlaceOnTray", robot="AMIGO", carrier="PICO", drink="cola_1", location="bar")
+    come = perform("DriveTo", robot="AMIGO", location="bar")
+    cleanup = m.Perform(CP + "test_cleanup", CP + "CleanupDrink",
+                        ((CP + "CleanupDrink_drink", m.Const(CP + "empty_1")),))
+    anyone = m.Perform(CP + "test_drive", CP + "DriveTo", ())
+    assert dead_end(sit, m.SplitJoin("j", (come, cleanup, load)))
+    assert not dead_end(sit, m.SplitJoin("j", (come, anyone, load)))
