@@ -1,53 +1,58 @@
-"""Remaining programs that can never run: a step they must take needs a fact nothing can bring about.
+"""Remaining programs that can never run: a step they must take needs facts nothing can bring about.
 
 The residual's interpreter may read executed steps several ways (a PickUp of
 an empty can as fetching it for a guest; a HandOver as the arm path of a
 guest whose drink "was already held", which leaves the PickUp that fetched
-it to a tray path whose PlaceOnTray now needs a can the robot gave away).
-Readings that leave a step whose precondition neither holds now nor is an
-effect of any step still to come are dead ends no planner can finish. The
-check is a relaxation, so a reading found dead is really dead: conjuncts
-one by one, unbound variables match anything, a robot may reach the target
-of any travelling step still to come that is its own or whose robot is
-unchosen and it has the capabilities, finished atoms are always possible,
-static predicates are checked jointly. Robots' positions must be among the
-facts.
+it to a path that now needs a can the robot gave away). Readings that leave
+a step no planner can ever start are dead ends.
+
+The test is delete-relaxed reachability over ground atoms: from the facts
+now, every step the remaining program may take (all branches, composites
+entered) adds its positive effects, and a travelling step puts its robot at
+the target, as soon as its positive preconditions can hold together; an
+unchosen robot is any robot with the step's capabilities. A must-run step
+whose preconditions never can hold makes the reading dead. Deletes, order,
+negations and finished atoms are ignored, so a reading found dead is really
+dead; when grounding would get large the check gives up and says "live".
+Robots' positions must be among the facts.
 """
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Iterator
 from dataclasses import dataclass
+from itertools import product
 
 from compiler import model as m
 from compiler.world import AT
 from runtime import program as pg
-from runtime.timeline import State, same_value
+from runtime.timeline import State, solutions
+
+log = logging.getLogger(__name__)
+
+MAX_ATOMS = 20_000  # reachable atoms before the check gives up (then: not a dead end)
+MAX_GROUNDINGS = 2_000  # groundings of one step's effects per pass
+
+
+class _TooLarge(Exception):
+    """Grounding got too large: the check does not know."""
 
 
 @dataclass(frozen=True)
-class Situation:
-    """What the check reads: the model, the facts now, the predicates some effect changes."""
+class Step:
+    """One step the remaining program may take: what it needs and what it may bring about."""
 
-    model: m.ProcessModel
-    state: State
-    changing: frozenset[str]
-
-
-def situation(model: m.ProcessModel, facts: frozenset[m.Atom] | None = None) -> Situation:
-    """The check's inputs for `model` with `facts` holding now (default: the world's)."""
-    preds = {m.FINISHED}
-    for proc in model.atomic:
-        for result in proc.results:
-            preds |= {e.atom.predicate for e in result.effects}
-    now = frozenset(model.world.facts) if facts is None else facts
-    return Situation(model, State(now, model.world), frozenset(preds))
+    needs: tuple[m.Atom, ...]
+    gives: tuple[m.Atom, ...]
+    domains: tuple[tuple[m.Var, tuple[m.Const, ...]], ...]  # values for variables the needs leave open
 
 
 def _conjuncts(cond: m.Condition) -> Iterator[m.Atom]:
-    """The positive atoms `cond` needs (conjunctions only; anything else needs nothing here)."""
+    """The positive atoms `cond` needs, finished atoms aside (conjunctions only)."""
     if isinstance(cond, m.Atom):
-        yield cond
+        if cond.predicate != m.FINISHED:
+            yield cond
     elif isinstance(cond, m.And):
         for arg in cond.args:
             yield from _conjuncts(arg)
@@ -59,81 +64,129 @@ def _bind(proc: m.Process, p: m.Perform) -> dict[m.Var, m.Term]:
     return {known[u].var: t for u, t in p.args if u in known}
 
 
-def _effects(sit: Situation, c: m.Construct | None, stack: tuple[str, ...] = ()) -> Iterator[m.Atom]:
-    """Positive effect atoms of every step `c` may take (all branches, composites entered)."""
+def _robot(proc: m.AtomicProcess, args: dict[m.Var, m.Term]) -> m.Term | None:
+    """The acting robot's term (its parameter variable when unbound)."""
+    return args.get(proc.parameter(proc.agent).var, proc.parameter(proc.agent).var) if proc.agent else None
+
+
+def _gives(proc: m.AtomicProcess, args: dict[m.Var, m.Term], robot: m.Term | None) -> Iterator[m.Atom]:
+    for result in proc.results:
+        for e in result.effects:
+            if e.positive:
+                yield pg.subst_condition(e.atom, lambda v: args.get(v, v))  # type: ignore[misc]
+    if proc.duration.travel_to is not None and robot is not None:
+        target = proc.parameter(proc.duration.travel_to).var
+        yield m.Atom(AT, (robot, args.get(target, target)))
+
+
+def _domain(model: m.ProcessModel, proc: m.AtomicProcess, v: m.Var, robot: m.Term | None) -> tuple:
+    """The values an open variable may take (the acting robot: only capable ones)."""
+    if v.type.startswith(m.XSD):
+        raise _TooLarge(v.id)
+    found = model.world.instances(v.type) if v.type else model.world.individuals()
+    if v == robot:
+        found = [r for r in found if r.uri in model.world.robots and
+                 all(model.world.robots[r.uri].has_capability(c) for c in proc.requires)]
+    return tuple(m.Const(i.uri) for i in found)
+
+
+def make_step(model: m.ProcessModel, p: m.Perform) -> Step | None:
+    """The Step of an atomic Perform (None for a composite)."""
+    proc = model.process(p.process)
+    if not isinstance(proc, m.AtomicProcess):
+        return None
+    args = _bind(proc, p)
+    robot = _robot(proc, args)
+    needs = tuple(_conjuncts(pg.subst_condition(proc.preconditions, lambda v: args.get(v, v))))
+    gives = tuple(_gives(proc, args, robot))
+    needed = {a for atom in needs for a in atom.args if isinstance(a, m.Var)}
+    open_vars = sorted({a for atom in gives for a in atom.args if isinstance(a, m.Var)} - needed,
+                       key=lambda v: v.id)
+    return Step(needs, gives, tuple((v, _domain(model, proc, v, robot)) for v in open_vars))
+
+
+def steps_of(model: m.ProcessModel, c: m.Construct | None, stack: tuple[str, ...] = ()) -> Iterator[Step]:
+    """Every step `c` may take: all branches, composites entered with their arguments."""
     for x in m.walk(c) if c is not None else ():
         if not isinstance(x, m.Perform) or x.process in stack:
             continue
-        proc = sit.model.process(x.process)
-        args = _bind(proc, x)
+        proc = model.process(x.process)
         if isinstance(proc, m.CompositeProcess):
+            args = _bind(proc, x)
             body = pg.subst_construct(proc.body, lambda v, a=args: a.get(v, v))
-            yield from _effects(sit, body, stack + (proc.uri,))
-            continue
-        yield from _arrivals(sit, proc, args)
-        for result in proc.results:
-            for e in result.effects:
-                if e.positive:
-                    yield pg.subst_condition(e.atom, lambda v, a=args: a.get(v, v))  # type: ignore[misc]
+            yield from steps_of(model, body, stack + (proc.uri,))
+        else:
+            yield make_step(model, x)  # type: ignore[misc]
 
 
-def _arrivals(sit: Situation, proc: m.AtomicProcess, args: dict[m.Var, m.Term]) -> Iterator[m.Atom]:
-    """at(robot, target) for a travelling step; an unchosen robot: each one with the capabilities."""
-    if proc.duration.travel_to is None:
-        return
-    target = args.get(proc.parameter(proc.duration.travel_to).var) or m.Var("target", "")
-    robot = args.get(proc.parameter(proc.agent).var) if proc.agent else None
-    if isinstance(robot, m.Const):
-        yield m.Atom(AT, (robot, target))
-        return
-    for r in sit.model.world.robots.values():
-        if all(r.has_capability(c) for c in proc.requires):
-            yield m.Atom(AT, (m.Const(r.uri), target))
+# ------------------------------------------------------------ reachability ---
+@dataclass(frozen=True)
+class Situation:
+    """What the check starts from: the model and the ground facts now."""
+
+    model: m.ProcessModel
+    facts: frozenset[m.Atom]
 
 
-def _matches(need: m.Atom, have: m.Atom) -> bool:
-    """Whether the atoms may be the same (a variable on either side matches anything)."""
-    return need.predicate == have.predicate and len(need.args) == len(have.args) and all(
-        isinstance(a, m.Var) or isinstance(b, m.Var) or same_value(a, b)
-        for a, b in zip(need.args, have.args, strict=True))
+def situation(model: m.ProcessModel, facts: frozenset[m.Atom] | None = None) -> Situation:
+    """The check's start for `model` with `facts` holding now (default: the world's)."""
+    return Situation(model, frozenset(model.world.facts) if facts is None else facts)
 
 
-def _perform_dead(sit: Situation, p: m.Perform, effects: tuple[m.Atom, ...]) -> bool:
-    """Whether an atomic Perform needs a fact that neither holds now nor any later step makes."""
-    proc = sit.model.process(p.process)
-    if not isinstance(proc, m.AtomicProcess):
-        return False  # a composite not yet entered: its steps are the planner's choice
-    args = _bind(proc, p)
-    needs = list(_conjuncts(pg.subst_condition(proc.preconditions, lambda v: args.get(v, v))))
-    static = tuple(a for a in needs if a.predicate not in sit.changing)
-    if static and not sit.state.holds(m.And(static), {}):
-        return True
-    return any(not _possible(sit, a, effects) for a in needs if a.predicate in sit.changing)
+def _ground(atom: m.Atom, env: dict) -> m.Atom:
+    return m.Atom(atom.predicate, tuple(env.get(a, a) if isinstance(a, m.Var) else a for a in atom.args))
 
 
-def _possible(sit: Situation, atom: m.Atom, effects: tuple[m.Atom, ...]) -> bool:
-    """Whether `atom` holds now, or some later step may make it (or drive a robot there)."""
-    if atom.predicate == m.FINISHED:
-        return True
-    return sit.state.holds(atom, {}) or any(_matches(atom, e) for e in effects)
+def _groundings(step: Step, state: State) -> Iterator[m.Atom]:
+    """The ground atoms `step` may add in `state` (every way its needs can hold, open values too)."""
+    names = [v for v, _ in step.domains]
+    count = 0
+    for env in solutions(m.And(step.needs), state, {}):
+        for combo in product(*(values for _, values in step.domains)):
+            count += 1
+            if count > MAX_GROUNDINGS:
+                raise _TooLarge("groundings")
+            full = {**env, **dict(zip(names, combo, strict=True))}
+            yield from (_ground(a, full) for a in step.gives)
 
 
-def _dead(sit: Situation, c: m.Construct | None, effects: tuple[m.Atom, ...]) -> bool:
+def reachable(sit: Situation, steps: list[Step]) -> State:
+    """The delete-relaxed closure of the facts under `steps` (raises _TooLarge past MAX_ATOMS)."""
+    atoms = set(sit.facts)
+    while True:
+        state = State(frozenset(atoms), sit.model.world)
+        for step in steps:
+            atoms.update(_groundings(step, state))
+        if len(atoms) > MAX_ATOMS:
+            raise _TooLarge("atoms")
+        if len(atoms) == len(state.facts):
+            return state
+
+
+def _dead(model: m.ProcessModel, c: m.Construct | None, reach: State) -> bool:
     if c is None:
         return False
     if isinstance(c, m.Perform):
-        return _perform_dead(sit, c, effects)
+        step = make_step(model, c)
+        return step is not None and not reach.holds(m.And(step.needs), {})
     if isinstance(c, (m.Sequence, m.Split, m.SplitJoin, m.AnyOrder)):
-        return any(_dead(sit, x, effects) for x in c.children)
+        return any(_dead(model, x, reach) for x in c.children)
     if isinstance(c, m.Choice):
-        return bool(c.children) and all(_dead(sit, x, effects) for x in c.children)
+        return bool(c.children) and all(_dead(model, x, reach) for x in c.children)
     if isinstance(c, m.IfThenElse):
-        return _dead(sit, c.then, effects) and _dead(sit, c.orelse, effects)
+        return _dead(model, c.then, reach) and _dead(model, c.orelse, reach)
     if isinstance(c, m.RepeatUntil):
-        return _dead(sit, c.body, effects)
+        return _dead(model, c.body, reach)
     return False  # Repeat-While may run zero times
 
 
 def dead_end(sit: Situation, c: m.Construct | None) -> bool:
-    """Whether ground-ish remaining program `c` must take a step whose precondition can never hold."""
-    return _dead(sit, c, tuple(_effects(sit, c)))
+    """Whether remaining program `c` (its bindings applied) must take a step that can never start."""
+    if c is None:
+        return False
+    try:
+        reach = reachable(sit, [s for s in steps_of(sit.model, c) if s is not None])
+    except _TooLarge as why:
+        log.debug("dead-end check gave up (%s too many)", why)
+        return False
+    return _dead(sit.model, c, reach)

@@ -394,3 +394,25 @@ def test_effects_move_things_and_facts() -> None:
     assert m.Atom(OP + "at", (m.Const(EX + "AMIGO"), m.Const(EX + "start"))) in world.facts
     verdict = validate(Plan([first]), res.model, res.goal)  # the can is no longer at `near`
     assert not verdict.ok and "precondition" in verdict.reason
+
+
+def test_party_reading_that_strands_a_handed_over_can_is_not_chosen() -> None:
+    """PickUp(cola_1), HandOver(cola_1, guest_2): not guest_1's pick + guest_2's "already held" path.
+
+    That reading leaves HandOver(cola_1) to guest_1, which no step can enable
+    any more (cola_1 is with guest_2); it ranks as small as the right one.
+    """
+    model, goal = folder("cocktail_party")
+    history = [("FindGuest", dict(guest="guest_1", location="order_1")), ("AskOrder", dict(guest="guest_1")),
+               ("FindGuest", dict(guest="guest_2", location="order_2")), ("AskOrder", dict(guest="guest_2")),
+               ("PickUp", dict(drink="cola_1", location="bar")),
+               ("HandOver", dict(drink="cola_1", kind="cola", guest="guest_2", location="serve_2"))]
+    steps, t = [], 0
+    for name, kw in history:
+        steps.append(step(model, name, t, **kw))
+        t = steps[-1].end
+    res = residual(model, goal, steps, now=t)
+    assert len(res.program.configs) > 1  # the ambiguity is real
+    assert "HandOver" not in performed(res.remaining)  # guest_1's ServeDrink is still to be chosen
+    assert sorted(performed(res.remaining)) == ["CleanupDrink", "CleanupDrink", "FindEmptyDrinks",
+                                                "ServeDrink", "ServeGuest", "ServeGuest"]
