@@ -236,6 +236,7 @@ class Executive:
         if reason and not no_plan_reason(res.model, res.goal):
             reason = reason.replace("no robot has capabilit", "no robot left with capabilit")
             reason = reason.replace("no robots in the world", "no robots left (the others broke down)")
+            reason = reason.replace("is not in the world", "broke down")
         return reason
 
     def _no_plan(self, reason: str, committed: list[PlanStep]) -> Decision:

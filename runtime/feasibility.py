@@ -15,6 +15,8 @@ from compiler.pipeline import local_name
 def _input_reason(model: m.ProcessModel, proc: m.AtomicProcess, term: m.Term, param: m.Parameter) -> str:
     """Why an object-typed input cannot be filled, or ''."""
     world = model.world
+    if param.uri == proc.agent and isinstance(term, m.Const) and term.value not in world.robots:
+        return f"robot {local_name(str(term.value))} needed by {proc.name} is not in the world"
     if param.is_data or param.uri == proc.agent or param.role is not m.Role.INPUT:
         return ""
     if isinstance(term, m.Const):

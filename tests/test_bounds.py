@@ -56,6 +56,12 @@ def test_no_plan_reasons(robots: int, requires: tuple, reason: str) -> None:
     assert no_plan_reason(model, goal) == reason
 
 
+def test_a_bound_robot_missing_from_the_world_is_named() -> None:
+    proc = action("AskOrder")
+    model, goal = single_model(lambda a: perform(a[0], "p1", robot=m.Const(EX + "PICO")), [proc], robots=1)
+    assert no_plan_reason(model, goal) == "robot PICO needed by AskOrder is not in the world"
+
+
 def test_choice_with_one_feasible_branch_needs_search() -> None:
     acts = [action("Pick", requires=("Tray",)), action("Wave")]
     body = lambda a: m.Choice(EX + "c", (perform(a[0], "p1"), perform(a[1], "p2")))  # noqa: E731
