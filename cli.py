@@ -231,6 +231,9 @@ def run(
     gantt: RunGanttOpt = None,
     runs_dir: Annotated[Path, typer.Option("--runs-dir", help="Folder for run journals.")] = Path("runs"),
     resume: Annotated[Path | None, typer.Option("--resume", help="Continue the run journaled here.")] = None,
+    robots: Annotated[int | None, typer.Option("--robots", min=0, help="Party world: robots.")] = None,
+    guests: Annotated[int | None, typer.Option("--guests", min=0, help="Party world: guests.")] = None,
+    save_world: Annotated[Path | None, typer.Option("--save-world", help="Keep that world here.")] = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Execute a goal on simulated robots, replanning after every step; journal under --runs-dir."""
@@ -249,6 +252,8 @@ def run(
     elif not inputs:
         raise UsageError("run: give OWL-S files or folders (or --resume runs/<id>)")
     else:
+        if robots is not None or guests is not None:
+            inputs = [_party_world(robots, guests, seed, save_world or runs_dir / "worlds"), *inputs]
         executive = new_run(inputs, goal, tuple(input or ()), encoding, planner, timeout, seed,
                             tuple(fault or ()), world, gui, runs_dir, tuple(sys.argv[1:]), show)
     tick = executive.model.world.tick
@@ -258,6 +263,16 @@ def run(
         executive.close()
     _run_pictures(executive.records, plot, gantt, out)
     _run_end(summary, executive.records, executive.journal.folder, json_out, out)
+
+
+def _party_world(robots: int | None, guests: int | None, seed: int, folder: Path) -> Path:
+    """Generate a party world (defaults: 2 robots, 4 guests) as Turtle; a world input for the run."""
+    from compiler.generate import generate_party, write_world
+
+    robots, guests = (2 if robots is None else robots), (4 if guests is None else guests)
+    if folder.name == "worlds":  # not chosen by the user: one folder per size and seed, kept for --resume
+        folder = folder / f"party-{robots}-{guests}-s{seed}"
+    return write_world(generate_party(robots, guests, seed), folder).parent
 
 
 @app.command()

@@ -147,3 +147,16 @@ def test_console_script_runs_without_traceback() -> None:
     proc = subprocess.run([sys.executable, "-m", "cli", "compile", str(ROOT / "nowhere.ttl")],
                           capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and proc.stdout == ""
+
+
+def test_run_builds_the_party_world_from_sizes(capsys, tmp_path: Path) -> None:
+    saved = tmp_path / "world"
+    code, out, err = run(capsys, "run", PARTY, "--robots", "3", "--guests", "2", "--seed", "2", "--world",
+                         "memory", "--runs-dir", tmp_path / "runs", "--save-world", saved, "--json")
+    assert code == 0, err
+    summary = json.loads(out)
+    assert summary["status"] == "done"
+    from compiler.load import load
+
+    model = load([saved, PARTY])
+    assert len(model.world.robots) == 3
