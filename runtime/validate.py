@@ -182,11 +182,12 @@ def demands(step: PlanStep, model: m.ProcessModel) -> list[Demand]:
     out = []
     robot = c.robot()
     if robot is not None:
-        for cls in dict.fromkeys(proc.requires):
-            items = sorted((h for h in robot.hardware if cls in h.types), key=lambda h: len(h.types))
-            out.append(Demand(f"{robot.name}'s {local(cls)}", tuple(h.uri for h in items)))
-        if not proc.requires:  # no hardware named: the robot as a whole
+        if not proc.requires or proc.duration.travel_to:  # no hardware named, or driving: all of it
             out += _whole_robot(robot)
+        else:
+            for cls in dict.fromkeys(proc.requires):
+                items = sorted((h for h in robot.hardware if cls in h.types), key=lambda h: len(h.types))
+                out.append(Demand(f"{robot.name}'s {local(cls)}", tuple(h.uri for h in items)))
     target = dict(step.args).get(proc.duration.travel_to) if proc.duration.travel_to else None
     if target is not None:
         out.append(Demand(f"location {local(str(target.value))}", ("loc:" + str(target.value),)))

@@ -157,6 +157,11 @@ def _add_travel(b: Builder, spec: ActionSpec) -> None:
     spec.start_effects.append((at(robot, frm), ups.FALSE()))
     spec.end_effects.append((at(robot, to), ups.TRUE()))
     _use_resource(b, spec, "location", [to])
+    # a driving robot does nothing else meanwhile: take it whole instead of sharing it
+    whole = b.free("robot")(robot) if b.resources else None
+    if whole is not None and whole not in spec.pre:
+        spec.during = [c for c in spec.during if c != whole]
+        _use_resource(b, spec, "robot", [robot])
 
 
 def _effects(b: Builder, result: m.Result, scope: dict[str, Any]) -> list[Assign]:
