@@ -77,11 +77,9 @@ def test_equivalent_restriction_does_not_break_reasoning() -> None:
 # ------------------------------------------------------ full loading -----
 @pytest.fixture(scope="module")
 def load() -> Any:
-    """The loader's entry point; a visible skip (with reason) until it is committed."""
-    try:
-        from compiler.load import load as load_fn
-    except ImportError as err:
-        pytest.skip(f"compiler.load is not available yet: {err}")
+    """The loader's entry point."""
+    from compiler.load import load as load_fn
+
     return load_fn
 
 

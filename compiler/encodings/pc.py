@@ -12,6 +12,7 @@ fixes it once, and every step using it requires `bound_<v>(?param)`.
 from __future__ import annotations
 
 import logging
+from abc import ABC, abstractmethod
 from collections import Counter
 from functools import cache
 from typing import Any
@@ -32,7 +33,7 @@ log = logging.getLogger(__name__)
 T, F = ups.TRUE, ups.FALSE
 
 
-class PcCompiler:
+class PcCompiler(ABC):
     """One compilation of the goal program into a program-counter Problem."""
 
     def __init__(self, encoding: str, model: m.ProcessModel, goal: m.Goal) -> None:
@@ -45,11 +46,13 @@ class PcCompiler:
         self.shared: dict[str, m.Var] = {}  # var id -> var with bound_/set_ fluents
         self.enable, self.cont = cache(self._enable), cache(self._cont)
 
-    # -------------------------------------------------------- to override --
+    # ------------------------------------- hooks of the flat and classical encodings --
+    @abstractmethod
     def perform_action(self, n: Node, spec: ActionSpec, pre: list[Any], start: list[Assign],
                        end: list[Assign]) -> None:
         raise NotImplementedError
 
+    @abstractmethod
     def set_objective(self) -> None:
         raise NotImplementedError
 
