@@ -320,6 +320,12 @@ class ExecutionWorld(ABC):
     def _refusal(self, step: PlanStep) -> str | None:
         if step.robot in self._broken:
             return f"{local(step.robot)} is broken"
+        proc = self.model.processes.get(step.process)
+        robot = self.model.world.robots.get(step.robot) if step.robot else None
+        if isinstance(proc, m.AtomicProcess) and robot is not None:
+            lacking = [local(c) for c in proc.requires if not robot.has_capability(c)]
+            if lacking:  # whole-robot demands (driving steps) would not notice
+                return f"{robot.name}'s {' and '.join(lacking)}: the robot has none"
         return None
 
     def _free_items(self, step: PlanStep) -> tuple[str, ...] | str:

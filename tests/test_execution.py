@@ -134,15 +134,14 @@ def test_outputs_assumed_unless_overridden(party) -> None:
 
 
 # -------------------------------------------------------------- refusals --
-def test_busy_hardware_refused_other_hardware_runs(party) -> None:
+def test_driving_robot_refuses_other_steps_other_robot_runs(party) -> None:
     world = MemoryWorld(party)
     world.start(step("PickUp", drink="cola_1", location="bar"))
-    world.start(step("PickUp", drink="cola_2", location="bar"))  # AMIGO has two arms
-    world.start(step("DriveTo", location="bar"))  # the base is free in this model
-    world.start(step("PickUp", drink="water_1", location="bar"))  # no third arm
+    world.start(step("PickUp", drink="cola_2", location="bar"))  # two arms, but one robot to drive
+    world.start(step("DriveTo", robot="PICO", location="fridge"))
     [refused] = world.advance(10)
-    assert refused.status is StepStatus.REFUSED and "Arm is busy" in refused.message
-    assert len(world.running()) == 3
+    assert refused.status is StepStatus.REFUSED and "robot AMIGO is busy" in refused.message
+    assert len(world.running()) == 2
 
 
 def test_whole_robot_step_refused_while_robot_works(party) -> None:
