@@ -9,7 +9,7 @@ that it can be compared, hashed and printed. Identifiers are URIs (strings);
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from enum import Enum
 
@@ -97,6 +97,17 @@ class Or:
 
 Condition = Atom | Compare | Not | And | Or
 TRUE = And(())
+
+
+def map_terms(c: Condition, f: Callable[[Term], Term]) -> Condition:
+    """The same condition with every argument term replaced by `f(term)`."""
+    if isinstance(c, Atom):
+        return Atom(c.predicate, tuple(f(a) for a in c.args))
+    if isinstance(c, Compare):
+        return Compare(c.op, f(c.left), f(c.right))
+    if isinstance(c, Not):
+        return Not(map_terms(c.arg, f))
+    return type(c)(tuple(map_terms(a, f) for a in c.args))
 
 
 @dataclass(frozen=True)

@@ -60,13 +60,7 @@ def _subst_term(t: m.Term, f: Callable[[m.Var], m.Term]) -> m.Term:
 
 def subst_condition(c: m.Condition, f: Callable[[m.Var], m.Term]) -> m.Condition:
     """Replace the variables of a condition by `f(var)`."""
-    if isinstance(c, m.Atom):
-        return m.Atom(c.predicate, tuple(_subst_term(a, f) for a in c.args))
-    if isinstance(c, m.Compare):
-        return m.Compare(c.op, _subst_term(c.left, f), _subst_term(c.right, f))
-    if isinstance(c, m.Not):
-        return m.Not(subst_condition(c.arg, f))
-    return type(c)(tuple(subst_condition(a, f) for a in c.args))
+    return m.map_terms(c, lambda t: _subst_term(t, f))
 
 
 def subst_construct(c: m.Construct | None, f: Callable[[m.Var], m.Term]) -> m.Construct | None:

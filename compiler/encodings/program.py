@@ -121,11 +121,4 @@ def substitute(term: m.Term, subst: Subst) -> m.Term:
 
 
 def substitute_cond(cond: m.Condition, subst: Subst) -> m.Condition:
-    if isinstance(cond, m.Atom):
-        return m.Atom(cond.predicate, tuple(substitute(a, subst) for a in cond.args))
-    if isinstance(cond, m.Compare):
-        return m.Compare(cond.op, substitute(cond.left, subst), substitute(cond.right, subst))
-    if isinstance(cond, m.Not):
-        return m.Not(substitute_cond(cond.arg, subst))
-    parts = tuple(substitute_cond(c, subst) for c in cond.args)
-    return m.And(parts) if isinstance(cond, m.And) else m.Or(parts)
+    return m.map_terms(cond, lambda t: substitute(t, subst))
