@@ -1,257 +1,109 @@
-"""Generate scaled world files: `owlsplan generate <family> ...`.
+"""Instance families for benchmarks: `owlsplan generate <family> ...`.
 
-A family is a function of keyword parameters that returns an rdflib Graph of
-one world (robots, locations, objects and the per-world top-level composite).
-The same arguments always give the same Turtle bytes: all randomness comes
-from `random.Random(seed)` and the graph holds no blank nodes, whose ids
-would differ from run to run.
-
-`party` makes cocktail-party worlds for domains/cocktail_party/process.ttl.
-A generated folder holds only world.ttl, so it is a world-only input: load it
-with the process file, e.g. `owlsplan plan worlds/party domains/cocktail_party/process.ttl`.
+A family writes ontology files (Turtle) from integer parameters and a seed and
+returns the paths to compile together. The same parameters and seed always
+give the same bytes: all randomness comes from `random.Random(seed)` and the
+graphs hold no blank nodes. Families are registered in FAMILIES; every
+family's `write` fills defaults and checks ranges before generating, and is a
+picklable module-level callable (cells may run in other processes).
 """
 
 from __future__ import annotations
 
-import logging
-import math
-import random
-from collections.abc import Callable, Iterable
-from dataclasses import dataclass
-from decimal import Decimal
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
-from rdflib import OWL, RDF, RDFS, Graph, Literal, Namespace, URIRef
+from rdflib import Graph
 
 from compiler.errors import UsageError
-
-log = logging.getLogger(__name__)
-
-CP = Namespace("http://owlsplan.org/domains/cocktail_party#")
-OP = Namespace("http://owlsplan.org/vocab#")
-PROCESS = Namespace("http://www.daml.org/services/owl-s/1.2/Process.owl#")
-LIST = Namespace("http://www.daml.org/services/owl-s/1.2/generic/ObjectList.owl#")
-
-MIN_GAP_M = 1.0  # locations closer than this would make navigation in the simulator fail
-ARM_KIT = (("left_arm", "Arm"), ("right_arm", "Arm"), ("base", "Base"),
-           ("kinect", "Kinect"), ("laser", "Laser"))
-TRAY_KIT = (("tray", "Tray"), ("base", "Base"), ("kinect", "Kinect"), ("laser", "Laser"))
-SENSORS = {"Kinect", "Laser"}
-OTHER_KINDS = ("water", "juice")  # every order is planned as cola; these are the alternatives
+from compiler.gen_party import (  # noqa: F401 - the party API, kept importable from here
+    CP,
+    MIN_GAP_M,
+    PARTY_PROCESS,
+    PartySize,
+    generate_party,
+    location_names,
+    robot_names,
+    write_party_family,
+)
+from compiler.gen_turtle import write_turtle
 
 
 @dataclass(frozen=True)
-class PartySize:
-    """How many of each thing a party with `guests` guests gets."""
+class Family:
+    """A parametrised instance family: write(out_dir, seed, **params) -> input paths."""
 
-    guests: int
-
-    @property
-    def full_storages(self) -> int:
-        return max(2, math.ceil(self.guests / 3))
-
-    @property
-    def empty_storages(self) -> int:
-        return max(1, math.ceil(self.guests / 4))
-
-    @property
-    def disposes(self) -> int:
-        return max(1, math.ceil(self.guests / 6))
-
-    @property
-    def empties(self) -> int:
-        return max(1, self.guests // 2)
-
-    @property
-    def full_drinks(self) -> int:
-        """One cola per guest (the assumed order) plus some other kinds."""
-        return self.guests + math.ceil(self.guests / 2)
+    name: str
+    params: dict[str, int]  # parameter name -> default
+    write: Callable[..., list[Path]]
+    description: str = ""
+    ranges: dict[str, tuple[int, int]] = field(default_factory=dict)  # name -> (min, max), inclusive
 
 
-# ---------------------------------------------------------------- layout ---
-def room_size(guests: int) -> tuple[float, float]:
-    """A 10 m x 8 m room for up to 4 guests; the area grows with the guests beyond."""
-    scale = math.sqrt(max(1.0, guests / 4))
-    return round(10.0 * scale, 1), round(8.0 * scale, 1)
+def check_params(name: str, defaults: Mapping[str, int], ranges: Mapping[str, tuple[int, int]],
+                 given: Mapping[str, int]) -> dict[str, int]:
+    """The full parameter set of family `name`: defaults overridden by `given`, each in range."""
+    unknown = sorted(set(given) - set(defaults))
+    if unknown:
+        raise UsageError(f"family {name!r} has no parameter {unknown[0]!r} "
+                         f"(known: {', '.join(defaults)})")
+    params = {**defaults, **given}
+    for key, value in params.items():
+        low, high = ranges.get(key, (0, 10**6))
+        if not isinstance(value, int) or not low <= value <= high:
+            raise UsageError(f"family {name!r}: {key} must be an integer in {low}..{high} (got {value!r})")
+    return params
 
 
-def place_points(rng: random.Random, count: int, size: tuple[float, float]) -> list[tuple[float, float]]:
-    """`count` points on a 0.1 m grid inside the room, pairwise at least MIN_GAP_M apart."""
-    width, height = size
-    points: list[tuple[float, float]] = []
-    for _ in range(count * 1000):
-        if len(points) == count:
-            return points
-        p = (round(rng.uniform(0.5, width - 0.5), 1), round(rng.uniform(0.5, height - 0.5), 1))
-        if all(math.dist(p, q) >= MIN_GAP_M for q in points):
-            points.append(p)
-    raise UsageError(f"cannot place {count} locations {MIN_GAP_M} m apart in a {width} x {height} m room")
+def _checked_write(name: str, defaults: dict[str, int], ranges: dict[str, tuple[int, int]],
+                   raw: Callable[..., list[Path]], out_dir: Path, seed: int, **given: int) -> list[Path]:
+    """Check the parameters, then write the instance files into out_dir."""
+    return raw(Path(out_dir), int(seed), **check_params(name, defaults, ranges, given))
 
 
-def location_names(size: PartySize) -> list[tuple[str, str]]:
-    """(name, class) of every location, in a fixed order."""
-    names = [("dock", "Dock")]
-    for i in range(1, size.guests + 1):
-        names += [(f"order_{i}", "OrderLocation"), (f"serve_{i}", "ServeLocation")]
-    total_storage = size.full_storages + size.empty_storages
-    names += [(f"storage_{i}", "StorageLocation") for i in range(1, total_storage + 1)]
-    names += [(f"dispose_{i}", "DisposeLocation") for i in range(1, size.disposes + 1)]
-    return names
+def family(name: str, params: dict[str, int], ranges: dict[str, tuple[int, int]],
+           raw: Callable[..., list[Path]], description: str) -> Family:
+    """A Family whose write checks its parameters before calling `raw`."""
+    write = partial(_checked_write, name, params, ranges, raw)
+    return Family(name, params, write, description, ranges)
 
 
-# ----------------------------------------------------------------- world ---
-def robot_names(count: int) -> list[str]:
-    """AMIGO and PICO first, then robot_3, robot_4, ..."""
-    return (["AMIGO", "PICO"] + [f"robot_{i}" for i in range(3, count + 1)])[:count]
+FAMILIES: dict[str, Family] = {
+    "party": family("party", {"robots": 2, "guests": 4}, {"robots": (1, 64), "guests": (1, 200)},
+                    write_party_family, "cocktail party: serve every guest, clear the empties"),
+}
 
 
-def add_robot(g: Graph, name: str, arm: bool) -> None:
-    """A robot at the dock: arm robots like AMIGO (slow), tray robots like PICO."""
-    robot = CP[name]
-    g.add((robot, RDF.type, OP.Robot))
-    g.add((robot, OP.at, CP.dock))
-    g.add((robot, OP.speed, Literal(Decimal("0.5" if arm else "0.8"))))
-    for label, cls in ARM_KIT if arm else TRAY_KIT:
-        part = CP[f"{name}_{label}"]
-        g.add((part, RDF.type, OP[cls]))
-        g.add((robot, OP.hasSensor if cls in SENSORS else OP.hasActuator, part))
-
-
-def add_locations(g: Graph, size: PartySize, rng: random.Random) -> list[str]:
-    """Every location with random, reproducible coordinates; returns the storage names."""
-    names = location_names(size)
-    points = place_points(rng, len(names), room_size(size.guests))
-    for (name, cls), (x, y) in zip(names, points, strict=True):
-        g.add((CP[name], RDF.type, CP[cls]))
-        g.add((CP[name], OP.x, Literal(Decimal(str(x)))))
-        g.add((CP[name], OP.y, Literal(Decimal(str(y)))))
-    return [n for n, c in names if c == "StorageLocation"]
-
-
-def add_guests_and_drinks(g: Graph, size: PartySize, storages: list[str]) -> list[str]:
-    """Guests at their order/serve locations, full drinks and empties; returns the empties."""
-    for i in range(1, size.guests + 1):
-        guest = CP[f"guest_{i}"]
-        g.add((guest, RDF.type, CP.Guest))
-        g.add((guest, CP.waitsAt, CP[f"order_{i}"]))
-        g.add((guest, CP.sitsAt, CP[f"serve_{i}"]))
-    full, empty = storages[: size.full_storages], storages[size.full_storages:]
-    for i in range(size.full_drinks):
-        kind = "cola" if i < size.guests else OTHER_KINDS[i % len(OTHER_KINDS)]
-        drink = CP[f"drink_{i + 1}"]
-        g.add((drink, RDF.type, CP.FullDrink))
-        g.add((drink, CP.ofKind, CP[kind]))
-        g.add((drink, OP.at, CP[full[i % len(full)]]))
-    empties = [f"empty_{i}" for i in range(1, size.empties + 1)]
-    for i, name in enumerate(empties):
-        g.add((CP[name], RDF.type, CP.EmptyDrink))
-        g.add((CP[name], OP.at, CP[empty[i % len(empty)]]))
-    return empties
-
-
-# ------------------------------------------------------- top-level goal ---
-def add_list(g: Graph, owner: str, kind: URIRef, members: list[URIRef]) -> URIRef:
-    """An OWL-S object list with named cells (no blank nodes, so output is stable)."""
-    head: URIRef = LIST.nil
-    for i in range(len(members), 0, -1):
-        cell = CP[f"{owner}_list_{i}"]
-        g.add((cell, RDF.type, kind))
-        g.add((cell, LIST.first, members[i - 1]))
-        g.add((cell, LIST.rest, head))
-        head = cell
-    return head
-
-
-def add_construct(g: Graph, name: str, cls: str, members: list[URIRef]) -> URIRef:
-    """A list construct (Sequence uses a list, the others a bag)."""
-    kind = PROCESS.ControlConstructList if cls == "Sequence" else PROCESS.ControlConstructBag
-    node = CP[name]
-    g.add((node, RDF.type, PROCESS[cls]))
-    g.add((node, PROCESS.components, add_list(g, name, kind, members)))
-    return node
-
-
-def add_perform(g: Graph, name: str, process: str, data: Iterable[tuple[str, str]] = ()) -> URIRef:
-    """Perform `process`, binding inputs to individuals (valueData) by local name."""
-    node = CP[name]
-    g.add((node, RDF.type, PROCESS.Perform))
-    g.add((node, PROCESS.process, CP[process]))
-    for param, value in data:
-        binding = CP[f"{name}_{param}"]
-        g.add((binding, RDF.type, PROCESS.InputBinding))
-        g.add((binding, PROCESS.toParam, CP[f"{process}_{param}"]))
-        g.add((binding, PROCESS.valueData, CP[value]))
-        g.add((node, PROCESS.hasDataFrom, binding))
-    return node
-
-
-def add_composite(g: Graph, name: str, comment: str, body: URIRef) -> None:
-    g.add((CP[name], RDF.type, PROCESS.CompositeProcess))
-    g.add((CP[name], RDFS.comment, Literal(comment)))
-    g.add((CP[name], PROCESS.composedOf, body))
-
-
-def add_party_goal(g: Graph, guests: int, empties: list[str]) -> None:
-    """CocktailParty = Split-Join(ServeGuest per guest, Sequence(FindEmptyDrinks, cleanups))."""
-    finds = [add_perform(g, f"FindEmptyDrinks_{i}", "FindEmptyDrink", [("drink", e)])
-             for i, e in enumerate(empties, 1)]
-    add_composite(g, "FindEmptyDrinks", "Find every empty drink of this world in parallel.",
-                  add_construct(g, "FindEmptyDrinks_all", "Split-Join", finds))
-    cleanups = [add_perform(g, f"CocktailParty_cleanup_{i}", "CleanupDrink", [("drink", e)])
-                for i, e in enumerate(empties, 1)]
-    clear = add_construct(g, "CocktailParty_clear", "Sequence", [
-        add_perform(g, "CocktailParty_find", "FindEmptyDrinks"),
-        add_construct(g, "CocktailParty_cleanup", "Split-Join", cleanups)])
-    serves = [add_perform(g, f"CocktailParty_guest_{i}", "ServeGuest",
-                          [("guest", f"guest_{i}"), ("order_location", f"order_{i}"),
-                           ("serve_location", f"serve_{i}")])
-              for i in range(1, guests + 1)]
-    add_composite(g, "CocktailParty", "Serve every guest and clear the empty drinks, all in parallel.",
-                  add_construct(g, "CocktailParty_all", "Split-Join", serves + [clear]))
-
-
-# ---------------------------------------------------------------- family ---
-def generate_party(robots: int, guests: int, seed: int) -> Graph:
-    """A cocktail-party world with `robots` robots (arm and tray alternate) and `guests` guests."""
-    if robots < 0 or guests < 1:
-        raise UsageError(f"party needs robots >= 0 and guests >= 1 (got {robots}, {guests})")
-    rng, size = random.Random(seed), PartySize(guests)
-    g = Graph()
-    for prefix, ns in (("", CP), ("op", OP), ("process", PROCESS), ("list", LIST)):
-        g.bind(prefix, ns)
-    ontology = URIRef(f"http://owlsplan.org/worlds/party-{robots}-{guests}-{seed}")
-    g.add((ontology, RDF.type, OWL.Ontology))
-    g.add((ontology, RDFS.comment, Literal(
-        f"Generated cocktail party: {robots} robots, {guests} guests, seed {seed}.")))
-    for i, name in enumerate(robot_names(robots)):
-        add_robot(g, name, arm=i % 2 == 0)
-    storages = add_locations(g, size, rng)
-    empties = add_guests_and_drinks(g, size, storages)
-    add_party_goal(g, guests, empties)
-    return g
-
-
-FAMILIES: dict[str, Callable[..., Graph]] = {"party": generate_party}
-
-
-def create_family(name: str) -> Callable[..., Graph]:
-    """The generator function of a family; UsageError listing the known ones."""
+def create_family(name: str) -> Family:
+    """The family called `name`; UsageError listing the known ones."""
     try:
         return FAMILIES[name]
     except KeyError:
         raise UsageError(
-            f"unknown world family {name!r} (known: {', '.join(sorted(FAMILIES))})") from None
+            f"unknown instance family {name!r} (known: {', '.join(sorted(FAMILIES))})") from None
 
 
 def write_world(graph: Graph, out_dir: Path) -> Path:
     """Write `graph` as out_dir/world.ttl (creating the folder) and return the path."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / "world.ttl"
-    path.write_bytes(graph.serialize(format="turtle", encoding="utf-8"))
-    log.info("wrote %s (%d triples)", path, len(graph))
-    return path
+    return write_turtle(graph, Path(out_dir) / "world.ttl")
 
 
 def write_party(out_dir: Path, robots: int, guests: int, seed: int) -> Path:
     """Generate a party world and write it to out_dir/world.ttl."""
     return write_world(generate_party(robots, guests, seed), Path(out_dir))
+
+
+def parse_params(items: Iterable[str]) -> dict[str, int]:
+    """Family parameters from `name=value` strings (the CLI's --param)."""
+    params: dict[str, int] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            params[key.strip()] = int(value)
+        except ValueError:
+            sep = ""
+        if not sep or not key.strip():
+            raise UsageError(f"--param {item!r}: expected name=integer, e.g. depth=3")
+    return params

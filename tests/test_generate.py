@@ -82,15 +82,15 @@ def test_generated_world_loads_with_the_party_processes(tmp_path: Path):
 
 
 def test_family_registry():
-    assert generate.create_family("party") is generate.generate_party
+    assert generate.create_family("party").name == "party"
     with pytest.raises(UsageError, match="party"):
         generate.create_family("no_such_family")
 
 
-@pytest.mark.parametrize("family", sorted(generate.FAMILIES))
-def test_every_family_is_deterministic(family: str):
-    make = generate.create_family(family)
-    assert make(robots=2, guests=2, seed=0).isomorphic(make(robots=2, guests=2, seed=0))
+def test_party_family_writes_world_and_names_the_process(tmp_path: Path):
+    paths = generate.create_family("party").write(tmp_path, 4, robots=3, guests=2)
+    assert paths == [tmp_path / "world.ttl", PROCESS_TTL.resolve()]
+    assert paths[0].read_bytes() == turtle(3, 2, 4)
 
 
 @pytest.mark.parametrize(("robots", "guests"), [(-1, 2), (2, 0)])
