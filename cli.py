@@ -83,17 +83,21 @@ def compile(
 
 @app.command()
 def generate(
-    family: Annotated[str, typer.Argument(help="Instance family, e.g. party.")],
-    out: Annotated[Path, typer.Option("--out", help="Folder for the generated world (Turtle).")],
-    robots: Annotated[int, typer.Option("--robots", min=0, help="Number of robots.")] = 2,
-    guests: Annotated[int, typer.Option("--guests", min=0, help="Number of guests.")] = 4,
-    seed: Annotated[int, typer.Option("--seed", help="Random seed; same seed, same world.")] = 0,
+    family: Annotated[str, typer.Argument(help="Instance family: party, nested or fleet.")],
+    out: Annotated[Path, typer.Option("--out", help="Folder for the generated ontology files (Turtle).")],
+    robots: Annotated[int | None, typer.Option("--robots", help="Number of robots.")] = None,
+    guests: Annotated[int | None, typer.Option("--guests", help="Number of guests (party).")] = None,
+    param: Annotated[list[str] | None, typer.Option(
+        "--param", help="Family parameter name=value (repeatable), e.g. depth=3.")] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Random seed; same seed, same files.")] = 0,
 ) -> None:
-    """Write a reproducible world for a benchmark family."""
-    from compiler.generate import create_family, write_world
+    """Write a reproducible instance of a benchmark family; print the paths to compile together."""
+    from compiler.generate import create_family, parse_params
 
-    graph = create_family(family)(robots=robots, guests=guests, seed=seed)
-    typer.echo(f"wrote {write_world(graph, out)}")
+    params = parse_params(param or ())
+    params.update({k: v for k, v in (("robots", robots), ("guests", guests)) if v is not None})
+    for path in create_family(family).write(out, seed, **params):
+        typer.echo(f"wrote {path}" if path.is_relative_to(out) else f"with {path}")
 
 
 PlannerOpt = Annotated[str, typer.Option("--planner", help="Planner name or auto (see --list-planners).")]
