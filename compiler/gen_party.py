@@ -15,7 +15,15 @@ from pathlib import Path
 from rdflib import RDF, Graph, Literal, Namespace
 
 from compiler.errors import UsageError
-from compiler.gen_turtle import OP, add_composite, add_construct, add_perform, new_graph, write_turtle
+from compiler.gen_turtle import (
+    OP,
+    add_composite,
+    add_construct,
+    add_perform,
+    add_robot,
+    new_graph,
+    write_turtle,
+)
 
 CP = Namespace("http://owlsplan.org/domains/cocktail_party#")
 PARTY_PROCESS = Path(__file__).resolve().parent.parent / "domains" / "cocktail_party" / "process.ttl"
@@ -24,7 +32,6 @@ MIN_GAP_M = 1.0  # locations closer than this would make navigation in the simul
 ARM_KIT = (("left_arm", "Arm"), ("right_arm", "Arm"), ("base", "Base"),
            ("kinect", "Kinect"), ("laser", "Laser"))
 TRAY_KIT = (("tray", "Tray"), ("base", "Base"), ("kinect", "Kinect"), ("laser", "Laser"))
-SENSORS = {"Kinect", "Laser"}
 OTHER_KINDS = ("water", "juice")  # every order is planned as cola; these are the alternatives
 
 
@@ -93,16 +100,9 @@ def robot_names(count: int) -> list[str]:
     return (["AMIGO", "PICO"] + [f"robot_{i}" for i in range(3, count + 1)])[:count]
 
 
-def add_robot(g: Graph, name: str, arm: bool) -> None:
+def add_party_robot(g: Graph, name: str, arm: bool) -> None:
     """A robot at the dock: arm robots like AMIGO (slow), tray robots like PICO."""
-    robot = CP[name]
-    g.add((robot, RDF.type, OP.Robot))
-    g.add((robot, OP.at, CP.dock))
-    g.add((robot, OP.speed, Literal(Decimal("0.5" if arm else "0.8"))))
-    for label, cls in ARM_KIT if arm else TRAY_KIT:
-        part = CP[f"{name}_{label}"]
-        g.add((part, RDF.type, OP[cls]))
-        g.add((robot, OP.hasSensor if cls in SENSORS else OP.hasActuator, part))
+    add_robot(g, CP, name, "dock", Decimal("0.5" if arm else "0.8"), ARM_KIT if arm else TRAY_KIT)
 
 
 def add_locations(g: Graph, size: PartySize, rng: random.Random) -> list[str]:
@@ -166,7 +166,7 @@ def generate_party(robots: int, guests: int, seed: int) -> Graph:
     g = new_graph(CP, f"http://owlsplan.org/worlds/party-{robots}-{guests}-{seed}",
                   f"Generated cocktail party: {robots} robots, {guests} guests, seed {seed}.")
     for i, name in enumerate(robot_names(robots)):
-        add_robot(g, name, arm=i % 2 == 0)
+        add_party_robot(g, name, arm=i % 2 == 0)
     storages = add_locations(g, size, rng)
     empties = add_guests_and_drinks(g, size, storages)
     add_party_goal(g, guests, empties)
