@@ -18,6 +18,7 @@ from pathlib import Path
 from rdflib import Graph
 
 from compiler.errors import UsageError
+from compiler.gen_nested import write_nested
 from compiler.gen_party import (  # noqa: F401 - the party API, kept importable from here
     CP,
     MIN_GAP_M,
@@ -73,6 +74,9 @@ def family(name: str, params: dict[str, int], ranges: dict[str, tuple[int, int]]
 FAMILIES: dict[str, Family] = {
     "party": family("party", {"robots": 2, "guests": 4}, {"robots": (1, 64), "guests": (1, 200)},
                     write_party_family, "cocktail party: serve every guest, clear the empties"),
+    "nested": family("nested", {"depth": 2, "branching": 2, "robots": 2},
+                     {"depth": (1, 6), "branching": (1, 4), "robots": (1, 16)}, write_nested,
+                     "construct tree cycling Sequence/Split-Join/Choice/Any-Order/Repeat-While/If"),
 }
 
 
