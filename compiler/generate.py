@@ -18,6 +18,7 @@ from pathlib import Path
 from rdflib import Graph
 
 from compiler.errors import UsageError
+from compiler.gen_fleet import write_fleet
 from compiler.gen_nested import write_nested
 from compiler.gen_party import (  # noqa: F401 - the party API, kept importable from here
     CP,
@@ -77,6 +78,9 @@ FAMILIES: dict[str, Family] = {
     "nested": family("nested", {"depth": 2, "branching": 2, "robots": 2},
                      {"depth": (1, 6), "branching": (1, 4), "robots": (1, 16)}, write_nested,
                      "construct tree cycling Sequence/Split-Join/Choice/Any-Order/Repeat-While/If"),
+    "fleet": family("fleet", {"robots": 4, "locations": 6, "tasks": 8},
+                    {"robots": (2, 32), "locations": (2, 64), "tasks": (1, 128)}, write_fleet,
+                    "many robots with mixed capabilities, many sites: a Split-Join of tasks"),
 }
 
 
