@@ -300,6 +300,168 @@ def replay(
     _run_end(summarize(records), records, run_dir, json_out, out)
 
 
+# ------------------------------------------------------------------- bench ---
+bench_app = typer.Typer(
+    add_completion=False, pretty_exceptions_enable=False,
+    help="Run planners x encodings x scaled instances (locally or on Dask); `bench report DIR` sums up.")
+app.add_typer(bench_app, name="bench")
+
+ListOpt = Annotated[str | None, typer.Option(help="Comma list of integers, e.g. 2,4,8.")]
+
+
+def _int_list(flag: str, text: str | None) -> list[int]:
+    """`2,4,8` -> [2, 4, 8]; UsageError naming the flag otherwise."""
+    if not text:
+        return []
+    try:
+        return [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise UsageError(f"{flag} {text!r}: expected a comma list of integers, e.g. 2,4,8") from None
+
+
+def _grid_values(robots: str | None, guests: str | None, params: list[str]) -> dict[str, list[int]]:
+    """Family parameter values from --robots, --guests and --param NAME=V1,V2."""
+    values = {"robots": _int_list("--robots", robots), "guests": _int_list("--guests", guests)}
+    for item in params:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip():
+            raise UsageError(f"--param {item!r}: expected NAME=V1,V2,...")
+        values[name.strip()] = _int_list(f"--param {name.strip()}", text)
+    return {k: v for k, v in values.items() if v}
+
+
+def _bench_cells(family: str | None, suite: str | None, values: dict[str, list[int]], seeds: list[int],
+                 planners: str, encodings: str, timeout: float | None, memory_mb: int):
+    """The matrix asked for: a named suite or the grid of one family."""
+    from batch.matrix import build_cells, grid_instances
+    from batch.suites import create_suite
+
+    if (family is None) == (suite is None):
+        raise UsageError("bench: give exactly one of --family, --suite or --resume DIR")
+    if suite is not None:
+        return create_suite(suite).cells(timeout, memory_mb)
+    instances = grid_instances(family, values, seeds or [0])
+    names = [p for p in planners.split(",") if p]
+    return build_cells(instances, names, [e for e in encodings.split(",") if e],
+                       60.0 if timeout is None else timeout, memory_mb)
+
+
+def _progress_listener(progress, task):
+    """A run_bench listener that advances the progress bar and names the last cell."""
+    def done(cell, line) -> None:
+        status = line["status"] if line is not None else "could not run"
+        progress.update(task, advance=1, description=f"{cell.key}: {status}")
+    return done
+
+
+def _run_batch(cells, out: Path | None, resume: Path | None, dask: str | None, jobs: int):
+    """Run (or resume) the batch with a rich progress bar with ETA on stderr."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
+
+    from batch.bench import resume_bench, run_bench
+
+    options = {"backend": "dask" if dask else "local", "jobs": jobs, "address": dask or ""}
+    columns = ("{task.description}", BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), "ETA",
+               TimeRemainingColumn())
+    with Progress(*columns, console=Console(stderr=True), transient=False) as progress:
+        task = progress.add_task("bench", total=None)
+        options.update(listener=_progress_listener(progress, task),
+                       started=lambda n: progress.update(task, total=n))
+        if resume is not None:
+            return resume_bench(resume, **options)
+        return run_bench(cells, out, **options)
+
+
+def _bench_end(summary, json_out: bool) -> None:
+    """The final table (or the one JSON document); exit 1 when cells could not be run."""
+    from collections import Counter
+
+    from batch.report import TERMINAL_COLUMNS, table_cells, with_ratios
+    from batch.results import read_results
+
+    rows = with_ratios(read_results(summary.out))
+    if json_out:
+        doc = {"format": "owlsplan-bench-run/1", "out": str(summary.out), "cells": summary.total,
+               "ran": len(summary.written), "skipped": summary.skipped,
+               "statuses": dict(Counter(r["status"] for r in rows)),
+               "failed": [{"key": k, "why": why} for k, why in summary.failed]}
+        typer.echo(json.dumps(doc, indent=2))
+    else:
+        from rich.table import Table
+
+        title = f"{summary.out} ({len(summary.written)} run now, {summary.skipped} before)"
+        table = Table(*TERMINAL_COLUMNS, title=title)
+        for row in rows:
+            table.add_row(*table_cells(row, TERMINAL_COLUMNS))
+        _console().print(table)
+    for key, why in summary.failed:
+        print(f"owlsplan: cell {key} could not be run: {why}", file=sys.stderr)
+    if summary.failed:
+        raise typer.Exit(1)
+
+
+def _opt(flag: str, text: str, **extra):
+    """A typer option declaration (keeps the bench signature readable)."""
+    return typer.Option(flag, help=text, **extra)
+
+
+Text = str | None
+Folder = Path | None
+
+
+@bench_app.callback(invoke_without_command=True)
+def bench(
+    ctx: typer.Context,
+    family: Annotated[Text, _opt("--family", "Instance family (party, nested, ...).")] = None,
+    robots: Annotated[Text, _opt("--robots", "Robots per instance: comma list.")] = None,
+    guests: Annotated[Text, _opt("--guests", "Guests per instance (party): comma list.")] = None,
+    param: Annotated[list[str] | None, _opt("--param", "Other family parameter: NAME=V1,V2.")] = None,
+    seeds: Annotated[str, _opt("--seeds", "Instance seeds: comma list.")] = "0",
+    planners: Annotated[str, _opt("--planners", "Comma list; `baseline` = the seed's method.")] = "aries",
+    encodings: Annotated[str, _opt("--encodings", "Comma list of htn, flat, classical.")] = "htn",
+    timeout: Annotated[float | None, _opt("--timeout", "Planner seconds per cell.", min=0.1)] = None,
+    memory_mb: Annotated[int, _opt("--memory-mb", "Address-space limit per cell.", min=64)] = 4096,
+    out: Annotated[Folder, _opt("--out", "Results folder (resumable).")] = None,
+    suite: Annotated[Text, _opt("--suite", "A built-in matrix, e.g. smoke.")] = None,
+    dask: Annotated[Text, _opt("--dask", "Dask scheduler address: run the cells there.")] = None,
+    resume: Annotated[Folder, _opt("--resume", "Finish the batch saved in this folder.")] = None,
+    jobs: Annotated[int, _opt("--jobs", "Cells at a time (local backend).", min=1)] = 1,
+    json_out: JsonOpt = False,
+) -> None:
+    """Run a batch: instance x planner x encoding cells, one JSON line each in --out/results.jsonl."""
+    if ctx.invoked_subcommand is not None:
+        return
+    cells = None
+    if resume is None:
+        if out is None:
+            raise UsageError("bench: give --out DIR for the results (or --resume DIR)")
+        values = _grid_values(robots, guests, param or [])
+        cells = _bench_cells(family, suite, values, _int_list("--seeds", seeds), planners, encodings,
+                             timeout, memory_mb)
+    elif family or suite:
+        raise UsageError("bench: --resume DIR continues a saved batch; do not give --family or --suite")
+    _bench_end(_run_batch(cells, out, resume, dask, jobs), json_out)
+
+
+@bench_app.command("report")
+def bench_report(
+    folder: Annotated[Path, typer.Argument(help="A bench --out folder.")],
+    json_out: JsonOpt = False,
+) -> None:
+    """Write DIR/report.md (printed too) and PNG scaling plots from DIR/results.jsonl."""
+    from batch.report import write_report
+
+    report = write_report(folder)
+    if json_out:
+        typer.echo(json.dumps({"format": "owlsplan-bench-report/1", "rows": report.rows,
+                               "files": [str(p) for p in report.files]}, indent=2))
+        return
+    typer.echo(report.markdown)
+    for path in report.files:
+        print(f"wrote {path}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `owlsplan` console script; returns the exit code."""
     try:

@@ -1,0 +1,1 @@
+"""Batch benchmarks (`owlsplan bench`): instance x planner x encoding cells, contained, logged, reported."""

@@ -1,0 +1,151 @@
+"""What one cell measures, inside its own process: compile, plan, validate, bound, sizes.
+
+`measure(cell)` never raises for a planner's misbehaviour: every outcome
+becomes a status (solved / optimal / no-plan / timeout / crash / invalid /
+memout). Only the containment around it (batch.cell) handles a process that
+dies or hangs.
+"""
+
+from __future__ import annotations
+
+import logging
+import platform
+import resource
+import time
+from collections.abc import Callable
+from typing import Any
+
+from batch.matrix import BASELINE, Cell
+
+log = logging.getLogger(__name__)
+
+MEMORY_WORDS = ("memoryerror", "memory allocation", "out of memory", "cannot allocate memory")
+
+_PLANNER_STATUS = {
+    "solved-optimally": "solved", "solved": "solved", "unsolvable": "no-plan",
+    "timeout": "timeout", "error": "crash",
+}
+
+
+def is_memout(text: str) -> bool:
+    """Whether a message or log tail says the process ran out of memory."""
+    low = text.lower()
+    return any(word in low for word in MEMORY_WORDS)
+
+
+def children_peak_mb() -> float:
+    """Peak resident memory (MB) of the largest finished child process (the planner's)."""
+    return round(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024, 1)
+
+
+def _register(cell: Cell) -> None:
+    """Make the cell's planner known here, as it was where the matrix was built."""
+    from runtime import planners
+
+    if cell.spec and cell.planner not in planners.PLANNERS:
+        spec = {**cell.spec, "encodings": tuple(cell.spec["encodings"])}
+        planners.PLANNERS[cell.planner] = planners.PlannerSpec(**spec)
+
+
+def planner_version(cell: Cell) -> str:
+    """The version of the Python distribution that provides the cell's planner engine."""
+    from importlib.metadata import packages_distributions, version
+
+    from compiler import __version__
+    from runtime.planners import create_planner, up_environment
+
+    if cell.planner == BASELINE:
+        return f"owlsplan {__version__}"
+    engine = up_environment().factory.engine(create_planner(cell.planner).engine)
+    top = engine.__module__.split(".")[0]
+    dists = packages_distributions().get(top, [])
+    return f"{dists[0]} {version(dists[0])}" if dists else top or "unknown"
+
+
+def _compile(cell: Cell, record: dict[str, Any]):
+    """Compile the instance for the cell's encoding; fill compile time and problem size."""
+    from compiler.pipeline import compile_files
+
+    t0 = time.perf_counter()
+    comp = compile_files(list(cell.inputs), encoding="htn" if cell.planner == BASELINE else cell.encoding)
+    record["compile_s"] = round(time.perf_counter() - t0, 3)
+    stats = comp.compiled.stats
+    record["size"] = {k: stats.get(k, 0) for k in ("actions", "tasks", "methods")}
+    world = comp.model.world
+    record["instance_size"] = len(world.robots) + len(world.locations) + len(world.things)
+    return comp
+
+
+def _planner(cell: Cell, comp, record: dict[str, Any]):
+    """Run the cell's planner; its plan (or None) with status and time recorded."""
+    from runtime.planners import PlanStatus, create_planner, solve
+
+    outcome = solve(comp.compiled, cell.planner, cell.timeout)
+    record["plan_s"] = round(outcome.seconds, 3)
+    record["message"] = outcome.message
+    proves = create_planner(cell.planner).proves == "makespan"
+    status = _PLANNER_STATUS[outcome.status.value]
+    if outcome.status is PlanStatus.SOLVED_OPTIMALLY and proves:
+        status = "optimal"
+    if status == "crash" and is_memout(outcome.message + outcome.log_tail):
+        status = "memout"
+    record["status"] = status
+    return outcome.plan
+
+
+def _baseline(cell: Cell, comp, record: dict[str, Any]):
+    """Run the seed's method: enumerate executions with the interpreter, keep the cheapest."""
+    from runtime.baseline import plan_baseline
+
+    result = plan_baseline(comp, timeout=cell.timeout)
+    record["plan_s"] = round(result.seconds, 3)
+    record["status"] = result.status
+    record["message"] = f"{result.plans_found} complete plans enumerated"
+    return result.plan
+
+
+SEARCHES: dict[str, Callable[..., Any]] = {BASELINE: _baseline}
+
+
+def _judge(plan, comp, record: dict[str, Any]) -> None:
+    """Validate a plan with our interpreter and compare its makespan with the lower bound."""
+    from runtime.bounds import lower_bound
+    from runtime.validate import validate
+
+    verdict = validate(plan, comp.model, comp.goal)
+    bound = lower_bound(comp.model, comp.goal)
+    record.update(valid=verdict.ok, makespan=plan.makespan, makespan_s=round(plan.makespan * plan.tick, 3),
+                  bound=bound.ticks, gap=round(bound.gap(plan.makespan), 4) if bound.ticks else None)
+    if not verdict.ok:
+        record["status"], record["message"] = "invalid", f"invalid plan: {verdict.reason}"
+
+
+def _search(cell: Cell, comp, record: dict[str, Any]) -> None:
+    """The cheap no-plan check, then the planner (or baseline); judge any plan found."""
+    from runtime.feasibility import no_plan_reason
+
+    reason = no_plan_reason(comp.model, comp.goal)
+    if reason:
+        record.update(status="no-plan", message=f"no plan: {reason}", plan_s=0.0)
+        return
+    plan = SEARCHES.get(cell.planner, _planner)(cell, comp, record)
+    if plan is not None and record["status"] in ("solved", "optimal"):
+        _judge(plan, comp, record)
+
+
+def measure(cell: Cell) -> dict[str, Any]:
+    """Run one applicable cell here and return its figures."""
+    from compiler.errors import OwlsError
+
+    record: dict[str, Any] = {"status": "crash", "message": "", "host": platform.node()}
+    try:
+        _register(cell)
+        record["planner_version"] = planner_version(cell)
+        comp = _compile(cell, record)
+        _search(cell, comp, record)
+    except MemoryError:
+        record.update(status="memout", message=f"out of memory (limit {cell.memory_mb} MB)")
+    except OwlsError as err:
+        record.update(status="crash", message=str(err))
+    record["peak_mb"] = children_peak_mb()
+    return record
