@@ -1,0 +1,129 @@
+"""Candidate next steps for the baseline search: bindings and the earliest start allowed.
+
+The interpreter (runtime.program) says which atomic Performs may run next; this
+module turns each into concrete PlanSteps: every way to fill its unbound inputs
+(the acting robot among the robots with the required capabilities, other
+inputs among the world's individuals of their type), each scheduled at the
+earliest time at which the program order allows it, its hardware (or the whole
+robot), its target location and the facts it uses up are free, and its
+preconditions hold. Steps come in nondecreasing start order, because the
+interpreter consumes them so.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+from compiler import model as m
+from runtime.plan import PlanStep
+from runtime.program import NOTHING_SEEN, Ctx, Program, Waiting, _frontier, type_ok
+from runtime.timeline import Timeline, step_env
+from runtime.validate import Demand, StepCheck, demands, expected_duration
+
+log = logging.getLogger(__name__)
+
+Held = tuple[tuple[str, int, int], ...]  # resource id, start, end of the step holding it
+Placed = tuple[PlanStep, tuple[str, ...]]  # a scheduled step and the resources it takes
+
+
+def frontier(program: Program) -> list[tuple[Waiting, dict[m.Var, m.Const]]]:
+    """The atomic Performs that may run next, with the bindings of their configuration.
+
+    Mirrors runtime.program.next_performs, which returns only the Perform URIs.
+    """
+    ctx = Ctx(program.static, program.timeline(), consumed=len(program.steps))
+    seen: dict[tuple, tuple[Waiting, dict[m.Var, m.Const]]] = {}
+    for node, env in program.configs:
+        for w in _frontier(node, env, ctx, program.now, NOTHING_SEEN):
+            seen.setdefault((w, env), (w, dict(env)))
+    return list(seen.values())
+
+
+def _choices(term: m.Term, param: m.Parameter, proc: m.AtomicProcess,
+             world: m.World) -> list[m.Const] | None:
+    """Values a Perform argument may take; None when the argument is left to the step (an output)."""
+    if isinstance(term, m.Const):
+        return [term]
+    if param.role is not m.Role.INPUT:
+        assumed = dict(proc.assumed).get(param.uri)
+        return [assumed] if isinstance(assumed, m.Const) else None
+    if param.uri == proc.agent:
+        pool = [m.Const(r.uri) for r in world.robots.values()
+                if all(r.has_capability(c) for c in proc.requires)]
+    elif param.is_data:
+        return []  # a data input the program leaves open cannot be enumerated
+    else:
+        pool = [m.Const(i.uri) for i in world.individuals()]
+    return [v for v in pool if type_ok(param.type, v, world) and type_ok(term.type, v, world)]
+
+
+def bindings(w: Waiting, env: dict[m.Var, m.Const], model: m.ProcessModel) -> Iterator[dict[str, m.Const]]:
+    """Every assignment of values to the Perform's parameters (bound variables keep their value)."""
+    proc = model.processes[w.perform.process]
+    if not isinstance(proc, m.AtomicProcess):  # the frontier yields atomic Performs only
+        return
+    names, pools = [], []
+    for uri, term in w.perform.args:
+        value = env.get(term) if isinstance(term, m.Var) else None
+        options = [value] if value is not None else _choices(term, proc.parameter(uri), proc, model.world)
+        if options is None:
+            continue
+        names.append(uri)
+        pools.append(options)
+    for combo in itertools.product(*pools):
+        yield dict(zip(names, combo, strict=True))
+
+
+@dataclass(frozen=True)
+class Scheduler:
+    """Places steps of one process at the earliest time after `floor` the plan so far allows."""
+
+    model: m.ProcessModel
+    timeline: Timeline
+    held: Held
+    floor: int  # the start of the last step: starts never decrease
+
+    def earliest(self, w: Waiting, args: dict[str, m.Const]) -> Placed | None:
+        """The step at the first moment it fits with the resources it takes, or None when it never does."""
+        proc = self.model.processes[w.perform.process]
+        agent = args.get(proc.agent) if isinstance(proc, m.AtomicProcess) and proc.agent else None
+        robot = str(agent.value) if agent is not None else None
+        t0 = max(self.floor, w.ready.t)
+        times = sorted({t0} | {e for _, _, e in self.held if e > t0})
+        for t in times:
+            step = self._at(t, proc, args, robot, (w.perform.uri,))
+            if step is not None:
+                return step
+        return None
+
+    def _at(self, t: int, proc: m.AtomicProcess, args: dict[str, m.Const], robot: str | None,
+            path: tuple[str, ...]) -> Placed | None:
+        """The step starting at `t` if its duration, preconditions and resources allow it."""
+        draft = PlanStep(t, 0, proc.uri, tuple(args.items()), robot)
+        ticks = expected_duration(StepCheck(draft, proc, self.model, self.timeline))
+        if isinstance(ticks, str):
+            return None
+        step = PlanStep(t, ticks, proc.uri, draft.args, robot, path)  # path: the Perform only
+        if not self.timeline.state_at(t).holds(proc.preconditions, step_env(proc, step)):
+            return None
+        items = self.assign(step)
+        return (step, items) if items is not None else None
+
+    def assign(self, step: PlanStep) -> tuple[str, ...] | None:
+        """Free resources for each of the step's demands (greedy; one item may serve several)."""
+        busy = {r for r, s, e in self.held if s < step.end and step.start < e}
+        chosen: list[str] = []
+        for need in demands(step, self.model):
+            pick = _free(need, busy, chosen)
+            if pick is None:
+                return None
+            chosen.append(pick)
+        return tuple(chosen)
+
+
+def _free(need: Demand, busy: set[str], chosen: list[str]) -> str | None:
+    """The first option of a demand no overlapping step holds (or this step already took)."""
+    return next((r for r in need.options if r in chosen or r not in busy), None)
