@@ -18,6 +18,15 @@ executive waits for the running steps to end.
 A running step past the end the last accepted plan assumed for it holds
 back every planned step due at or after that end: they may depend on its
 effects.
+
+Two refinements. A result that is exactly what the plan assumed
+(succeeded, on time within KEEP_EARLY ticks, outputs equal to the planned
+values, no breakdown) keeps the plan instead of searching again, provided
+the rest of it still passes the combined check: a "plan" record of kind
+"keep" stands for that round. When broken robots rule the remaining program
+out, the executive keeps planning and executing its still-feasible part
+(runtime.degrade; a "degrade" record says what was dropped and why) and
+ends FAILED with those reasons once that part is done.
 """
 
 from __future__ import annotations
@@ -32,6 +41,7 @@ from compiler import model as m
 from compiler.encodings import create_encoding
 from compiler.errors import NoPlan
 from compiler.pipeline import Compilation
+from runtime.degrade import degrade, without_robots
 from runtime.execution import ExecutionWorld, StepResult, StepStatus, local
 from runtime.feasibility import no_plan_reason
 from runtime.journal import Journal, Record, RunStatus, RunSummary, result_json, step_json, summarize
@@ -50,6 +60,7 @@ REPLAN_IMPROVE = 1.0  # anytime planners improve a replan for as long as its fir
 MAX_TICKS = 36_000  # one hour of sim time at 0.1 s per tick
 MAX_SAME_FAILURES = 5  # the same step failing the same way this often: the world will not change its mind
 TRAIL_EVERY = 5  # ticks between journaled trajectory samples
+KEEP_EARLY = 5  # ticks early a step may end and still count as planned (a replan gains at most that)
 
 Listener = Callable[[Record], None]
 
@@ -74,24 +85,14 @@ class Decision:
 
 
 # ------------------------------------------------------------- helpers ----
-def without_robots(model: m.ProcessModel, broken: set[str]) -> m.ProcessModel:
-    """The model with broken robots (their hardware and facts naming them) removed from the world."""
-    if not broken:
-        return model
-    w = model.world
-    gone = set(broken) | {h.uri for r in broken if r in w.robots for h in w.robots[r].hardware}
-    robots = {u: r for u, r in w.robots.items() if u not in broken}
-    facts = {f for f in w.facts if not any(isinstance(a, m.Const) and a.value in gone for a in f.args)}
-    return replace(model, world=replace(w, robots=robots, facts=facts))
-
-
 def combined_problem(model: m.ProcessModel, goal: m.Goal, history: list[PlanStep],
-                     committed: list[PlanStep], new: list[PlanStep]) -> str:
-    """Why history + committed + new steps are not a legal, complete execution of `goal`, or ''.
+                     committed: list[PlanStep], new: list[PlanStep], complete: bool = True) -> str:
+    """Why history + committed + new steps are not a legal (complete) execution of `goal`, or ''.
 
     The validator's checks, except the per-step checks of history and committed
     steps: they already happened (or started), and real durations differ from
-    modelled ones under speed faults.
+    modelled ones under speed faults. With `complete` False (a degraded goal:
+    parts were dropped) the steps need only be a legal beginning.
     """
     steps = Plan(history + committed + new, tick=model.world.tick).steps
     timeline = Timeline(model, steps)
@@ -106,7 +107,7 @@ def combined_problem(model: m.ProcessModel, goal: m.Goal, history: list[PlanStep
     conflict = resource_problem(steps, model)
     if conflict:
         return conflict[0]
-    return is_final(program)[1]
+    return is_final(program)[1] if complete else ""
 
 
 def shifted(steps: list[PlanStep], offset: int) -> list[PlanStep]:
@@ -136,6 +137,13 @@ def fast_forward(world: ExecutionWorld, results: list[StepResult]) -> list[StepR
     return out
 
 
+def as_planned(result: StepResult) -> bool:
+    """Whether a step went as its plan assumed: succeeded, on time (or a little early), outputs as planned."""
+    planned = dict(result.step.args)
+    return (result.ok and result.step.end - KEEP_EARLY <= result.end <= result.step.end
+            and all(planned.get(uri) == value for uri, value in result.outputs))
+
+
 def describe(result: StepResult) -> str:
     who = f" by {local(result.step.robot)}" if result.step.robot else ""
     why = f": {result.message}" if result.message else ""
@@ -160,6 +168,8 @@ class Executive:
         self.pending: list[PlanStep] = []
         self.assumed: dict[PlanStep, int] = {}  # running step -> the end the accepted plan assumed
         self.rounds = 0
+        self.dropped: tuple[str, ...] = ()  # why parts of the goal were dropped (degraded goal)
+        self.as_planned = False  # the last results were what the plan assumed (see _keep)
         self.known_broken = world.broken()
         # a resumed world's past trail is in the journal already
         self._seen = {r: len(world.trajectory(r)) if self.results else 0 for r in model.world.robots}
@@ -174,9 +184,10 @@ class Executive:
                     self._replan(why)
                 why = self._dispatch()
                 if why:
+                    self.as_planned = False
                     continue
                 if not self.pending and not self.world.running():
-                    why = "every planned step has ended"
+                    why, self.as_planned = "every planned step has ended", False
                     continue
                 why = self._advance()
         except _Stop as stop:
@@ -186,6 +197,8 @@ class Executive:
         """One planning round: the pending steps become the new plan's (or none while waiting)."""
         if self.rounds > self.max_replans:
             raise _Stop(RunStatus.FAILED, f"gave up after {self.max_replans} replans")
+        if self._keep(why):
+            return
         if self.rounds or why == "resume":
             self._emit("replan", why=why)
         self.rounds += 1
@@ -202,6 +215,24 @@ class Executive:
         if decision.kind == "done":
             raise _Stop(RunStatus.DONE)
 
+    def _keep(self, why: str) -> bool:
+        """Keep the plan (no search) when the results were as planned and the rest still validates.
+
+        As planned: succeeded, outputs equal to the planned (assumed) values,
+        not later than planned, no breakdown; the pending steps must still pass
+        the combined check with the real history and the running steps.
+        """
+        if not (self.as_planned and self.pending and self.rounds):
+            return False
+        t0 = time.perf_counter()
+        if self._combined(self._committed(self.world.now()), self.pending):
+            return False
+        self._emit("plan", kind="keep", note=f"{why}: as planned; the rest of the plan still holds",
+                   planner="", encoding=self.encoding, searched=False,
+                   latency_s=round(time.perf_counter() - t0, 4),
+                   makespan=max(s.end for s in self.pending), steps=[step_json(s) for s in self.pending])
+        return True
+
     # -------------------------------------------------------- planning ----
     def _committed(self, now: int) -> list[PlanStep]:
         """Running steps as they are expected to end (an overdue one: not before the next tick)."""
@@ -217,10 +248,15 @@ class Executive:
             if committed:
                 return Decision("wait", note="the program may end once the running steps end")
             return Decision("done", note="mission done")
-        world_now = without_robots(res.model, self.world.broken())
-        reason = self._no_plan_reason(res, world_now)
-        if reason:
+        reason = no_plan_reason(res.model, res.goal)
+        if reason:  # not for want of the broken robots: nothing to degrade to
             return self._no_plan(reason, committed)
+        res = self._degraded(res)
+        if res.done:
+            if committed:
+                return Decision("wait", note="only the running steps are still feasible")
+            raise _Stop(RunStatus.FAILED, self._unfinished())
+        world_now = without_robots(res.model, self.world.broken())
         comp = Compilation(world_now, res.goal, self.encoder.compile(world_now, res.goal))
         try:
             result = plan_compiled(comp, self.planner, self.timeout, improve=REPLAN_IMPROVE)
@@ -230,35 +266,49 @@ class Executive:
         decision.planner, decision.searched = result.plan.planner, True
         return decision
 
-    def _no_plan_reason(self, res: Residual, world_now: m.ProcessModel) -> str:
-        """The cheap checks' reason; 'left' when only broken robots had what is needed."""
-        reason = no_plan_reason(world_now, res.goal)
-        if reason and not no_plan_reason(res.model, res.goal):
-            reason = reason.replace("no robot has capabilit", "no robot left with capabilit")
-            reason = reason.replace("no robots in the world", "no robots left (the others broke down)")
-            reason = reason.replace("is not in the world", "broke down")
-        return reason
+    def _degraded(self, res: Residual) -> Residual:
+        """The residual's still-feasible part when broken robots rule the whole out (journaled on change)."""
+        broken = self.world.broken()
+        if not broken or not no_plan_reason(without_robots(res.model, broken), res.goal):
+            self.dropped = ()
+            return res
+        part = degrade(res, broken)
+        if not part.reasons:  # the checks and the pruning disagree: say what the checks say
+            part = replace(part, reasons=(no_plan_reason(without_robots(res.model, broken), res.goal),))
+        if part.reasons != self.dropped:
+            self._emit("degrade", reasons=list(part.reasons), goal=part.outline)
+        self.dropped = part.reasons
+        return part.residual
+
+    def _unfinished(self) -> str:
+        """The run's end when only dropped parts are left."""
+        return "no plan: " + "; ".join(self.dropped)
 
     def _no_plan(self, reason: str, committed: list[PlanStep]) -> Decision:
         if committed:  # their results may change the picture (a failure reopens a loop, ...)
             return Decision("wait", note=f"no plan now ({reason}); waiting for the running steps")
-        raise _Stop(RunStatus.FAILED, f"no plan: {reason}")
+        dropped = f"; {'; '.join(self.dropped)}" if self.dropped else ""
+        raise _Stop(RunStatus.FAILED, f"no plan: {reason}{dropped}")
 
     def _accept(self, relative: list[PlanStep], committed: list[PlanStep]) -> Decision:
         """The new plan at absolute times if the combined plan is valid, else delayed, else wait."""
         now = self.world.now()
-        history = [as_executed(r) for r in self.results if r.ok]
         steps = shifted(relative, now)
-        problem = combined_problem(self.model, self.goal, history, committed, steps)
+        problem = self._combined(committed, steps)
         if not problem:
             return Decision("plan", steps)
         for end in sorted({s.end for s in committed if s.end > now}):  # the earliest that works
             delayed = shifted(relative, end)
-            if not combined_problem(self.model, self.goal, history, committed, delayed):
+            if not self._combined(committed, delayed):
                 return Decision("plan", delayed, f"plan delayed to t={end} (at once: {problem})")
         if not committed:
             raise _Stop(RunStatus.FAILED, f"the new plan does not continue the run: {problem}")
         return Decision("wait", note=f"combined plan rejected ({problem}); waiting for the running steps")
+
+    def _combined(self, committed: list[PlanStep], steps: list[PlanStep]) -> str:
+        """combined_problem for history + `committed` + `steps` (a degraded goal: a legal beginning)."""
+        history = [as_executed(r) for r in self.results if r.ok]
+        return combined_problem(self.model, self.goal, history, committed, steps, complete=not self.dropped)
 
     # -------------------------------------------------------- dispatch ----
     def _dispatch(self) -> str:
@@ -297,6 +347,7 @@ class Executive:
             self._give_up_on_repeats(r)
         broke = self.world.broken() - self.known_broken
         self.known_broken |= broke
+        self.as_planned = not broke and all(map(as_planned, results))
         if broke:
             return f"{', '.join(sorted(map(local, broke)))} broke down"
         return "; ".join(map(describe, results))

@@ -85,6 +85,11 @@ class _Checker:
             self.stack.pop()
 
 
+def construct_reason(model: m.ProcessModel, c: m.Construct | None) -> str:
+    """Why construct `c` (e.g. a Perform of a remaining program) can never run in the model's world, or ''."""
+    return _Checker(model).reason(c)
+
+
 def no_plan_reason(model: m.ProcessModel, goal: m.Goal) -> str:
     """The reason why the goal obviously has no plan, or '' when search is needed."""
     proc = model.process(goal.process)

@@ -3,10 +3,12 @@
 Each line is flushed and fsynced as it is written, so a run killed with
 SIGKILL leaves at most its last line incomplete; readers stop at the last
 complete line (one ending in a newline). Record types, in the order a run
-writes them: "start" (provenance), then "plan", "dispatch", "result",
-"observe", "replan" (and "resume" after a restart), last "end" (the
-summary). Format in docs/formats.md "Journal"; `summarize` rebuilds the run
-summary from the records alone, which is what `owlsplan replay` prints.
+writes them: "start" (provenance), then "plan" (kind "keep": results as
+planned, no search), "dispatch", "result", "observe", "replan", "degrade"
+(parts dropped for want of broken robots: reasons, what is kept) and
+"resume" after a restart, last "end" (the summary). Format in
+docs/formats.md "Journal"; `summarize` rebuilds the run summary from the
+records alone, which is what `owlsplan replay` prints.
 """
 
 from __future__ import annotations
@@ -172,6 +174,7 @@ class RunSummary:
     failed: int
     refused: int
     tick: float = 0.1
+    kept: int = 0  # rounds that kept the plan (results as planned) instead of replanning
 
     def __post_init__(self) -> None:
         if self.status is RunStatus.FAILED and not self.reason:
@@ -208,14 +211,15 @@ def summarize(records: list[Record], status: RunStatus | None = None, reason: st
     results = [r for r in records if r["type"] == "result"]
     if now is None:
         now = max((r["end"] for r in results), default=0)
-    plans = [r for r in records if r["type"] == "plan"]
+    plans = [r for r in records if r["type"] == "plan" and r["kind"] != "keep"]
+    kept = sum(1 for r in records if r["type"] == "plan" and r["kind"] == "keep")
     latencies = [p["latency_s"] for p in plans if p.get("searched")] or [0.0]
     first = next((p["makespan"] for p in plans if p["steps"]), None)
     counts = Counter(r["status"] for r in results)
     return RunSummary(status, reason, now, first, max(0, len(plans) - 1),
                       round(statistics.median(latencies), 4), round(max(latencies), 4),
                       counts["succeeded"], counts["failed"], counts["refused"],
-                      records[0].get("tick_seconds", 0.1))
+                      records[0].get("tick_seconds", 0.1), kept)
 
 
 # ------------------------------------------------------------ for people --
@@ -242,6 +246,8 @@ def record_line(record: Record, tick: float) -> str | None:
                f"[{span}]{why}"
     if kind == "replan":
         return f"{t}  replan: {record['why']}"
+    if kind == "degrade":
+        return f"{t}  degraded goal: {record['goal']} (dropped: {'; '.join(record['reasons'])})"
     if kind == "resume":
         return f"{t}  resumed after {record['results']} journaled results"
     if kind == "plan" and record["kind"] == "plan":
@@ -261,5 +267,6 @@ def summary_lines(summary: RunSummary) -> list[str]:
     return [head,
             f"executed makespan {summary.makespan * tick:.1f} s (first plan: {planned}); steps: "
             f"{summary.succeeded} succeeded, {summary.failed} failed, {summary.refused} refused",
-            f"replans {summary.replans}; replanning latency median {summary.latency_median:.2f} s, "
+            f"replans {summary.replans} (plan kept {summary.kept}x: results as planned); replanning latency "
+            f"median {summary.latency_median:.2f} s, "
             f"max {summary.latency_max:.2f} s (wall time; sim time paused while planning)"]

@@ -108,7 +108,7 @@ def residual(model: m.ProcessModel, goal: m.Goal, executed: Iterable[Executed],
     node, env = _pick(program, world)
     body = _remaining(node)
     bind = _binder(model, goal, env, body)
-    body = _fresh_uris(pg.subst_construct(body, bind))
+    body = fresh_uris(pg.subst_construct(body, bind))
     proc = _synthetic(model, goal, body)
     processes = {**model.processes, proc.uri: proc}
     rest = m.ProcessModel(processes, world, list(model.sources), model.owls_version)
@@ -235,14 +235,14 @@ def _goal_inputs(model: m.ProcessModel, goal: m.Goal,
 
 
 # --------------------------------------------------------------- shapes ---
-def _fresh_uris(c: m.Construct | None) -> m.Construct | None:
-    """Every construct renamed `<uri>-r<n>` (pre-order): encodings key tasks and locks by URI."""
+def fresh_uris(c: m.Construct | None, mark: str = URI_MARK) -> m.Construct | None:
+    """Every construct renamed `<uri><mark><n>` (pre-order): encodings key tasks and locks by URI."""
     counter = itertools.count()
 
     def rename(x: m.Construct | None) -> m.Construct | None:
         if x is None:
             return None
-        uri = f"{x.uri}{URI_MARK}{next(counter)}"
+        uri = f"{x.uri}{mark}{next(counter)}"
         if isinstance(x, m.LIST_CONSTRUCTS):
             return replace(x, uri=uri, children=tuple(rename(k) for k in x.children))
         if isinstance(x, m.IfThenElse):

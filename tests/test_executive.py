@@ -62,7 +62,7 @@ def names(executive: Executive, kind: str, status: str | None = None) -> list[st
 def test_e1_dispatch_order_is_the_plan_order() -> None:
     ex, summary = execute(*problem(CATALOGUE / "E1"))
     first_plan = next(r for r in ex.records if r["type"] == "plan")
-    assert summary.ok and summary.replans >= 2  # one round per completed step, then "none left"
+    assert summary.ok and summary.replans + summary.kept >= 2  # a round per completed step, then "none left"
     assert names(ex, "dispatch") == [s["name"] for s in first_plan["steps"]] == \
         ["Arbitrary_Action_1", "Arbitrary_Action_2"]
     assert ex.records[-1]["type"] == "end" and ex.records[-2]["kind"] == "done"
