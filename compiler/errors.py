@@ -45,6 +45,10 @@ class UsageError(OwlsError):
     """Bad command-line usage: unknown encoding, ambiguous goal, ..."""
 
 
+class TooLarge(OwlsError):
+    """The input is valid but grounding it would exhaust memory: refused before planning."""
+
+
 class NoPlan(OwlsError):
     """Valid input, but no plan exists (or none was found in time)."""
 

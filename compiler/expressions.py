@@ -88,6 +88,10 @@ class Names:
             names.processes.setdefault(local_name(uri), set()).add(uri)
         return names
 
+    def knows(self, uri: str, arity: int) -> bool:
+        """Whether a class (arity 1) or property (2) URI is declared or used anywhere."""
+        return not _user(URIRef(uri)) or (uri, arity) in self.predicates.get(local_name(uri), ())
+
 
 def _user(node: Node) -> bool:
     return isinstance(node, URIRef) and not str(node).startswith(STANDARD_PREFIXES)
@@ -246,7 +250,20 @@ def _swrl_atoms(reader: ExpressionReader, node: Node, scope: Scope,
     if head is None:
         raise ModelError(where, "SWRL expression has no atom list",
                          hint="give expr:expressionObject (or an XMLLiteral expressionBody)")
-    return [_swrl_atom(graph, a, scope, where) for a in read_list(graph, head, where)]
+    atoms = [_swrl_atom(graph, a, scope, where) for a in read_list(graph, head, where)]
+    for atom in atoms:
+        _check_known(reader.names, atom, where)
+    return atoms
+
+
+def _check_known(names: Names, atom: m.Condition, where: str) -> None:
+    """Reject SWRL atoms over classes or properties that no file declares or uses (typos, missing files)."""
+    if not isinstance(atom, m.Atom) or len(atom.args) not in (1, 2):
+        return
+    if not names.knows(atom.predicate, len(atom.args)):
+        kind = "class" if len(atom.args) == 1 else "property"
+        raise ModelError(where, f"SWRL atom over unknown {kind} <{atom.predicate}>",
+                         hint=f"declare the {kind} in the ontology, load the file that does, or fix the URI")
 
 
 def _swrl_condition(reader: ExpressionReader, node: Node, scope: Scope, where: str) -> m.Condition:
@@ -392,6 +409,7 @@ SWRL_ATOMS = {
 # --------------------------------------------------------------- PDDL ------
 SExpr = str | list  # a token, or a parenthesised list of s-expressions
 _TOKEN = re.compile(r'\(|\)|"[^"]*"|[^\s()]+')
+MAX_PDDL_DEPTH = 100
 NOT_EFFECTS = ("or", "not", "imply", "exists", "forall", "when", "=", "<", "<=", ">", ">=")
 COMPARISONS = {"=": "=", "<": "<", "<=": "<=", ">": ">", ">=": ">="}
 
@@ -403,6 +421,9 @@ def parse_sexpr(text: str, where: str) -> list[SExpr]:
     for tok in tokens:
         if tok == "(":
             stack.append([])
+            if len(stack) > MAX_PDDL_DEPTH:  # the readers below recurse once per level
+                raise ModelError(where, f"PDDL expression nested more than {MAX_PDDL_DEPTH} deep",
+                                 hint="simplify the formula")
         elif tok == ")":
             if len(stack) == 1:
                 raise ModelError(where, "PDDL expression has an unmatched ')'")

@@ -19,6 +19,7 @@ Conventions:
 from __future__ import annotations
 
 import logging
+import math
 import re
 from collections.abc import Callable, Iterator
 
@@ -43,6 +44,8 @@ log = logging.getLogger(__name__)
 PROCESS = Namespace(OWLS_PREFIX + "1.2/Process.owl#")
 OP = Namespace("http://owlsplan.org/vocab#")
 SUPPORTED_VERSIONS = ("1.1", "1.2")
+MAX_NESTING = 100
+"""Deepest construct nesting (and composite Perform chain) accepted: tree walks are recursive."""
 _VERSION = re.compile(re.escape(OWLS_PREFIX) + r"([^/#]+)[/#]")
 
 ROLE_PREDICATES = {
@@ -77,7 +80,8 @@ def normalize(graph: Graph) -> tuple[Graph, str]:
                 versions.setdefault(match.group(1), str(node))
     for version, example in sorted(versions.items()):
         if version not in SUPPORTED_VERSIONS:
-            raise UnsupportedError(example, f"OWL-S {version}", hint="use OWL-S 1.1 or 1.2")
+            raise UnsupportedError(example, f"OWL-S version: OWL-S {version}",
+                                   hint="use OWL-S 1.1 or 1.2")
     out = _rewrite_11(graph) if "1.1" in versions else graph  # no copy: 1 s per 20k triples
     inline_swrl_literals(out)
     return out, "+".join(sorted(versions)) or "1.2"
@@ -335,6 +339,8 @@ class ProcessReader:
             raise ModelError(uri, f"op:duration {raw!r} is not a number of seconds") from None
         if seconds < 0:
             raise ModelError(uri, f"op:duration {seconds} is negative")
+        if not math.isfinite(seconds):
+            raise ModelError(uri, f"op:duration {seconds} is not a finite number of seconds")
         travel = self.graph.value(node, OP.travelTo)
         if travel is not None and str(travel) not in {p.uri for p in inputs}:
             raise ModelError(uri, f"op:travelTo names {travel}, which is not an input",
@@ -397,6 +403,9 @@ class CompositeReader:
         if node in path:
             raise ModelError(self.ids[node], "control construct contains itself",
                              hint="use Repeat-While or Repeat-Until for loops")
+        if len(path) >= MAX_NESTING:
+            raise ModelError(self.uri, f"control constructs nested more than {MAX_NESTING} deep",
+                             hint="flatten the program into sub-composites or longer lists")
         cid = str(node) if isinstance(node, URIRef) else default_id
         self.ids.setdefault(node, cid)
         self.kinds[node] = self._kind(node, cid)
@@ -494,6 +503,9 @@ class CompositeReader:
                 terms[to] = self.r.binding_value(binding, cid, self.source, fresh)
         for to, source in deferred:
             terms[to] = terms[self._param_of(source, target, terms, cid)]
+        for p in params:
+            if p.role is m.Role.INPUT:
+                _check_type(self.r.world, cid, p, terms[p.uri])
         self._busy.discard(node)
         self.args[node] = terms
         return terms
@@ -531,6 +543,36 @@ class CompositeReader:
                              hint="use a Perform of this composite, ThisPerform or TheParentPerform")
         terms = self.perform_args(origin)
         return terms[self._param_of(source, self._target(origin, self.ids[origin]), terms, where)]
+
+
+# ------------------------------------------------------------ type clashes -
+WORLD_KINDS = {m.ROBOT_CLASS: "robot", m.LOCATION_CLASS: "location", m.HARDWARE_CLASS: "hardware"}
+
+
+def _check_type(world: m.World, cid: str, param: m.Parameter, term: m.Term) -> None:
+    """Reject a binding whose value can never have the input's type (a literal for a robot, ...)."""
+    want, got = _class_kind(world, param.type), _term_kind(world, term)
+    if want is not None and got is not None and want != got:
+        raise ModelError(cid, f"type clash: binds {term} (a {got}) to {local_name(param.uri)}, "
+                              f"which takes a {want}", hint="bind a value of the input's parameterType")
+
+
+def _class_kind(world: m.World, cls: str) -> str | None:
+    """value, robot, location or hardware for classes of those disjoint kinds; None otherwise."""
+    if cls.startswith(m.XSD):
+        return "value"
+    return next((kind for root, kind in WORLD_KINDS.items() if world.is_subclass(cls, root)), None)
+
+
+def _term_kind(world: m.World, term: m.Term) -> str | None:
+    """The kind of a bound value: its variable's class, a literal, or the individual's classes."""
+    if isinstance(term, m.Var):
+        return _class_kind(world, term.type)
+    if not term.is_individual:
+        return "value"
+    ind = next((i for i in world.individuals() if i.uri == term.value), None)
+    kinds = {kind for root, kind in WORLD_KINDS.items() if ind is not None and root in ind.types}
+    return kinds.pop() if len(kinds) == 1 else None
 
 
 def _list(cls: type) -> Callable[[CompositeReader, Node, str], m.Construct]:
@@ -600,6 +642,9 @@ def _dfs(uri: str, edges: dict[str, list[str]], path: list[str], done: set[str])
                          hint="put the recursive Perform inside Repeat-While or Repeat-Until")
     if uri in done:
         return
+    if len(path) >= MAX_NESTING:
+        raise ModelError(uri, f"composites perform each other more than {MAX_NESTING} deep",
+                         hint="flatten the chain of composite processes")
     for nxt in edges.get(uri, ()):
         _dfs(nxt, edges, path + [uri], done)
     done.add(uri)

@@ -54,6 +54,9 @@ def default_goal(model: m.ProcessModel) -> m.CompositeProcess:
     tops = model.top_level()
     if len(tops) == 1:
         return tops[0]
+    if not model.processes:
+        raise ModelError(", ".join(model.sources) or "input", "no OWL-S processes found",
+                         "give the OWL-S process files too, not only a world ontology")
     if not tops:
         raise ModelError(
             ", ".join(model.sources) or "input", "no composite process found to plan for",
@@ -108,6 +111,7 @@ def compile_files(
 ) -> Compilation:
     """Run the whole pipeline on input files; write PDDL/HDDL when `out_dir` is given."""
     from compiler.encodings import create_encoding  # UP import costs ~1 s: only when compiling
+    from compiler.limits import check_ground_size
     from compiler.load import load
 
     timings: dict[str, float] = {}
@@ -118,7 +122,9 @@ def compile_files(
     t0 = time.perf_counter()
     the_goal = resolve_goal(model, goal, inputs)
     log.info("goal: %s", the_goal.process)
-    compiled = create_encoding(encoding).compile(model, the_goal)
+    the_encoding = create_encoding(encoding)  # an unknown name is reported before estimating
+    check_ground_size(model, the_goal, encoding, the_goal.process)
+    compiled = the_encoding.compile(model, the_goal)
     timings["compile"] = time.perf_counter() - t0
 
     result = Compilation(model, the_goal, compiled, timings)

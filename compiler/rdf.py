@@ -23,6 +23,7 @@ total input size is capped (OWLSPLAN_MAX_INPUT_BYTES, default 50 MB).
 
 from __future__ import annotations
 
+import codecs
 import logging
 import os
 import re
@@ -157,16 +158,37 @@ _FORMAT_NAMES = {"xml": "RDF/XML", "turtle": "Turtle", "nt": "N-Triples", "n3": 
 
 
 def _decode(path: Path, data: bytes) -> str:
-    """Decode UTF-8 (or the XML-declared encoding); reject binary files."""
+    """Decode UTF-8, UTF-16 with a byte-order mark, or the XML-declared encoding; reject binary files."""
+    if data.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
+        return _decode_as(path, data, "utf-16")
     if b"\x00" in data:
+        if _looks_utf16(data):
+            raise InputError(str(path), "looks like UTF-16 text without a byte-order mark",
+                             hint="save the file as UTF-8")
         raise InputError(str(path), "binary file, not RDF text", hint="give an RDF/XML or Turtle file")
     declared = re.match(rb"\s*<\?xml[^>]*encoding=[\"']([A-Za-z0-9._-]+)[\"']", data)
     encoding = declared.group(1).decode("ascii") if declared else "utf-8-sig"
+    return _decode_as(path, data, encoding)
+
+
+def _decode_as(path: Path, data: bytes, encoding: str) -> str:
+    """Decode with `encoding`; InputError naming the line of the first bad byte."""
     try:
         return data.decode(encoding)
-    except (UnicodeDecodeError, LookupError):
-        raise InputError(str(path), f"not valid {encoding} text (wrong encoding or binary file)",
+    except LookupError:
+        raise InputError(str(path), f"unknown text encoding {encoding!r} in the XML declaration",
                          hint="save the file as UTF-8") from None
+    except UnicodeDecodeError as err:
+        shown = "utf-8" if encoding == "utf-8-sig" else encoding
+        line = data[:err.start].count(b"\n") + 1
+        raise InputError(str(path), f"not valid {shown} text at line {line} (wrong encoding or binary file)",
+                         hint="save the file as UTF-8") from None
+
+
+def _looks_utf16(data: bytes) -> bool:
+    """ASCII-range text in UTF-16: every other byte is NUL."""
+    head = data[:4096]
+    return head[1::2].count(0) > 0.9 * len(head[1::2]) or head[0::2].count(0) > 0.9 * len(head[0::2])
 
 
 def check_no_entities(source: str, text: str) -> None:
@@ -193,11 +215,12 @@ def expand_entities(source: str, text: str) -> str:
     entities = _internal_entities(source, doctype.group("subset") or "")
     body = text[:doctype.start()] + text[doctype.end():]
     check_no_entities(source, body)
-    expanded = _ENTITY_REF.sub(lambda ref: _replacement(source, ref.group(1), entities), body)
-    if len(expanded) > max_input_bytes():
-        raise InputError(source, f"entity expansion gives more than {max_input_bytes()} characters",
-                         hint=f"set {MAX_BYTES_ENV} to raise the limit")
-    return expanded
+    size = len(body) + sum(len(_replacement(source, ref.group(1), entities)) - len(ref.group(0))
+                           for ref in _ENTITY_REF.finditer(body))
+    if size > max_input_bytes():  # measured before building it: one entity x many refs is a bomb too
+        raise InputError(source, f"entity expansion gives {size} characters, more than the limit of "
+                                 f"{max_input_bytes()}", hint=f"set {MAX_BYTES_ENV} to raise the limit")
+    return _ENTITY_REF.sub(lambda ref: _replacement(source, ref.group(1), entities), body)
 
 
 def _internal_entities(source: str, subset: str) -> dict[str, str]:
@@ -350,8 +373,8 @@ def read_list(graph: Graph, head: rdflib.term.Node, owner: str) -> list[rdflib.t
         if node in seen:
             raise ModelError(owner, "list is cyclic", hint="end the list with rdf:nil / objList:nil")
         seen.add(node)
-        first = _one_of(graph, node, _FIRST)
-        rest = _one_of(graph, node, _REST)
+        first = _one_of(graph, node, _FIRST, owner)
+        rest = _one_of(graph, node, _REST, owner)
         if first is None or rest is None:
             what = "has no first element" if first is None else "does not end in nil"
             raise ModelError(owner, f"list {what} (at {node.n3()})",
@@ -361,10 +384,12 @@ def read_list(graph: Graph, head: rdflib.term.Node, owner: str) -> list[rdflib.t
     return items
 
 
-def _one_of(graph: Graph, node: rdflib.term.Node, preds: tuple[URIRef, ...]) -> rdflib.term.Node | None:
-    """Return the value of the first of `preds` that `node` has."""
-    for pred in preds:
-        value = graph.value(node, pred)
-        if value is not None:
-            return value
-    return None
+def _one_of(graph: Graph, node: rdflib.term.Node, preds: tuple[URIRef, ...],
+            owner: str) -> rdflib.term.Node | None:
+    """Return the one value `node` has for `preds` (rdf: or objList: spelling); None if none."""
+    values = {v for pred in preds for v in graph.objects(node, pred)}
+    if len(values) > 1:
+        raise ModelError(owner, f"list cell {node.n3()} has {len(values)} values for "
+                                f"{local_name(str(preds[0]))}",
+                         hint="a list cell holds one first and one rest")
+    return values.pop() if values else None
