@@ -7,6 +7,7 @@ import pytest
 from builders import EX, action, default_world, perform, sequence_of_two, single_model
 
 from compiler import model as m
+from compiler.world import AT
 from runtime.bounds import lower_bound
 from runtime.feasibility import no_plan_reason
 
@@ -40,6 +41,60 @@ def test_choice_takes_the_cheaper_branch_and_split_successors_do_not_wait() -> N
     split_then = lambda a: m.Sequence(EX + "s", (m.Split(EX + "sp", (perform(a[0], "p1"),)), perform(a[2], "p3")))  # noqa: E731,E501
     model, goal = single_model(split_then, acts)
     assert lower_bound(model, goal).chain == 300  # the Split child, not 300 + 10
+
+
+def test_a_robot_that_must_drive_to_two_places_pays_the_travel_between_them() -> None:
+    go = action("Go", 2, requires=("Arm",), travel=True)  # only AMIGO has arms
+    both = lambda a: m.SplitJoin(EX + "sj", (perform(a[0], "p1", to=m.Const(EX + "near")),  # noqa: E731
+                                             perform(a[0], "p2", to=m.Const(EX + "far"))))
+    model, goal = single_model(both, [go])
+    bound = lower_bound(model, goal)
+    # 2 x 2 s of work plus the spanning tree start-near (3 m) + start-far (4 m); the best plan takes 12 s
+    assert (bound.chain, bound.work) == (60, 40 + 70)
+
+
+def _fetch_world() -> tuple[m.AtomicProcess, m.Thing]:
+    """Fetch(robot, can, to): drive to where the can is; the can stands at `far`."""
+    base = action("Fetch", 1, requires=("Arm",), travel=True)
+    can = m.Parameter(EX + "Fetch_can", "can", EX + "Can", m.Role.INPUT)
+    at = m.Atom(AT, (can.var, base.parameter(EX + "Fetch_to").var))
+    proc = m.AtomicProcess(base.uri, base.name, base.parameters + (can,), at, agent=base.agent,
+                           requires=base.requires, duration=base.duration)
+    return proc, m.Thing(EX + "can1", "can1", frozenset({EX + "Can"}), EX + "far")
+
+
+def test_a_precondition_pins_the_travel_target_to_where_the_object_can_be() -> None:
+    proc, can = _fetch_world()
+    model, goal = single_model(lambda a: perform(a[0], "p1", can=m.Const(can.uri)), [proc])
+    model.world.things[can.uri] = can
+    assert lower_bound(model, goal).ticks == 40 + 10  # at `far`, not at the robot's start
+
+
+def _supply_model(uses: int) -> tuple[m.ProcessModel, m.Goal]:
+    """`uses` Use steps each use up full(robot); only Fill (10 s, the whole robot) makes it true."""
+    use = action("Use", 1, requires=("Arm",))
+    full = m.Atom(EX + "full", (use.parameter(EX + "Use_robot").var,))
+    used_up = (m.Result(effects=(m.Effect(full, False),)),)
+    use = m.AtomicProcess(use.uri, use.name, use.parameters, full, used_up, agent=use.agent,
+                          requires=use.requires, duration=use.duration)
+    fill = action("Fill", 10)
+    filled = m.Atom(EX + "full", (fill.parameter(EX + "Fill_robot").var,))
+    fill = m.AtomicProcess(fill.uri, fill.name, fill.parameters, agent=fill.agent, duration=fill.duration,
+                           results=(m.Result(effects=(m.Effect(filled),)),))
+    wave = action("Wave", 1)
+
+    def body(a):
+        choice = lambda i: m.Choice(EX + f"c{i}", (perform(a[1], f"f{i}"), perform(a[2], f"w{i}")))  # noqa: E731
+        steps = [m.Sequence(EX + f"s{i}", (choice(i), perform(a[0], f"u{i}"))) for i in range(uses)]
+        return m.SplitJoin(EX + "all", tuple(steps))
+    return single_model(body, [use, fill, wave], robots=1)
+
+
+@pytest.mark.parametrize("uses", [1, 2, 3])
+def test_every_use_of_a_used_up_fact_needs_a_producer_step(uses: int) -> None:
+    model, goal = _supply_model(uses)
+    # a Choice lets each Fill be skipped, but each Use needs a fresh full(AMIGO): Fill, Use, Fill, Use, ...
+    assert lower_bound(model, goal).work == uses * 100
 
 
 @pytest.mark.parametrize(
@@ -96,3 +151,38 @@ def test_bound_never_exceeds_the_seed_optimum(folder: str) -> None:
     model = load([CATALOGUE / folder])
     bound = lower_bound(model, resolve_goal(model, expected["goal"]))
     assert bound.ticks * model.world.tick <= expected["makespan_s"] + 1e-9
+
+
+VALID_PLANS = sorted(CATALOGUE.glob("*/plans/valid-*.plan"))
+PARTY = Path(__file__).resolve().parent.parent / "domains" / "cocktail_party"
+PARTY_PLANS = sorted((Path(__file__).resolve().parent / "data" / "party").glob("valid-*.plan"))
+
+
+def _bound_and_makespan(folder: Path, plan_file: Path) -> tuple[int, int]:
+    """The lower bound of a folder's default goal and the makespan of a plan file the validator accepts."""
+    from compiler.pipeline import compile_files
+    from runtime.external import read_plan_file
+    from runtime.validate import validate
+
+    comp = compile_files([folder], encoding="htn")
+    plan = read_plan_file(plan_file, comp.compiled)
+    assert validate(plan, comp.model, comp.goal).ok, plan_file
+    return lower_bound(comp.model, comp.goal).ticks, plan.makespan
+
+
+@pytest.mark.parametrize("plan_file", VALID_PLANS + PARTY_PLANS, ids=lambda p: p.stem)
+def test_bound_never_exceeds_a_valid_plan(plan_file: Path) -> None:
+    folder = PARTY if plan_file in PARTY_PLANS else plan_file.parents[1]
+    bound, makespan = _bound_and_makespan(folder, plan_file)
+    assert bound <= makespan
+
+
+def test_party_bound_counts_the_arm_robots_pickups_and_tour() -> None:
+    from compiler.load import load
+    from compiler.pipeline import resolve_goal
+
+    model = load([PARTY])
+    bound = lower_bound(model, resolve_goal(model, None))
+    # AMIGO alone has arms: 6 PickUps (one per handed-over or loaded drink, two empties), 2 Disposes,
+    # 4 HandOvers at least as short as the shortest alternative, and its drive to both side tables and the bin
+    assert bound.work == 893 and bound.ticks == bound.work
