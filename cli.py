@@ -354,12 +354,12 @@ def _progress_listener(progress, task):
     return done
 
 
-def _run_batch(cells, out: Path | None, resume: Path | None, dask: str | None, jobs: int):
-    """Run (or resume) the batch with a rich progress bar with ETA on stderr."""
+def _run_batch(cells, out: Path, dask: str | None, jobs: int):
+    """Run the batch's unfinished cells with a rich progress bar with ETA on stderr."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
 
-    from batch.bench import resume_bench, run_bench
+    from batch.bench import run_bench
 
     options = {"backend": "dask" if dask else "local", "jobs": jobs, "address": dask or ""}
     columns = ("{task.description}", BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), "ETA",
@@ -368,8 +368,6 @@ def _run_batch(cells, out: Path | None, resume: Path | None, dask: str | None, j
         task = progress.add_task("bench", total=None)
         options.update(listener=_progress_listener(progress, task),
                        started=lambda n: progress.update(task, total=n))
-        if resume is not None:
-            return resume_bench(resume, **options)
         return run_bench(cells, out, **options)
 
 
@@ -432,16 +430,19 @@ def bench(
     """Run a batch: instance x planner x encoding cells, one JSON line each in --out/results.jsonl."""
     if ctx.invoked_subcommand is not None:
         return
-    cells = None
-    if resume is None:
-        if out is None:
-            raise UsageError("bench: give --out DIR for the results (or --resume DIR)")
+    from batch.results import load_matrix
+
+    if resume is not None:
+        if family or suite:
+            raise UsageError("bench: --resume DIR continues a saved batch; do not give --family or --suite")
+        cells, out = load_matrix(resume), resume
+    elif out is None:
+        raise UsageError("bench: give --out DIR for the results (or --resume DIR)")
+    else:
         values = _grid_values(robots, guests, param or [])
         cells = _bench_cells(family, suite, values, _int_list("--seeds", seeds), planners, encodings,
                              timeout, memory_mb)
-    elif family or suite:
-        raise UsageError("bench: --resume DIR continues a saved batch; do not give --family or --suite")
-    _bench_end(_run_batch(cells, out, resume, dask, jobs), json_out)
+    _bench_end(_run_batch(cells, out, dask, jobs), json_out)
 
 
 @bench_app.command("report")

@@ -29,6 +29,9 @@ from batch.measure import is_memout
 log = logging.getLogger(__name__)
 
 POLL_S = 0.2  # memory sampling and liveness interval
+# numeric libraries imported by unified-planning start a thread per core, each reserving address
+# space; under the cell's RLIMIT_AS OpenBLAS then aborts the import (with SIGINT) instead of failing cleanly
+SINGLE_THREADED = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 class _Tree:
@@ -86,10 +89,11 @@ def _wait(proc: subprocess.Popen, tree: _Tree, limit: float) -> bool:
 def _spawn(cell: Cell, work: Path) -> subprocess.Popen:
     """Start the child in a new session; its stderr goes to a file for crash reports."""
     (work / "cell.json").write_text(json.dumps(cell.to_json()), encoding="utf-8")
+    env = {**SINGLE_THREADED, **os.environ}
     with open(work / "stderr.txt", "wb") as err:
         return subprocess.Popen(
             [sys.executable, "-m", "batch.cell", str(work / "cell.json"), str(work / "result.json")],
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err, start_new_session=True)
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err, start_new_session=True, env=env)
 
 
 def _died(cell: Cell, exitcode: int, stderr: str) -> dict[str, Any]:
@@ -146,8 +150,8 @@ def main(argv: list[str]) -> int:
     try:
         record = measure(cell)
     except Exception as err:  # noqa: BLE001 - a cell reports, the batch goes on
-        record = {"status": "memout" if isinstance(err, MemoryError) else "crash",
-                  "message": f"{type(err).__name__}: {err}"[:500]}
+        message = f"{type(err).__name__}: {err}"[:500]
+        record = {"status": "memout" if is_memout(message) else "crash", "message": message}
     Path(argv[1]).write_text(json.dumps(record), encoding="utf-8")
     return 0
 

@@ -19,7 +19,9 @@ from batch.matrix import BASELINE, Cell
 
 log = logging.getLogger(__name__)
 
-MEMORY_WORDS = ("memoryerror", "memory allocation", "out of memory", "cannot allocate memory")
+# what an allocation failure looks like in Python, Rust (aries), C++ (fast-downward) and the dynamic loader
+MEMORY_WORDS = ("memoryerror", "memory allocation", "out of memory", "cannot allocate memory", "bad_alloc",
+                "failed to map segment")
 
 _PLANNER_STATUS = {
     "solved-optimally": "solved", "solved": "solved", "unsolvable": "no-plan",
@@ -33,9 +35,11 @@ def is_memout(text: str) -> bool:
     return any(word in low for word in MEMORY_WORDS)
 
 
-def children_peak_mb() -> float:
-    """Peak resident memory (MB) of the largest finished child process (the planner's)."""
-    return round(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024, 1)
+def peak_mb(cell: Cell) -> float:
+    """Peak resident memory (MB) of the search: the largest finished child (the planner's solve
+    process), or this process for the baseline, which searches in-process."""
+    who = resource.RUSAGE_SELF if cell.planner == BASELINE else resource.RUSAGE_CHILDREN
+    return round(resource.getrusage(who).ru_maxrss / 1024, 1)
 
 
 def _register(cell: Cell) -> None:
@@ -147,5 +151,5 @@ def measure(cell: Cell) -> dict[str, Any]:
         record.update(status="memout", message=f"out of memory (limit {cell.memory_mb} MB)")
     except OwlsError as err:
         record.update(status="crash", message=str(err))
-    record["peak_mb"] = children_peak_mb()
+    record["peak_mb"] = peak_mb(cell)
     return record

@@ -1,0 +1,230 @@
+"""owlsplan bench: the smoke suite locally and on Dask, resume, contained planner failures, the report."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import pytest
+from fake_engines import PID_FILE_ENV
+
+from batch.backends import create_backend
+from batch.bench import resume_bench, run_bench
+from batch.matrix import BASELINE, ENCODINGS, Cell, Instance, build_cells, grid_instances
+from batch.report import write_report
+from batch.results import RESULTS, ResultLog, read_results
+from batch.suites import SUITES, create_suite
+from cli import main
+from compiler.errors import UsageError
+from runtime.planners import PLANNERS, PlannerSpec
+
+TESTS = Path(__file__).resolve().parent
+TINY = Instance("nested", (("depth", 1), ("branching", 2), ("robots", 2)))
+FAKES = {name: PlannerSpec(name, name, ("htn",), module="fake_engines", cls=cls)
+         for name, cls in (("fake-hang", "Hang"), ("fake-crash", "Crash"), ("fake-garbage", "Garbage"))}
+
+
+def _statuses(folder: Path) -> dict[str, str]:
+    return {line["key"]: line["status"] for line in read_results(folder)}
+
+
+@pytest.fixture(scope="module")
+def smoke_local(tmp_path_factory) -> Path:
+    """The smoke suite run once through the CLI, locally, two cells at a time."""
+    out = tmp_path_factory.mktemp("smoke-local")
+    assert main(["bench", "--suite", "smoke", "--out", str(out), "--jobs", "2", "--json"]) == 0
+    return out
+
+
+def test_smoke_suite_runs_every_cell_with_a_real_status(smoke_local) -> None:
+    lines = read_results(smoke_local)
+    cells = create_suite("smoke").cells()
+    assert sorted(line["key"] for line in lines) == sorted(c.key for c in cells)
+    by_key = {line["key"]: line for line in lines}
+    for cell in cells:
+        line = by_key[cell.key]
+        if not cell.applicable:
+            assert line["status"] == "n/a"
+        elif cell.planner != BASELINE:
+            assert line["status"] in ("solved", "optimal"), line
+            assert line["valid"] is True and line["makespan"] >= line["bound"] > 0
+            assert line["size"]["actions"] > 0 and line["compile_s"] > 0 and line["peak_mb"] > 0
+            assert line["planner_version"].startswith(("up_aries", "up_fast_downward"))
+        assert line["provenance"]["tool"].startswith("owlsplan")
+    assert all((smoke_local / "instances" / c.instance.id / "instance.json").exists() for c in cells)
+
+
+def test_smoke_suite_on_a_dask_cluster_gives_the_same_statuses(smoke_local, tmp_path) -> None:
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
+        summary = run_bench(create_suite("smoke").cells(), tmp_path, backend="dask",
+                            address=cluster.scheduler_address)
+    assert summary.complete and summary.skipped == 0
+    solved_as_one = {"optimal": "solved"}  # whether aries proves an optimum in time depends on the load
+
+    def norm(statuses: dict[str, str]) -> dict[str, str]:
+        return {k: solved_as_one.get(v, v) for k, v in statuses.items()}
+    assert norm(_statuses(tmp_path)) == norm(_statuses(smoke_local))
+
+
+def _cut_after(path: Path, lines: int, extra: int) -> None:
+    """Keep `lines` complete lines and `extra` bytes of the next (a batch killed while writing)."""
+    text = path.read_bytes().splitlines(keepends=True)
+    path.write_bytes(b"".join(text[:lines]) + text[lines][:extra])
+
+
+def test_resume_after_interruption_runs_each_missing_cell_once(smoke_local, tmp_path) -> None:
+    out = tmp_path / "out"
+    shutil.copytree(smoke_local, out)
+    before = read_results(out)
+    kept = before[:-2]  # the last cell lost, the one before it cut mid-line
+    _cut_after(out / RESULTS, len(kept), 40)
+    assert main(["bench", "--resume", str(out), "--json"]) == 0
+    after = read_results(out)
+    keys = [line["key"] for line in after]
+    assert sorted(keys) == sorted(line["key"] for line in before) and len(set(keys)) == len(keys)
+    assert after[:len(kept)] == kept  # finished cells are neither rerun nor rewritten
+    assert (out / RESULTS).read_bytes().endswith(b"\n")
+
+
+def test_resume_of_a_finished_batch_runs_nothing(smoke_local, tmp_path) -> None:
+    out = tmp_path / "out"
+    shutil.copytree(smoke_local, out)
+    summary = resume_bench(out)
+    assert summary.written == [] and summary.skipped == len(read_results(smoke_local))
+
+
+def _fake_cells(timeout: float, limit_s: float) -> list[Cell]:
+    return [Cell(TINY, name, "htn", timeout, limit_s=limit_s, spec={**asdict(spec), "encodings": ["htn"]})
+            for name, spec in FAKES.items()]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_crashing_hanging_and_lying_planners_are_recorded_not_fatal(tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
+    monkeypatch.setenv(PID_FILE_ENV, str(tmp_path / "hang.pid"))
+    # the hang outlasts the planner timeout: the cell's own hard limit kills the process tree
+    summary = run_bench(_fake_cells(timeout=60.0, limit_s=12.0), tmp_path / "out", jobs=3)
+    assert summary.complete
+    lines = {line["planner"]: line for line in read_results(tmp_path / "out")}
+    assert lines["fake-crash"]["status"] == "crash" and "exit code 3" in lines["fake-crash"]["message"]
+    assert lines["fake-hang"]["status"] == "timeout" and "hard limit" in lines["fake-hang"]["message"]
+    assert lines["fake-garbage"]["status"] == "invalid" and lines["fake-garbage"]["valid"] is False
+    pid = int((tmp_path / "hang.pid").read_text())
+    for _ in range(50):  # a killed process may take a moment to be reaped by init
+        if not _alive(pid):
+            break
+        time.sleep(0.1)
+    assert not _alive(pid), "the hanging planner's helper process survived its cell"
+
+
+def test_a_cell_over_its_memory_limit_is_a_memout(tmp_path) -> None:
+    cell = Cell(TINY, "aries", "htn", 10.0, memory_mb=150, spec={**asdict(PLANNERS["aries"]),
+                                                                  "encodings": ["htn", "flat"]})
+    run_bench([cell], tmp_path)
+    (line,) = read_results(tmp_path)
+    assert line["status"] == "memout", line
+
+
+@pytest.mark.parametrize("planner", sorted(PLANNERS))
+@pytest.mark.parametrize("encoding", ENCODINGS)
+def test_unsupported_pairs_are_na_by_the_registry(planner: str, encoding: str) -> None:
+    (cell,) = build_cells([TINY], [planner], [encoding], 5.0)
+    assert cell.applicable == (encoding in PLANNERS[planner].encodings)
+
+
+def test_baseline_is_one_cell_per_instance_whatever_the_encodings() -> None:
+    cells = build_cells([TINY], [BASELINE, "aries"], ["htn", "flat"], 5.0)
+    assert [c.key.split("/", 1)[1] for c in cells] == ["baseline/-", "aries/htn", "aries/flat"]
+
+
+def test_grid_crosses_given_values_and_keeps_defaults() -> None:
+    instances = grid_instances("party", {"robots": [2, 4], "guests": [1, 3]}, [0, 1])
+    assert len(instances) == 8 and len({i.id for i in instances}) == 8
+    assert "party-robots4-guests3-s1" in {i.id for i in instances}
+    with pytest.raises(UsageError, match="no parameter 'wings'"):
+        grid_instances("party", {"wings": [1]}, [0])
+
+
+@pytest.mark.parametrize("name", sorted(SUITES))
+def test_every_suite_builds_cells_for_known_families(name: str) -> None:
+    cells = create_suite(name).cells()
+    assert cells and len({c.key for c in cells}) == len(cells)
+    assert Cell.from_json(json.loads(json.dumps(cells[0].to_json()))) == cells[0]
+
+
+def test_unknown_backend_is_a_usage_error() -> None:
+    with pytest.raises(UsageError, match="known: local, dask"):
+        create_backend("slurm")
+
+
+def test_result_log_cuts_an_incomplete_tail(tmp_path) -> None:
+    (tmp_path / RESULTS).write_text('{"key": "a"}\n{"key": "b", "sta', encoding="utf-8")
+    assert [line["key"] for line in read_results(tmp_path)] == ["a"]
+    log = ResultLog(tmp_path)
+    log.append({"key": "c"})
+    log.close()
+    assert [line["key"] for line in read_results(tmp_path)] == ["a", "c"]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["bench", "--suite", "smoke"], "give --out DIR"),
+    (["bench", "--suite", "smoke", "--family", "party", "--out", "x"], "exactly one of"),
+    (["bench", "--suite", "huge", "--out", "x"], "unknown bench suite 'huge'"),
+    (["bench", "--family", "party", "--robots", "2,x", "--out", "x"], "--robots '2,x'"),
+    (["bench", "--family", "party", "--param", "wings=2", "--out", "x"], "no parameter 'wings'"),
+    (["bench", "--family", "party", "--planners", "nope", "--out", "x"], "unknown planner 'nope'"),
+    (["bench", "--family", "party", "--encodings", "pddl3", "--out", "x"], "unknown encoding 'pddl3'"),
+    (["bench", "--resume", "nowhere"], "no benchmark matrix here"),
+    (["bench", "report", "nowhere"], "no benchmark results"),
+])
+def test_bad_usage_exits_2_with_one_line(argv, message, capsys, tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+
+
+def _line(instance: str, planner: str, encoding: str, status: str, plan_s: float | None,
+          makespan: int | None, size: int = 10) -> dict:
+    return {"key": f"{instance}/{planner}/{encoding}", "instance": instance, "family": "party",
+            "planner": planner, "encoding": encoding, "status": status, "plan_s": plan_s,
+            "makespan": makespan, "makespan_s": makespan and makespan / 10, "gap": 0.5 if makespan else None,
+            "instance_size": size, "valid": True if makespan else None}
+
+
+def test_report_rows_ratios_and_plots(tmp_path) -> None:
+    lines = [_line("p1", "aries", "htn", "solved", 2.0, 100), _line("p1", BASELINE, "-", "solved", 8.0, 150),
+             _line("p1", "tamer", "htn", "n/a", None, None),
+             _line("p2", "aries", "htn", "timeout", 60.0, None, 20),
+             _line("p2", "aries", "flat", "optimal", 4.0, 90, 20)]
+    (tmp_path / RESULTS).write_text("".join(json.dumps(x) + "\n" for x in lines), encoding="utf-8")
+    report = write_report(tmp_path)
+    table = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert table == report.markdown and table.count("\n| p") == 5
+    row = next(r for r in report.rows if r["key"] == "p1/aries/htn")
+    assert row["time_ratio"] == 4.0 and row["makespan_ratio"] == 1.5
+    assert next(r for r in report.rows if r["key"] == "p2/aries/flat")["time_ratio"] is None  # no baseline
+    assert "| p1 | 10 | aries | htn | solved | - | 2.00 | 10.0 | 50% | yes | - | 4.00 | 1.50 |" in table
+    pngs = sorted(p.name for p in report.files if p.suffix == ".png")
+    assert pngs == ["gap-party.png", "plan-time-party.png"]
+    assert all((tmp_path / name).read_bytes().startswith(b"\x89PNG") for name in pngs)
+
+
+def test_report_command_on_the_smoke_results(smoke_local, capsys) -> None:
+    assert main(["bench", "report", str(smoke_local)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("\n| ") == len(read_results(smoke_local)) + 1  # header + one row per cell
+    assert (smoke_local / "report.md").exists()
