@@ -1,4 +1,4 @@
-"""The cocktail party end to end in the memory world: residual, plan, dispatch, replan on every result.
+"""The cocktail party end to end: residual, plan, dispatch, replan on every result.
 
 A reduced party (tests/data/party_small: two guests, two empties, the default
 lab and robots) keeps each aries call short. Guest 2 asks for water while
@@ -6,27 +6,38 @@ every order is planned as cola, so the run must also replan on an observed
 output. The readings the residual picks must never be dead ends (a PickUp of
 an empty read as a guest's drink, a HandOver read as "already held" that
 strands the PickUp which fetched the can): the full party failed so.
+
+Then the whole party as `owlsplan run` does it: the default world in
+PyBullet (the README's main command), a generated 6-guest/3-robot world
+(seed 7) in the memory world, and the default party whose only arm robot
+breaks down (memory world) through the CLI. Every check reads the executed
+steps: who was served what, which cans were found and cleaned up.
 """
 
 from __future__ import annotations
 
 import functools
+import json
+import tempfile
 from pathlib import Path
 
 import pytest
 
+from cli import main
 from compiler import model as m
+from compiler.generate import write_party
 from compiler.load import load
 from compiler.pipeline import resolve_goal
-from runtime.execution import MemoryWorld
-from runtime.executive import Executive
-from runtime.journal import RunStatus, RunSummary
+from runtime.execution import MemoryWorld, StepResult, create_world
+from runtime.executive import Executive, start_record
+from runtime.journal import RunStatus, RunSummary, read_journal, results_of
 from runtime.plan import Plan
 from runtime.residual import as_executed, residual
 from runtime.validate import validate
 
 ROOT = Path(__file__).resolve().parents[1]
-SMALL = [ROOT / "tests" / "data" / "party_small", ROOT / "domains" / "cocktail_party"]
+PARTY = ROOT / "domains" / "cocktail_party"
+SMALL = [ROOT / "tests" / "data" / "party_small", PARTY]
 CP = "http://owlsplan.org/domains/cocktail_party#"
 ORDERS = {"guest_1": "cola", "guest_2": "water"}
 
@@ -86,3 +97,82 @@ def test_the_executed_history_is_a_legal_complete_execution() -> None:
     steps = [as_executed(r) for r in ex.results if r.ok]  # observed orders in place of the planned
     assert validate(Plan(steps, tick=model.world.tick), model, goal).ok
     assert residual(model, goal, ex.results, max(s.end for s in steps)).done
+
+
+# ----------------------------------------------------------- the party ----
+def succeeded(results: list[StepResult], name: str) -> list[dict[str, str]]:
+    """Like `executed`, for any run's results."""
+    return [{local(u).split("_", 1)[1]: local(v) for u, v in as_executed(r).args}
+            for r in results if r.ok and local(r.step.process) == name]
+
+
+def instances(model: m.ProcessModel, cls: str) -> list[str]:
+    return sorted(i.name for i in model.world.instances(CP + cls))
+
+
+def check_party_done(model: m.ProcessModel, results: list[StepResult]) -> None:
+    """Every guest asked once and served one drink of the kind ordered; every empty found and disposed."""
+    kinds = {local(f.args[0]): local(f.args[1]) for f in model.world.facts if local(f.predicate) == "ofKind"}
+    orders = {s["guest"]: s["order"] for s in succeeded(results, "AskOrder")}
+    served = succeeded(results, "HandOver") + succeeded(results, "Deliver")
+    guests = instances(model, "Guest")
+    assert sorted(orders) == sorted(s["guest"] for s in served) == guests
+    assert {s["guest"]: kinds[s["drink"]] for s in served} == orders
+    empties = instances(model, "EmptyDrink")
+    for step in ("DetectDrink", "PickUp", "Dispose"):
+        cans = [s["drink"] for s in succeeded(results, step)]
+        assert sorted(set(cans) & set(empties)) == empties, step
+
+
+@functools.cache
+def party_run(world: str, robots: int = 0, guests: int = 0,
+              seed: int = 0) -> tuple[m.ProcessModel, Executive]:
+    """One whole party run (the default world, or a generated one) on `world`."""
+    inputs = [PARTY]
+    if robots:
+        folder = Path(tempfile.mkdtemp(prefix="owlsplan-party-"))
+        inputs = [write_party(folder, robots, guests, seed), PARTY / "process.ttl"]
+    model = load(inputs)
+    goal = resolve_goal(model, None)
+    ex = Executive(model, goal, create_world(world, model, seed=seed), planner="aries", timeout=30.0,
+                   records=[start_record(model, goal)])
+    ex.run()
+    ex.close()
+    return model, ex
+
+
+@pytest.mark.parametrize("world, robots, guests, seed", [
+    pytest.param("bullet", 0, 0, 0, id="default world, PyBullet"),
+    pytest.param("memory", 3, 6, 7, id="6 guests 3 robots seed 7, memory world"),
+])
+def test_the_whole_party_completes(world: str, robots: int, guests: int, seed: int) -> None:
+    """The default party in PyBullet (the README's main command; physics decides durations and poses),
+    and a bigger generated one in the memory world (the logic: three robots share the work)."""
+    model, ex = party_run(world, robots, guests, seed)
+    summary = ex.records[-1]["summary"]
+    assert summary["status"] == "done", summary["reason"]
+    check_party_done(model, ex.results)
+    assert len({r.step.robot for r in ex.results if r.ok}) >= 2  # the work is shared
+
+
+ARM_CLEAN = "no robot left with capability Arm needed by CleanupDrink"
+
+
+def test_the_arm_robot_breaking_down_ends_after_everything_else(tmp_path: Path, capsys) -> None:
+    """Memory world (a breakdown is logic, not physics), through `owlsplan run`: AMIGO breaks at 5 s, PICO
+    still takes every order and finds both empties, then the run ends with exit 1 and the reasons."""
+    code = main(["run", str(PARTY), "--world", "memory", "--fault", "robot=AMIGO breaks at=5", "--json",
+                 "--runs-dir", str(tmp_path), "--planner", "aries", "--timeout", "30"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 1 and doc["status"] == "failed"
+    reasons = doc["reason"].removeprefix("no plan: ").split("; ")
+    assert doc["reason"].startswith("no plan: ") and ARM_CLEAN in reasons
+    assert reasons == ["no robot left with capability Arm needed by ServeDrink", ARM_CLEAN]
+    records = read_journal(Path(doc["run"]))
+    results = results_of(records)
+    model = load([PARTY])
+    assert sorted(s["guest"] for s in succeeded(results, "AskOrder")) == instances(model, "Guest")
+    assert sorted(s["drink"] for s in succeeded(results, "DetectDrink")) == instances(model, "EmptyDrink")
+    assert {r.step.robot.rsplit("#", 1)[-1] for r in results if r.ok} == {"PICO"}
+    degraded = [r for r in records if r["type"] == "degrade"]
+    assert degraded and ARM_CLEAN in degraded[0]["reasons"] and "TakeOrder" in degraded[0]["goal"]
