@@ -6,8 +6,11 @@ Perform the program allows next, with every robot and binding that fits, is
 scheduled at the earliest time allowed (runtime.baseline_steps) and tried in
 order of start time. The search stops after `max_plans` complete plans (the
 seed stopped after 100) or at the timeout, and keeps the cheapest plan by the
-ranked objective: makespan, robots used, busy time. Every plan it counts has
-passed runtime.validate.
+ranked objective: makespan, robots used, busy time. One sound prune drops
+configurations that commit a must-run step to an incapable robot
+(runtime.baseline_prune). The plan it returns has
+passed runtime.validate (checked once at the end: validation costs as much as
+a whole execution).
 """
 
 from __future__ import annotations
@@ -19,15 +22,18 @@ from dataclasses import dataclass, field
 
 from compiler import model as m
 from compiler.pipeline import Compilation
-from runtime.baseline_steps import Held, Placed, Scheduler, bindings, frontier
+from runtime.baseline_prune import live_configs
+from runtime.baseline_steps import Held, Placed, Scheduler, bindings, frontier, is_done
 from runtime.plan import Plan
-from runtime.program import Program, ProgressError, final, initial_program, progress
+from runtime.program import Program, ProgressError, initial_program, progress
+from runtime.timeline import Timeline
 from runtime.validate import validate
 
 log = logging.getLogger(__name__)
 
 STATUSES = ("solved", "no-plan", "timeout")
 MAX_PLANS = 100  # as in the seed
+KEEP = 5  # cheapest complete executions kept for validation at the end
 PLANNER_NAME = "baseline"
 
 
@@ -75,7 +81,7 @@ class Enumeration:
     goal: m.Goal
     deadline: float
     max_plans: int
-    best: Plan | None = None
+    complete: list[tuple[tuple[int, int, int], int, Plan]] = field(default_factory=list)
     found: int = 0
     nodes: int = 0
     robot_rank: dict[str, int] = field(default_factory=dict)
@@ -85,32 +91,32 @@ class Enumeration:
 
     def run(self) -> bool:
         """Search until done, `max_plans` plans or the deadline; whether the deadline stopped it."""
-        root = initial_program(self.model, self.goal)
-        if final(root):
-            self.record(root)
-            return False
-        limit, stack = step_limit(self.model), [_Frame(root, self.successors(root, ()))]
+        limit, stack = step_limit(self.model), self.visit(initial_program(self.model, self.goal), ())
         while stack and self.found < self.max_plans:
             if time.monotonic() > self.deadline:
                 return True
             child = next(stack[-1].children, None)
             if child is None:
                 stack.pop()
-                continue
-            self.nodes += 1
-            program, held = child
-            if final(program):
-                self.record(program)
-            elif len(program.steps) < limit:
-                stack.append(_Frame(program, self.successors(program, held)))
+            elif len(child[0].steps) <= limit:
+                stack += self.visit(*child)
         return False
 
-    def candidates(self, program: Program, held: Held) -> list[Placed]:
+    def visit(self, program: Program, held: Held) -> list[_Frame]:
+        """Record a complete execution, else the frame that expands it."""
+        self.nodes += 1
+        timeline = program.timeline()  # one per node: frontier, final test and scheduling share it
+        if is_done(program, timeline):
+            self.record(program)
+            return []
+        return [_Frame(program, self.successors(program, held, timeline))]
+
+    def candidates(self, program: Program, held: Held, timeline: Timeline) -> list[Placed]:
         """Every next step the program allows, at its earliest start, earliest first."""
         floor = max((s.start for s in program.steps), default=0)
-        scheduler = Scheduler(self.model, program.timeline(), held, floor)
+        scheduler = Scheduler(self.model, timeline, held, floor)
         placed: dict = {}
-        for w, env in frontier(program):
+        for w, env in frontier(program, timeline):
             for args in bindings(w, env, self.model):
                 hit = scheduler.earliest(w, args)
                 if hit is not None:
@@ -119,25 +125,33 @@ class Enumeration:
         return sorted(placed.values(), key=lambda p: (p[0].start, p[0].end, rank.get(p[0].robot or "", -1),
                                                       p[0].process, repr(p[0].args)))
 
-    def successors(self, program: Program, held: Held) -> Iterator[tuple[Program, Held]]:
+    def successors(self, program: Program, held: Held, timeline: Timeline) -> Iterator[tuple[Program, Held]]:
         """The programs after each candidate step the interpreter accepts."""
-        for step, items in self.candidates(program, held):
+        for step, items in self.candidates(program, held, timeline):
             try:
-                nxt = progress(program, [step])
+                nxt = live_configs(progress(program, [step]))
             except ProgressError:
+                continue
+            if not nxt.configs:
                 continue
             yield nxt, held + tuple((r, step.start, step.end) for r in items)
 
     def record(self, program: Program) -> None:
-        """Count a complete execution that the validator accepts; keep it if it is the cheapest."""
-        plan = Plan(list(program.steps), tick=self.model.world.tick, planner=PLANNER_NAME)
-        verdict = validate(plan, self.model, self.goal)
-        if not verdict.ok:
-            log.warning("baseline: a complete execution failed validation (%s); skipped", verdict.reason)
-            return
+        """Count a complete execution; keep the cheapest few (validated once the search ends)."""
         self.found += 1
-        if self.best is None or objective(plan) < objective(self.best):
-            self.best = plan
+        plan = Plan(list(program.steps), tick=self.model.world.tick, planner=PLANNER_NAME)
+        self.complete.append((objective(plan), self.found, plan))
+        self.complete.sort(key=lambda c: c[:2])
+        del self.complete[KEEP:]
+
+    def cheapest_valid(self) -> Plan | None:
+        """The cheapest complete execution the validator accepts (all should be)."""
+        for _, _, plan in self.complete:
+            verdict = validate(plan, self.model, self.goal)
+            if verdict.ok:
+                return plan
+            log.warning("baseline: an execution failed validation (%s); next cheapest", verdict.reason)
+        return None
 
 
 def plan_model(model: m.ProcessModel, goal: m.Goal, timeout: float = 60.0,
@@ -146,10 +160,11 @@ def plan_model(model: m.ProcessModel, goal: m.Goal, timeout: float = 60.0,
     t0 = time.monotonic()
     search = Enumeration(model, goal, t0 + timeout, max_plans)
     timed_out = search.run()
+    best = search.cheapest_valid()
     seconds = time.monotonic() - t0
-    status = "solved" if search.best is not None else ("timeout" if timed_out else "no-plan")
+    status = "solved" if best is not None else ("timeout" if timed_out else "no-plan")
     log.info("baseline: %s, %d plans in %.2f s (%d nodes)", status, search.found, seconds, search.nodes)
-    return BaselineResult(status, search.best, search.found, seconds, search.nodes, timed_out)
+    return BaselineResult(status, best, search.found, seconds, search.nodes, timed_out)
 
 
 def plan_baseline(comp: Compilation, timeout: float = 60.0, max_plans: int = MAX_PLANS) -> BaselineResult:

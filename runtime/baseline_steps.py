@@ -7,7 +7,7 @@ inputs among the world's individuals of their type), each scheduled at the
 earliest time at which the program order allows it, its hardware (or the whole
 robot), its target location and the facts it uses up are free, and its
 preconditions hold. Steps come in nondecreasing start order, because the
-interpreter consumes them so.
+interpreter consumes them so. (The search validates its final plan.)
 """
 
 from __future__ import annotations
@@ -15,12 +15,14 @@ from __future__ import annotations
 import itertools
 import logging
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 from compiler import model as m
 from runtime.plan import PlanStep
-from runtime.program import NOTHING_SEEN, Ctx, Program, Waiting, _frontier, type_ok
-from runtime.timeline import Timeline, step_env
+
+# the interpreter's frontier and final test are private there; the search needs them with bindings
+from runtime.program import NOTHING_SEEN, Ctx, Program, Waiting, _final, _frontier, type_ok
+from runtime.timeline import State, Timeline, step_env
 from runtime.validate import Demand, StepCheck, demands, expected_duration
 
 log = logging.getLogger(__name__)
@@ -29,17 +31,24 @@ Held = tuple[tuple[str, int, int], ...]  # resource id, start, end of the step h
 Placed = tuple[PlanStep, tuple[str, ...]]  # a scheduled step and the resources it takes
 
 
-def frontier(program: Program) -> list[tuple[Waiting, dict[m.Var, m.Const]]]:
+def frontier(program: Program, timeline: Timeline) -> list[tuple[Waiting, dict[m.Var, m.Const]]]:
     """The atomic Performs that may run next, with the bindings of their configuration.
 
-    Mirrors runtime.program.next_performs, which returns only the Perform URIs.
+    Mirrors runtime.program.next_performs (which returns only the Perform URIs);
+    `timeline` is program.timeline(), built once per search node.
     """
-    ctx = Ctx(program.static, program.timeline(), consumed=len(program.steps))
+    ctx = Ctx(program.static, timeline, consumed=len(program.steps))
     seen: dict[tuple, tuple[Waiting, dict[m.Var, m.Const]]] = {}
     for node, env in program.configs:
         for w in _frontier(node, env, ctx, program.now, NOTHING_SEEN):
             seen.setdefault((w, env), (w, dict(env)))
     return list(seen.values())
+
+
+def is_done(program: Program, timeline: Timeline) -> bool:
+    """Whether the program may stop here: runtime.program.final with a timeline built once."""
+    ctx = Ctx(program.static, timeline, consumed=len(program.steps))
+    return any(_final(node, env, ctx) for node, env in program.configs)
 
 
 def _choices(term: m.Term, param: m.Parameter, proc: m.AtomicProcess,
@@ -79,21 +88,29 @@ def bindings(w: Waiting, env: dict[m.Var, m.Const], model: m.ProcessModel) -> It
 
 @dataclass(frozen=True)
 class Scheduler:
-    """Places steps of one process at the earliest time after `floor` the plan so far allows."""
+    """Places steps at the earliest time after `floor` the plan so far allows."""
 
     model: m.ProcessModel
     timeline: Timeline
     held: Held
     floor: int  # the start of the last step: starts never decrease
+    states: dict[int, State] = field(default_factory=dict)  # state_at is costly: once per time
+
+    def state(self, t: int) -> State:
+        if t not in self.states:
+            self.states[t] = self.timeline.state_at(t)
+        return self.states[t]
 
     def earliest(self, w: Waiting, args: dict[str, m.Const]) -> Placed | None:
         """The step at the first moment it fits with the resources it takes, or None when it never does."""
         proc = self.model.processes[w.perform.process]
-        agent = args.get(proc.agent) if isinstance(proc, m.AtomicProcess) and proc.agent else None
-        robot = str(agent.value) if agent is not None else None
+        if not isinstance(proc, m.AtomicProcess):
+            return None
+        robot = _robot(proc, args, self.model.world)
+        if robot == "":
+            return None
         t0 = max(self.floor, w.ready.t)
-        times = sorted({t0} | {e for _, _, e in self.held if e > t0})
-        for t in times:
+        for t in sorted({t0} | {e for _, _, e in self.held if e > t0}):
             step = self._at(t, proc, args, robot, (w.perform.uri,))
             if step is not None:
                 return step
@@ -101,14 +118,14 @@ class Scheduler:
 
     def _at(self, t: int, proc: m.AtomicProcess, args: dict[str, m.Const], robot: str | None,
             path: tuple[str, ...]) -> Placed | None:
-        """The step starting at `t` if its duration, preconditions and resources allow it."""
-        draft = PlanStep(t, 0, proc.uri, tuple(args.items()), robot)
+        """The step starting at `t` if its preconditions, duration and resources allow it."""
+        draft = PlanStep(t, 0, proc.uri, tuple(args.items()), robot, path)  # path: the Perform only
+        if not self.state(t).holds(proc.preconditions, step_env(proc, draft)):
+            return None
         ticks = expected_duration(StepCheck(draft, proc, self.model, self.timeline))
         if isinstance(ticks, str):
             return None
-        step = PlanStep(t, ticks, proc.uri, draft.args, robot, path)  # path: the Perform only
-        if not self.timeline.state_at(t).holds(proc.preconditions, step_env(proc, step)):
-            return None
+        step = replace(draft, duration=ticks)
         items = self.assign(step)
         return (step, items) if items is not None else None
 
@@ -122,6 +139,17 @@ class Scheduler:
                 return None
             chosen.append(pick)
         return tuple(chosen)
+
+
+def _robot(proc: m.AtomicProcess, args: dict[str, m.Const], world: m.World) -> str | None:
+    """The acting robot's URI; None for agent-less steps, "" when it is no capable robot."""
+    agent = args.get(proc.agent) if proc.agent else None
+    if agent is None:
+        return None
+    robot = world.robots.get(str(agent.value))
+    if robot is None or not all(robot.has_capability(c) for c in proc.requires):
+        return ""
+    return robot.uri
 
 
 def _free(need: Demand, busy: set[str], chosen: list[str]) -> str | None:
