@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from typing import Any
 
-from batch.cell import run_cell
+from batch.cell import run_cell, stop_running
 from batch.matrix import Cell
 from compiler.errors import UsageError
 
@@ -29,9 +29,14 @@ def _local(cells: list[Cell], jobs: int = 1, address: str = "") -> Iterator[Outc
         raise UsageError(f"--jobs {jobs}: give at least 1")
     with ThreadPoolExecutor(max_workers=jobs, thread_name_prefix="bench-cell") as pool:
         futures = {pool.submit(run_cell, c.to_json()): c for c in cells}
-        for future in as_completed(futures):
-            error = future.exception()
-            yield futures[future], error if error is not None else future.result()
+        try:
+            for future in as_completed(futures):
+                error = future.exception()
+                yield futures[future], error if error is not None else future.result()
+        except BaseException:  # interrupted (Ctrl-C) or abandoned: cells run in sessions of their own
+            pool.shutdown(wait=False, cancel_futures=True)
+            stop_running()
+            raise
 
 
 def _dask(cells: list[Cell], jobs: int = 1, address: str = "") -> Iterator[Outcome]:

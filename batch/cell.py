@@ -19,6 +19,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -73,6 +74,18 @@ class _Tree:
                 pass
 
 
+_LIVE: set[_Tree] = set()  # cells running in this process, for stop_running
+_LIVE_LOCK = threading.Lock()
+
+
+def stop_running() -> None:
+    """Kill every cell this process is running (the batch is being interrupted)."""
+    with _LIVE_LOCK:
+        trees = list(_LIVE)
+    for tree in trees:
+        tree.kill()
+
+
 def _wait(proc: subprocess.Popen, tree: _Tree, limit: float) -> bool:
     """Sample until the child exits or the limit passes; whether it exited in time."""
     deadline = time.monotonic() + limit
@@ -122,11 +135,15 @@ def run_cell(doc: dict[str, Any]) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="owlsplan-cell-") as tmp:
         proc = _spawn(cell, Path(tmp))
         tree = _Tree(proc.pid)
+        with _LIVE_LOCK:
+            _LIVE.add(tree)
         try:
             in_time = _wait(proc, tree, cell.wall_limit)
         finally:
             tree.kill()
             proc.wait()
+            with _LIVE_LOCK:
+                _LIVE.discard(tree)
         record = _collect(cell, Path(tmp), proc, in_time)
     record["wall_s"] = round(time.perf_counter() - t0, 3)
     record["peak_mb"] = max(record.get("peak_mb") or 0.0, round(tree.peak_planner_mb, 1))
@@ -140,10 +157,22 @@ def _limit_memory(megabytes: int) -> None:
     resource.setrlimit(resource.RLIMIT_AS, (size, size))
 
 
+def _orphan_watch(parent: int) -> None:
+    """Kill this cell's whole tree once its parent is gone (a batch killed with SIGKILL)."""
+    while os.getppid() == parent:
+        time.sleep(1.0)
+    tree = _Tree(os.getpid())
+    tree.sample()
+    tree.groups.discard(os.getpgid(0))
+    tree.kill()
+    os.killpg(0, signal.SIGKILL)
+
+
 def main(argv: list[str]) -> int:
     """Child entry: read the cell, measure it, write the record; exit code 0 when written."""
     cell = Cell.from_json(json.loads(Path(argv[0]).read_text(encoding="utf-8")))
     _limit_memory(cell.memory_mb)
+    threading.Thread(target=_orphan_watch, args=(os.getppid(),), daemon=True).start()
     logging.basicConfig(level=logging.WARNING, stream=sys.stderr)
     from batch.measure import measure
 

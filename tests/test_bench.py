@@ -16,7 +16,7 @@ from batch.backends import create_backend
 from batch.bench import resume_bench, run_bench
 from batch.matrix import BASELINE, ENCODINGS, Cell, Instance, build_cells, grid_instances
 from batch.report import write_report
-from batch.results import RESULTS, ResultLog, read_results
+from batch.results import RESULTS, ResultLog, read_results, save_matrix
 from batch.suites import SUITES, create_suite
 from cli import main
 from compiler.errors import UsageError
@@ -92,6 +92,46 @@ def test_resume_after_interruption_runs_each_missing_cell_once(smoke_local, tmp_
     assert (out / RESULTS).read_bytes().endswith(b"\n")
 
 
+def _wait_for(predicate, seconds: float) -> bool:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.2)
+    return False
+
+
+RUN_SAVED = ("import sys; from pathlib import Path; from batch.bench import run_bench; "
+             "from batch.results import load_matrix; out = Path(sys.argv[1]); "
+             "run_bench(load_matrix(out), out)")
+
+
+def test_a_killed_batch_leaves_no_process_behind_and_resumes(tmp_path, monkeypatch) -> None:
+    import subprocess
+    import sys
+
+    import psutil
+
+    _fake_env(monkeypatch, tmp_path)
+    out = tmp_path / "out"
+    by_name = {c.planner: c for c in _fake_cells(timeout=60.0, limit_s=15.0)}
+    cells = [by_name["fake-crash"], by_name["fake-hang"]]  # one line written, then a cell to interrupt
+    save_matrix(out, cells)
+    batch = subprocess.Popen([sys.executable, "-c", RUN_SAVED, str(out)])
+    hanging = lambda: read_results(out) and (tmp_path / "hang.pid").exists()  # noqa: E731
+    assert _wait_for(hanging, 60), "the hanging cell did not start"
+    helper = int((tmp_path / "hang.pid").read_text())
+    tree = psutil.Process(batch.pid).children(recursive=True)
+    batch.kill()
+    batch.wait()
+    gone = lambda: not _alive(helper) and not any(p.is_running() and p.status() != "zombie" for p in tree)  # noqa: E731
+    assert _wait_for(gone, 8), "cell processes outlived the killed batch"
+    first = read_results(out)
+    summary = resume_bench(out)
+    assert [line["key"] for line in summary.written] == [cells[1].key]
+    assert read_results(out)[:1] == first and len(read_results(out)) == 2
+
+
 def test_resume_of_a_finished_batch_runs_nothing(smoke_local, tmp_path) -> None:
     out = tmp_path / "out"
     shutil.copytree(smoke_local, out)
@@ -112,9 +152,14 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def test_crashing_hanging_and_lying_planners_are_recorded_not_fatal(tmp_path, monkeypatch) -> None:
+def _fake_env(monkeypatch, tmp_path: Path) -> None:
+    """Let cell processes import tests/fake_engines.py; the hang writes its helper's pid."""
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
     monkeypatch.setenv(PID_FILE_ENV, str(tmp_path / "hang.pid"))
+
+
+def test_crashing_hanging_and_lying_planners_are_recorded_not_fatal(tmp_path, monkeypatch) -> None:
+    _fake_env(monkeypatch, tmp_path)
     # the hang outlasts the planner timeout: the cell's own hard limit kills the process tree
     summary = run_bench(_fake_cells(timeout=60.0, limit_s=12.0), tmp_path / "out", jobs=3)
     assert summary.complete
