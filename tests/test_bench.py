@@ -273,3 +273,21 @@ def test_report_command_on_the_smoke_results(smoke_local, capsys) -> None:
     out = capsys.readouterr().out
     assert out.count("\n| ") == len(read_results(smoke_local)) + 1  # header + one row per cell
     assert (smoke_local / "report.md").exists()
+
+
+def test_cells_the_backend_cannot_run_get_no_line_and_exit_1(tmp_path, monkeypatch, capsys) -> None:
+    import batch.backends
+
+    def broken(doc: dict) -> dict:
+        if doc["planner"] == "tamer":
+            raise RuntimeError("worker lost")
+        return {"status": "n/a", "message": ""}
+    monkeypatch.setattr(batch.backends, "run_cell", broken)
+    argv = ["bench", "--family", "nested", "--param", "depth=1", "--planners", "tamer,aries",
+            "--encodings", "classical", "--out", str(tmp_path), "--json"]
+    assert main(argv) == 1
+    captured = capsys.readouterr()
+    doc = json.loads(captured.out)  # --json: the one document on stdout
+    assert doc["ran"] == 1 and [f["key"].split("/")[1] for f in doc["failed"]] == ["tamer"]
+    assert "could not be run: RuntimeError: worker lost" in captured.err
+    assert [line["planner"] for line in read_results(tmp_path)] == ["aries"]
