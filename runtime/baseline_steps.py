@@ -97,6 +97,7 @@ class Scheduler:
     states: dict[int, State] = field(default_factory=dict)  # state_at is costly: once per time
 
     def state(self, t: int) -> State:
+        """The state at `t`, computed once."""
         if t not in self.states:
             self.states[t] = self.timeline.state_at(t)
         return self.states[t]
