@@ -20,10 +20,11 @@ back every planned step due at or after that end: they may depend on its
 effects.
 
 Two refinements. A result that is exactly what the plan assumed
-(succeeded, on time within KEEP_EARLY ticks, outputs equal to the planned
-values, no breakdown) keeps the plan instead of searching again, provided
-the rest of it still passes the combined check: a "plan" record of kind
-"keep" stands for that round. When broken robots rule the remaining program
+(succeeded, ending at most KEEP_EARLY ticks early or KEEP_LATE ticks late,
+outputs equal to the planned values, no breakdown) keeps the plan instead of
+searching again, its unstarted steps later by the lateness, provided they
+still pass the combined check: a "plan" record of kind "keep" stands for
+that round. When broken robots rule the remaining program
 out, the executive keeps planning and executing its still-feasible part
 (runtime.degrade; a "degrade" record says what was dropped and why) and
 ends FAILED with those reasons once that part is done.
@@ -61,6 +62,7 @@ MAX_TICKS = 36_000  # one hour of sim time at 0.1 s per tick
 MAX_SAME_FAILURES = 5  # the same step failing the same way this often: the world will not change its mind
 TRAIL_EVERY = 5  # ticks between journaled trajectory samples
 KEEP_EARLY = 5  # ticks early a step may end and still count as planned (a replan gains at most that)
+KEEP_LATE = 5  # ticks late, likewise (the kept plan's unstarted steps move by that)
 
 Listener = Callable[[Record], None]
 
@@ -137,11 +139,17 @@ def fast_forward(world: ExecutionWorld, results: list[StepResult]) -> list[StepR
     return out
 
 
-def as_planned(result: StepResult) -> bool:
-    """Whether a step went as its plan assumed: succeeded, on time (or a little early), outputs as planned."""
+def lateness(result: StepResult) -> int | None:
+    """Ticks a step ended after its planned end (negative: early); None unless it went as planned.
+
+    As planned: succeeded, within KEEP_EARLY/KEEP_LATE of the planned end, outputs as planned.
+    """
     planned = dict(result.step.args)
-    return (result.ok and result.step.end - KEEP_EARLY <= result.end <= result.step.end
-            and all(planned.get(uri) == value for uri, value in result.outputs))
+    late = result.end - result.step.end
+    if (result.ok and -KEEP_EARLY <= late <= KEEP_LATE
+            and all(planned.get(uri) == value for uri, value in result.outputs)):
+        return late
+    return None
 
 
 def describe(result: StepResult) -> str:
@@ -169,7 +177,7 @@ class Executive:
         self.assumed: dict[PlanStep, int] = {}  # running step -> the end the accepted plan assumed
         self.rounds = 0
         self.dropped: tuple[str, ...] = ()  # why parts of the goal were dropped (degraded goal)
-        self.as_planned = False  # the last results were what the plan assumed (see _keep)
+        self.as_planned: int | None = None  # the last results went as planned: their lateness (see _keep)
         self.known_broken = world.broken()
         # a resumed world's past trail is in the journal already
         self._seen = {r: len(world.trajectory(r)) if self.results else 0 for r in model.world.robots}
@@ -184,10 +192,10 @@ class Executive:
                     self._replan(why)
                 why = self._dispatch()
                 if why:
-                    self.as_planned = False
+                    self.as_planned = None
                     continue
                 if not self.pending and not self.world.running():
-                    why, self.as_planned = "every planned step has ended", False
+                    why, self.as_planned = "every planned step has ended", None
                     continue
                 why = self._advance()
         except _Stop as stop:
@@ -216,17 +224,19 @@ class Executive:
             raise _Stop(RunStatus.DONE)
 
     def _keep(self, why: str) -> bool:
-        """Keep the plan (no search) when the results were as planned and the rest still validates.
+        """Keep the plan (no search) when the results went as planned and the rest still validates.
 
-        As planned: succeeded, outputs equal to the planned (assumed) values,
-        not later than planned, no breakdown; the pending steps must still pass
-        the combined check with the real history and the running steps.
+        As planned: see `lateness`, and no breakdown. The unstarted steps move
+        by the lateness and must pass the combined check with the real history
+        and the running steps.
         """
-        if not (self.as_planned and self.pending and self.rounds):
+        if self.as_planned is None or not self.pending or not self.rounds:
             return False
         t0 = time.perf_counter()
-        if self._combined(self._committed(self.world.now()), self.pending):
+        steps = shifted(self.pending, self.as_planned)
+        if self._combined(self._committed(self.world.now()), steps):
             return False
+        self.pending = steps
         self._emit("plan", kind="keep", note=f"{why}: as planned; the rest of the plan still holds",
                    planner="", encoding=self.encoding, searched=False,
                    latency_s=round(time.perf_counter() - t0, 4),
@@ -347,7 +357,8 @@ class Executive:
             self._give_up_on_repeats(r)
         broke = self.world.broken() - self.known_broken
         self.known_broken |= broke
-        self.as_planned = not broke and all(map(as_planned, results))
+        lates = [lateness(r) for r in results]
+        self.as_planned = None if broke or None in lates else max([0, *lates])  # type: ignore[type-var]
         if broke:
             return f"{', '.join(sorted(map(local, broke)))} broke down"
         return "; ".join(map(describe, results))

@@ -74,7 +74,16 @@ def test_the_reduced_party_completes() -> None:
     ex, summary = run()
     assert summary.status is RunStatus.DONE, summary.reason
     assert summary.failed == summary.refused == 0
-    assert summary.replans >= len(ex.results) // 2  # replanned as it went, not one plan run blind
+    assert summary.replans + summary.kept >= len(ex.results) // 2  # a round per result, not one blind plan
+
+
+def test_an_order_unlike_the_plan_replans_and_results_as_planned_keep_the_plan() -> None:
+    ex, summary = run()
+    asked = [i for i, r in enumerate(ex.records) if r["type"] == "result" and r["step"]["name"] == "AskOrder"
+             and any(local(v) == "water" for _, v, _ in r["outputs"])]
+    after = next(r for r in ex.records[asked[0]:] if r["type"] == "plan")
+    assert after["kind"] != "keep" and after["searched"]  # the real order enters a new search
+    assert summary.kept >= 1
 
 
 def test_every_guest_gets_a_drink_of_the_kind_asked_for() -> None:
