@@ -163,3 +163,12 @@ def test_parse_params() -> None:
     assert parse_params(["depth=3", " robots = 2"]) == {"depth": 3, "robots": 2}
     with pytest.raises(UsageError):
         parse_params(["=3"])
+
+
+@pytest.mark.parametrize("family", sorted(FAMILIES))
+def test_families_pickle(tmp_path: Path, family: str) -> None:
+    """Cells may run in other processes (Dask): a family travels by pickle and still writes."""
+    import pickle
+
+    copy = pickle.loads(pickle.dumps(create_family(family)))
+    assert copy.write(tmp_path / "a", 1) == create_family(family).write(tmp_path / "a", 1)
