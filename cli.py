@@ -96,8 +96,11 @@ def generate(
 
     params = parse_params(param or ())
     params.update({k: v for k, v in (("robots", robots), ("guests", guests)) if v is not None})
-    for path in create_family(family).write(out, seed, **params):
-        typer.echo(f"wrote {path}" if path.is_relative_to(out) else f"with {path}")
+    paths = create_family(family).write(out, seed, **params)
+    for path in paths:
+        if path.is_relative_to(out):
+            typer.echo(f"wrote {path}")
+    typer.echo("inputs: " + " ".join(str(p) for p in paths))  # what to pass to compile/plan
 
 
 PlannerOpt = Annotated[str, typer.Option("--planner", help="Planner name or auto (see --list-planners).")]
