@@ -33,6 +33,8 @@ from compiler.errors import TooLarge, UsageError
 
 log = logging.getLogger(__name__)
 
+MAX_TICKS = 10**6
+"""Longest duration in ticks: aries rejects larger integers (MAX_INT of compiler/encodings/common.py)."""
 MAX_GROUND_ENV = "OWLSPLAN_MAX_GROUND"
 DEFAULT_MAX_GROUND = 500_000_000
 """Ten times what the generated party with 8 robots and 30 guests needs (flat: ~5.0e7, htn: ~3.6e6)."""

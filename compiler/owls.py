@@ -36,6 +36,7 @@ from compiler.expressions import (
     const_of,
     inline_swrl_literals,
 )
+from compiler.limits import MAX_TICKS
 from compiler.rdf import OWLS_PREFIX, local_name, read_list
 from compiler.world import NameTable
 
@@ -308,12 +309,21 @@ class ProcessReader:
         inputs = [p for p in self.params[uri] if p.role is m.Role.INPUT]
         agent = self._agent(uri, inputs)
         node = URIRef(uri)
-        requires = sorted(str(r) for r in self.graph.objects(node, OP.requires))
+        requires = self._requires(uri)
         skill = self.graph.value(node, OP.skill)
         return m.AtomicProcess(**fields, agent=agent, requires=tuple(requires),
                                duration=self._duration(uri, agent, inputs),
                                skill=str(skill) if skill is not None else None,
                                assumed=self._assumed(uri))
+
+    def _requires(self, uri: str) -> list[str]:
+        """The capability classes of op:requires; each must be a hardware class (encodings type it so)."""
+        found = sorted(str(r) for r in self.graph.objects(URIRef(uri), OP.requires))
+        for cls in found:
+            if not self.world.is_subclass(cls, m.HARDWARE_CLASS):
+                raise ModelError(uri, f"op:requires {cls}, which is not a hardware class",
+                                 hint="require a subclass of op:Hardware, e.g. op:Arm or op:Camera")
+        return found
 
     def _agent(self, uri: str, inputs: list[m.Parameter]) -> str | None:
         """The input named by op:agent, else the one input typed by a robot class."""
@@ -346,6 +356,9 @@ class ProcessReader:
             raise ModelError(uri, f"op:travelTo names {travel}, which is not an input",
                              hint="point op:travelTo at the target-location input")
         ticks = round(seconds / self.world.tick)
+        if ticks > MAX_TICKS:
+            raise ModelError(uri, f"op:duration {seconds:g} s is {ticks:.3g} ticks, over {MAX_TICKS}",
+                             hint="use a longer op:tickSeconds or a shorter duration")
         return m.Duration(ticks, str(travel) if travel is not None else None)
 
     def _assumed(self, uri: str) -> tuple[tuple[str, m.Term], ...]:
@@ -391,10 +404,14 @@ class CompositeReader:
 
     def body(self) -> m.Construct | None:
         """Number every construct (stable ids, cycle check), then build the tree."""
-        root = self.graph.value(URIRef(self.uri), PROCESS.composedOf)
-        if root is None:
+        roots = list(self.graph.objects(URIRef(self.uri), PROCESS.composedOf))
+        if not roots:
             raise ModelError(self.uri, "composite process has no process:composedOf",
                              hint="give it a control construct")
+        if len(roots) > 1:
+            raise ModelError(self.uri, f"composite process has {len(roots)} process:composedOf",
+                             hint="give it one control construct, e.g. a Sequence of the others")
+        root = roots[0]
         self._number(root, f"{self.uri}/body", ())
         return self.build(root)
 
@@ -470,9 +487,13 @@ class CompositeReader:
 
     def _target(self, node: Node, cid: str) -> str:
         """Return the (alias-resolved) process a Perform runs; ModelError if undefined."""
-        proc = self.graph.value(node, PROCESS.process)
-        if proc is None:
+        procs = sorted(set(self.graph.objects(node, PROCESS.process)), key=str)
+        if not procs:
             raise ModelError(cid, "Perform has no process:process", hint="name the process to run")
+        if len(procs) > 1:
+            raise ModelError(cid, f"Perform names {len(procs)} processes: {', '.join(map(str, procs))}",
+                             hint="a Perform runs one process; use a Choice for alternatives")
+        proc = procs[0]
         target = self.r.target(str(proc))
         if target not in self.r.nodes:
             raise ModelError(cid, f"Perform of undefined process <{proc}>",
@@ -578,8 +599,10 @@ def _term_kind(world: m.World, term: m.Term) -> str | None:
 def _list(cls: type) -> Callable[[CompositeReader, Node, str], m.Construct]:
     """Make a builder for a construct with a list of children."""
     def build(reader: CompositeReader, node: Node, cid: str) -> m.Construct:
-        kids = reader.built_children(node).values()
-        return cls(cid, tuple(k for k in kids if k is not None))
+        kids = tuple(k for k in reader.built_children(node).values() if k is not None)
+        if cls is m.Choice and not kids:  # nothing to choose: the program could never go on
+            raise ModelError(cid, "Choice has no branches", hint="give it at least one component")
+        return cls(cid, kids)
     return build
 
 
