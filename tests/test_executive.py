@@ -23,8 +23,8 @@ from cli import main
 from compiler import model as m
 from compiler.load import load
 from compiler.pipeline import resolve_goal
-from runtime.execution import MemoryWorld, StepStatus, create_world, parse_fault
-from runtime.executive import Executive, combined_problem, start_record
+from runtime.execution import MemoryWorld, StepResult, StepStatus, create_world, parse_fault
+from runtime.executive import KEEP_LATE, Executive, combined_problem, lateness, start_record
 from runtime.journal import RunStatus, RunSummary, read_journal, results_of, summarize
 from runtime.plan import PlanStep
 
@@ -165,6 +165,39 @@ def test_a_plan_the_running_step_invalidates_is_delayed_or_waits() -> None:
     assert decision.note.startswith(f"plan delayed to t={a1.end}")
     wrong = replace(a2, start=0, duration=a2.duration + 1)  # valid at no offset: wait for a1 to end
     assert ex._accept([wrong], ex._committed(0)).kind == "wait"
+
+
+# ------------------------------------------------------ keeping a plan ---
+SLOWER = ("robot=AMIGO slower=1.5", "robot=PICO slower=1.5")
+
+
+@pytest.mark.parametrize("faults, keeps", [((), True), (SLOWER, False)])
+def test_a_result_as_planned_keeps_the_plan_and_a_late_one_replans(faults: tuple[str, ...],
+                                                                   keeps: bool) -> None:
+    ex, summary = execute(*problem(CATALOGUE / "E1"), *faults)
+    assert summary.ok, summary.reason
+    kept = [r for r in ex.records if r["type"] == "plan" and r["kind"] == "keep"]
+    assert bool(kept) is keeps and summary.kept == len(kept)
+    assert summary.replans == (1 if keeps else 2)  # a round after the first step unless kept, one at the end
+    assert all(not r["searched"] and r["steps"] for r in kept)
+
+
+ORDER = "urn:x#order"
+STEP = PlanStep(0, 100, "urn:x#Ask", ((ORDER, m.Const("urn:x#cola")),), "urn:x#PICO")
+
+
+@pytest.mark.parametrize("status, end, outputs, late", [
+    (StepStatus.SUCCEEDED, 100, (), 0),
+    (StepStatus.SUCCEEDED, 97, ((ORDER, m.Const("urn:x#cola")),), -3),
+    (StepStatus.SUCCEEDED, 100 + KEEP_LATE, (), KEEP_LATE),
+    (StepStatus.SUCCEEDED, 101 + KEEP_LATE, (), None),
+    (StepStatus.SUCCEEDED, 100, ((ORDER, m.Const("urn:x#water")),), None),
+    (StepStatus.FAILED, 100, (), None),
+])
+def test_lateness_says_whether_a_result_went_as_planned(status: StepStatus, end: int, outputs: tuple,
+                                                        late: int | None) -> None:
+    message = "" if status is StepStatus.SUCCEEDED else "x"
+    assert lateness(StepResult(STEP, status, 0, end, outputs, message)) == late
 
 
 # ------------------------------------------------------ journal, resume ---
