@@ -60,11 +60,22 @@ def objective(plan: Plan) -> tuple[int, int, int]:
     return plan.makespan, len(plan.robots), plan.busy_time
 
 
-def step_limit(model: m.ProcessModel) -> int:
-    """A depth bound: loops could otherwise run forever; twice the Performs plus slack is plenty."""
-    performs = sum(isinstance(c, m.Perform) for p in model.composite if p.body is not None
-                   for c in m.walk(p.body))
-    return 2 * performs + 10
+def execution_size(model: m.ProcessModel, c: m.Construct | None) -> int:
+    """Steps of the longest execution of `c`, loops iterating once (composites expanded)."""
+    if c is None:
+        return 0
+    if isinstance(c, m.Perform):
+        proc = model.processes.get(c.process)
+        return execution_size(model, proc.body) if isinstance(proc, m.CompositeProcess) else 1
+    sizes = [execution_size(model, x) for x in m.children(c)]
+    if isinstance(c, (m.Choice, m.IfThenElse)):
+        return max(sizes, default=0)
+    return sum(sizes)
+
+
+def step_limit(model: m.ProcessModel, goal: m.Goal) -> int:
+    """A depth bound, since loops could run forever: twice the longest single-pass execution, plus slack."""
+    return 2 * execution_size(model, m.Perform(goal.process, process=goal.process)) + 10
 
 
 @dataclass
@@ -91,7 +102,8 @@ class Enumeration:
 
     def run(self) -> bool:
         """Search until done, `max_plans` plans or the deadline; whether the deadline stopped it."""
-        limit, stack = step_limit(self.model), self.visit(initial_program(self.model, self.goal), ())
+        limit = step_limit(self.model, self.goal)
+        stack = self.visit(initial_program(self.model, self.goal), ())
         while stack and self.found < self.max_plans:
             if time.monotonic() > self.deadline:
                 return True

@@ -14,7 +14,7 @@ from compiler import model as m
 from compiler.generate import create_family
 from compiler.load import load
 from compiler.pipeline import resolve_goal
-from runtime.baseline import BaselineResult, objective, plan_model
+from runtime.baseline import BaselineResult, execution_size, objective, plan_model, step_limit
 from runtime.baseline_prune import live_configs
 from runtime.plan import PlanStep
 from runtime.program import initial_program, progress
@@ -58,6 +58,18 @@ def test_unsolvable_catalogue_folders_are_no_plan(test_id: str) -> None:
     assert not expected["solvable"]
     result = plan_model(model, goal, timeout=TIMEOUT)
     assert (result.status, result.plan, result.plans_found, result.timed_out) == ("no-plan", None, 0, False)
+
+
+WITH_STEPS = ["A1.1", "A1.2", "A1.6.1", "A1.7", "A1.8", "A2.3", "B1.1", "B1.2.4", "B3", "C3", "D2", "E2"]
+
+
+@pytest.mark.parametrize("test_id", WITH_STEPS)
+def test_execution_size_counts_the_expected_steps(test_id: str) -> None:
+    """The depth bound's base: one pass of the goal program has as many steps as expected.json says."""
+    model, goal, expected = folder(test_id)
+    size = execution_size(model, m.Perform(goal.process, process=goal.process))
+    assert size == sum(expected["steps"].values())
+    assert step_limit(model, goal) == 2 * size + 10
 
 
 @pytest.mark.parametrize("limit", [1, 3, 7])
