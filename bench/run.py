@@ -86,7 +86,7 @@ def run_party(robots: int, guests: int, world: str, seed: int, timeout: float, m
     finally:
         executive.close()
     wall = time.perf_counter() - t0
-    return figures(f"{robots}x{guests}", world, status, executive.records, wall, executive.model.world.tick)
+    return figures(f"{robots}x{guests}", world, executive.records, status, wall, executive.model.world.tick)
 
 
 def main() -> None:

@@ -109,6 +109,7 @@ def test_the_executed_history_is_a_legal_complete_execution() -> None:
 
 
 # ----------------------------------------------------------- the party ----
+WHOLE_TIMEOUT = 90.0  # aries on the whole party: seconds uncontended, past 30 s on a loaded 2-core machine
 def succeeded(results: list[StepResult], name: str) -> list[dict[str, str]]:
     """Like `executed`, for any run's results."""
     return [{local(u).split("_", 1)[1]: local(v) for u, v in as_executed(r).args}
@@ -143,7 +144,7 @@ def party_run(world: str, robots: int = 0, guests: int = 0,
         inputs = [write_party(folder, robots, guests, seed), PARTY / "process.ttl"]
     model = load(inputs)
     goal = resolve_goal(model, None)
-    ex = Executive(model, goal, create_world(world, model, seed=seed), planner="aries", timeout=30.0,
+    ex = Executive(model, goal, create_world(world, model, seed=seed), planner="aries", timeout=WHOLE_TIMEOUT,
                    records=[start_record(model, goal)])
     ex.run()
     ex.close()
@@ -171,7 +172,7 @@ def test_the_arm_robot_breaking_down_ends_after_everything_else(tmp_path: Path, 
     """Memory world (a breakdown is logic, not physics), through `owlsplan run`: AMIGO breaks at 5 s, PICO
     still takes every order and finds both empties, then the run ends with exit 1 and the reasons."""
     code = main(["run", str(PARTY), "--world", "memory", "--fault", "robot=AMIGO breaks at=5", "--json",
-                 "--runs-dir", str(tmp_path), "--planner", "aries", "--timeout", "30"])
+                 "--runs-dir", str(tmp_path), "--planner", "aries", "--timeout", str(WHOLE_TIMEOUT)])
     doc = json.loads(capsys.readouterr().out)
     assert code == 1 and doc["status"] == "failed"
     reasons = doc["reason"].removeprefix("no plan: ").split("; ")
