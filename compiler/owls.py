@@ -139,6 +139,7 @@ class ProcessReader:
             elif kind == "CompositeProcess":
                 out[uri] = self._composite(uri)
         check_recursion(out)
+        check_finished_types(out, self.world)
         return out
 
     # ----------------------------------------------------------- parameters
@@ -355,11 +356,23 @@ class ProcessReader:
         if travel is not None and str(travel) not in {p.uri for p in inputs}:
             raise ModelError(uri, f"op:travelTo names {travel}, which is not an input",
                              hint="point op:travelTo at the target-location input")
+        self._check_travel_type(uri, travel, inputs)
+        if not math.isfinite(seconds / self.world.tick):  # 1e308 s is finite, its ticks are not
+            raise ModelError(uri, f"op:duration {seconds:g} s is too long to count in ticks",
+                             hint="give a shorter duration")
         ticks = round(seconds / self.world.tick)
         if ticks > MAX_TICKS:
             raise ModelError(uri, f"op:duration {seconds:g} s is {ticks:.3g} ticks, over {MAX_TICKS}",
                              hint="use a longer op:tickSeconds or a shorter duration")
         return m.Duration(ticks, str(travel) if travel is not None else None)
+
+    def _check_travel_type(self, uri: str, travel: Node | None, inputs: list[m.Parameter]) -> None:
+        """The op:travelTo input must be typed by a location class: travel time needs coordinates."""
+        target = next((p for p in inputs if p.uri == str(travel)), None)
+        if target is not None and not self.world.is_subclass(target.type, m.LOCATION_CLASS):
+            raise ModelError(uri, f"op:travelTo input {target.name} has type {target.type}, "
+                                  "which is not a location class",
+                             hint="type it op:Location or a subclass (rdfs:subClassOf op:Location)")
 
     def _assumed(self, uri: str) -> tuple[tuple[str, m.Term], ...]:
         """op:assumedValue of each output: the value planned with until observed."""
@@ -681,3 +694,47 @@ def _unlooped(c: m.Construct | None) -> Iterator[m.Perform]:
         yield c
     for child in m.children(c):
         yield from _unlooped(child)
+
+
+# ------------------------------------------------------- finished atoms ---
+def check_finished_types(processes: dict[str, m.AtomicProcess | m.CompositeProcess], world: m.World) -> None:
+    """Reject finished(P, ?x...) where a variable's class cannot fill P's input (encodings type it)."""
+    for proc in processes.values():
+        for where, cond in _conditions(proc):
+            for atom in _atoms(cond):
+                target = processes.get(str(atom.args[0].value)) if atom.predicate == m.FINISHED else None
+                if target is not None and len(atom.args) == len(target.inputs) + 1:
+                    for arg, param in zip(atom.args[1:], target.inputs, strict=True):
+                        _check_finished_arg(world, where, target, arg, param)
+
+
+def _check_finished_arg(world: m.World, where: str, target: m.Process, arg: m.Term,
+                        param: m.Parameter) -> None:
+    """One argument of finished(target, ...) against the input it stands for."""
+    if isinstance(arg, m.Var) and not param.is_data and not arg.type.startswith(m.XSD) \
+            and not world.is_subclass(arg.type, param.type):
+        raise ModelError(where, f"type clash: finished({target.name}) gets {arg} of type {arg.type} "
+                                f"for input {param.name} of type {param.type}",
+                         hint="pass a parameter of the input's type (or a subclass)")
+
+
+def _conditions(proc: m.AtomicProcess | m.CompositeProcess) -> Iterator[tuple[str, m.Condition]]:
+    """(where, condition) for the preconditions, result conditions and construct conditions."""
+    yield proc.uri, proc.preconditions
+    for result in proc.results:
+        yield proc.uri, result.condition
+    body = proc.body if isinstance(proc, m.CompositeProcess) else None
+    for c in m.walk(body) if body is not None else ():
+        if isinstance(c, (m.IfThenElse, m.RepeatWhile, m.RepeatUntil)):
+            yield c.uri, c.condition
+
+
+def _atoms(cond: m.Condition) -> Iterator[m.Atom]:
+    """Every atom of a condition."""
+    if isinstance(cond, m.Atom):
+        yield cond
+    elif isinstance(cond, m.Not):
+        yield from _atoms(cond.arg)
+    elif isinstance(cond, (m.And, m.Or)):
+        for arg in cond.args:
+            yield from _atoms(arg)
