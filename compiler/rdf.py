@@ -151,7 +151,21 @@ def parse_text(text: str, fmt: str, source: str, public_id: str | None = None) -
     except Exception as err:  # rdflib raises many unrelated types for bad input
         raise InputError(source, f"malformed {_FORMAT_NAMES.get(fmt, fmt)}: {_reason(err)}",
                          line=_line_of(err, text)) from None
+    _check_iris(graph, source)
     return graph
+
+
+_BAD_IRI_CHAR = re.compile(r'[<>"{}|\\^`\s]')
+
+
+def _check_iris(graph: Graph, source: str) -> None:
+    """Refuse IRIs with spaces or brackets, which rdflib's Turtle parser lets through but cannot write."""
+    for triple in graph:
+        for node in triple:
+            if isinstance(node, URIRef) and _BAD_IRI_CHAR.search(node):
+                shown = str(node)[:80].replace("\n", "\\n")
+                raise InputError(source, f"invalid IRI <{shown}>",
+                                 hint="IRIs may not contain spaces, quotes or angle brackets")
 
 
 _FORMAT_NAMES = {"xml": "RDF/XML", "turtle": "Turtle", "nt": "N-Triples", "n3": "N3"}

@@ -331,11 +331,22 @@ def _hardware(reading: _Reading, robot: Node) -> Iterator[m.Hardware]:
             if item in seen or isinstance(item, Literal):
                 continue
             seen.add(item)
+            _check_hardware_item(reading, robot, item)
             types = _hardware_types(reading, item, ranges)
             reading.types[item] = types  # untyped items become individuals too
             if item not in reading.names:
                 reading.names[item] = _late_name(reading, item)
             yield m.Hardware(reading.uri(item), reading.names[item], types)
+
+
+def _check_hardware_item(reading: _Reading, robot: Node, item: Node) -> None:
+    """A mounted item is an individual of its own: not a class, a robot or a location."""
+    types = reading.types.get(item, frozenset())
+    kind = ("a class" if str(item) in reading.closure or str(item).startswith(OP) else
+            "a robot" if m.ROBOT_CLASS in types else "a location" if m.LOCATION_CLASS in types else "")
+    if kind:
+        raise ModelError(reading.uri(robot), f"mounts {str(item)}, which is {kind}, as hardware",
+                         hint="mount hardware individuals, e.g. :AMIGO_arm a op:Arm")
 
 
 def _hardware_types(reading: _Reading, item: Node, ranges: set[str]) -> frozenset[str]:
