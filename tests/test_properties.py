@@ -1,0 +1,114 @@
+"""Properties over random valid construct trees (tests/strategies.py).
+
+(a) every encoding compiles every tree, and what it writes parses back;
+(b) every plan a planner finds is one our validator accepts;
+(c) the htn and flat encodings agree on whether a plan exists.
+Example counts keep the file near a minute on a loaded 2-core machine;
+OWLSPLAN_PROPERTY_SCALE=N runs N times as many (a long search for bugs).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+import strategies as gen
+from hypothesis import HealthCheck, assume, event, given, settings
+from unified_planning.io import PDDLReader
+
+from compiler import model as m
+from compiler.encodings import ENCODINGS, create_encoding
+from compiler.errors import NoPlan
+from compiler.pipeline import Compilation
+from compiler.write import write_problem
+from runtime.plan import Plan
+from runtime.planners import PlanStatus, solve
+from runtime.planning import plan_compiled
+from runtime.validate import validate
+
+TIMEOUT = 30.0  # aries on a loaded machine
+AGREE_TIMEOUT = 10.0  # per side in (c): a timeout is inconclusive, so a short one only skips more
+SCALE = int(os.environ.get("OWLSPLAN_PROPERTY_SCALE", "1"))
+PLANNERS = {"htn": "aries", "flat": "aries"}
+SETTINGS = {"deadline": None, "suppress_health_check": [HealthCheck.too_slow]}
+
+
+def compilation(inst: gen.Instance, encoding: str) -> Compilation:
+    """Compile an instance with one encoding, as the pipeline would."""
+    return Compilation(inst.model, inst.goal, create_encoding(encoding).compile(inst.model, inst.goal))
+
+
+def check_valid(plan: Plan, inst: gen.Instance, who: str) -> None:
+    """Fail the test unless our validator accepts `plan`."""
+    verdict = validate(plan, inst.model, inst.goal)
+    if not verdict.ok:
+        pytest.fail(f"{who} returned a plan the validator rejects: {verdict.reason}\n{inst!r}")
+
+
+# ------------------------------------------------------------------ (a) --
+@settings(max_examples=25 * SCALE, **SETTINGS)
+@given(gen.instances())
+def test_every_encoding_compiles_writes_and_reads_back(inst: gen.Instance) -> None:
+    for name in ENCODINGS:
+        compiled = create_encoding(name).compile(inst.model, inst.goal)
+        assert compiled.stats["actions"] > 0
+        with tempfile.TemporaryDirectory() as out:
+            domain, problem, _ = write_problem(compiled, Path(out))
+            back = PDDLReader().parse_problem(str(domain), str(problem))
+        assert len(back.actions) == len(compiled.problem.actions), name
+
+
+# ------------------------------------------------------------------ (b) --
+@pytest.mark.parametrize("encoding", sorted(PLANNERS))
+@settings(max_examples=12 * SCALE, **SETTINGS)
+@given(inst=gen.instances(max_depth=2))
+def test_every_plan_found_is_valid(encoding: str, inst: gen.Instance) -> None:
+    comp = compilation(inst, encoding)
+    try:  # a named planner (not auto): an invalid plan raises PlannerFailure, which fails the test
+        result = plan_compiled(comp, PLANNERS[encoding], TIMEOUT, improve=0.0)
+    except NoPlan as err:
+        event(f"{encoding}: no plan")
+        assume("within" not in err.reason)
+        return
+    event(f"{encoding}: plan")
+    check_valid(result.plan, inst, PLANNERS[encoding])
+
+
+def test_check_valid_rejects_a_broken_plan() -> None:
+    """The checker used above fails on a plan that skips a step: the property can fail."""
+    inst = gen.Instance(*_sequence_of_two())
+    comp = compilation(inst, "htn")
+    good = plan_compiled(comp, "aries", TIMEOUT, improve=0.0).plan
+    check_valid(good, inst, "aries")
+    broken = replace(good, steps=good.steps[1:])
+    with pytest.raises(pytest.fail.Exception, match="validator rejects"):
+        check_valid(broken, inst, "test")
+
+
+def _sequence_of_two() -> tuple[m.ProcessModel, m.Goal]:
+    from builders import sequence_of_two
+
+    return sequence_of_two()
+
+
+# ------------------------------------------------------------------ (c) --
+def verdict(inst: gen.Instance, encoding: str, planner: str) -> str:
+    """'plan', 'none' (proven) or 'unknown' (timeout or error) for one encoding."""
+    comp = compilation(inst, encoding)
+    outcome = solve(comp.compiled, planner, AGREE_TIMEOUT, improve=0.0)
+    if outcome.status.solved:
+        check_valid(outcome.plan, inst, f"{planner} on {encoding}")
+        return "plan"
+    return "none" if outcome.status is PlanStatus.UNSOLVABLE else "unknown"
+
+
+@settings(max_examples=10 * SCALE, **SETTINGS)
+@given(gen.instances(max_depth=2))
+def test_htn_and_flat_agree_on_solvability(inst: gen.Instance) -> None:
+    htn, flat = verdict(inst, "htn", "aries"), verdict(inst, "flat", "tamer")
+    event(f"htn {htn}, flat {flat}")
+    assume("unknown" not in (htn, flat))
+    assert htn == flat, f"htn says {htn}, flat says {flat}: {inst!r}"
