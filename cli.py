@@ -480,7 +480,8 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as err:  # noqa: BLE001 - last line of defence for users
         if STATE["debug"]:
             raise
-        print(f"owlsplan: internal error: {type(err).__name__}: {err} (rerun with --debug "
+        what = " ".join(str(err).split())  # one line, whatever the exception says
+        print(f"owlsplan: internal error: {type(err).__name__}: {what} (rerun with --debug "
               "for the traceback and please report it)", file=sys.stderr)
         return 2
     return 0

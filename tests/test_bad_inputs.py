@@ -206,3 +206,21 @@ def test_generated_party_8x30_passes_the_default_ground_cap(tmp_path: Path, monk
     goal = resolve_goal(model, None)
     for encoding in ("htn", "flat", "classical"):
         assert estimate_ground_actions(model, goal, encoding) * 5 < max_ground(), encoding
+
+
+@pytest.mark.parametrize("error, code, line", [
+    (RuntimeError("first\nsecond"), 2, "owlsplan: internal error: RuntimeError: first second (rerun"),
+    (RecursionError("maximum recursion depth exceeded"), 2, "owlsplan: internal error: RecursionError"),
+    (KeyboardInterrupt(), 130, ""),  # typer turns Ctrl-C into exit 130
+])
+def test_crashes_and_interrupts_are_one_line(error: BaseException, code: int, line: str, capsys, caplog,
+                                             monkeypatch) -> None:
+    import compiler.pipeline
+
+    def explode(*args: object, **kwargs: object) -> None:
+        raise error
+
+    monkeypatch.setattr(compiler.pipeline, "compile_files", explode)
+    got, out, err = run(capsys, caplog, ["compile", ROOT / "domains" / "catalogue" / "A1.1"])
+    assert got == code and out == "" and "Traceback" not in err
+    assert err.strip().startswith(line) and len(err.strip().splitlines()) <= 1
