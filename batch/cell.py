@@ -35,21 +35,31 @@ POLL_S = 0.2  # memory sampling and liveness interval
 SINGLE_THREADED = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
+def _psutil():
+    """psutil, or None (then only the child's own group is killed and memory comes from rusage)."""
+    try:
+        import psutil
+    except ImportError as err:
+        log.warning("bench: psutil missing (%s): planner groups are not tracked, memory not sampled", err)
+        return None
+    return psutil
+
+
 class _Tree:
     """The child's process tree as last seen: pids, their process groups, peak memory."""
 
     def __init__(self, pid: int):
-        import psutil
-
-        self.root = psutil.Process(pid)
+        self.psutil = _psutil()
+        self.root = self.psutil.Process(pid) if self.psutil else None
         self.groups: set[int] = {pid}
         self.peak_tree_mb = 0.0  # child and descendants
         self.peak_planner_mb = 0.0  # descendants only: the planner processes
 
     def sample(self) -> None:
         """Record the tree's groups and resident memory now."""
-        import psutil
-
+        psutil = self.psutil
+        if psutil is None:
+            return
         try:
             procs = [self.root, *self.root.children(recursive=True)]
         except psutil.Error:
@@ -163,8 +173,7 @@ def _orphan_watch(parent: int) -> None:
         time.sleep(1.0)
     tree = _Tree(os.getpid())
     tree.sample()
-    tree.groups.discard(os.getpgid(0))
-    tree.kill()
+    tree.kill()  # the planner's groups (never its own: that one goes last, with this process)
     os.killpg(0, signal.SIGKILL)
 
 
