@@ -6,9 +6,9 @@ Perform the program allows next, with every robot and binding that fits, is
 scheduled at the earliest time allowed (runtime.baseline_steps) and tried in
 order of start time. The search stops after `max_plans` complete plans (the
 seed stopped after 100) or at the timeout, and keeps the cheapest plan by the
-ranked objective: makespan, robots used, busy time. One sound prune drops
-configurations that commit a must-run step to an incapable robot
-(runtime.baseline_prune). The plan it returns has
+ranked objective: makespan, robots used, busy time. Sound prunes drop
+configurations that commit a must-run step to an incapable robot or to
+static facts that do not hold (runtime.baseline_prune). The plan it returns has
 passed runtime.validate (checked once at the end: validation costs as much as
 a whole execution).
 """
@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 from compiler import model as m
 from compiler.pipeline import Compilation
-from runtime.baseline_prune import live_configs
+from runtime.baseline_prune import Pruner
 from runtime.baseline_steps import Held, Placed, Scheduler, bindings, frontier, is_done
 from runtime.plan import Plan
 from runtime.program import Program, ProgressError, initial_program, progress
@@ -96,9 +96,11 @@ class Enumeration:
     found: int = 0
     nodes: int = 0
     robot_rank: dict[str, int] = field(default_factory=dict)
+    pruner: Pruner = field(init=False)
 
     def __post_init__(self) -> None:
         self.robot_rank = {uri: i for i, uri in enumerate(self.model.world.robots)}
+        self.pruner = Pruner(self.model)
 
     def run(self) -> bool:
         """Search until done, `max_plans` plans or the deadline; whether the deadline stopped it."""
@@ -141,7 +143,7 @@ class Enumeration:
         """The programs after each candidate step the interpreter accepts."""
         for step, items in self.candidates(program, held, timeline):
             try:
-                nxt = live_configs(progress(program, [step]))
+                nxt = self.pruner.live(progress(program, [step]))
             except ProgressError:
                 continue
             if not nxt.configs:

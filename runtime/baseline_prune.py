@@ -1,10 +1,16 @@
-"""One sound prune for the baseline search: configurations that can never finish.
+"""Sound prunes for the baseline search: configurations that can never finish.
 
-A configuration of the interpreter is dead when a step it must still take is
-bound to a robot that lacks the step's capability (in the party, a PlaceOnTray
-whose carrier is an arm robot commits the later Deliver to a robot without a
-tray). Without this check the depth-first search explores every ordering of
-the steps in between before it backtracks past the binding.
+A configuration of the interpreter is dead when a step it must still take,
+with the bindings made so far,
+- is bound to a robot that lacks the step's capability (in the party, a
+  PlaceOnTray whose carrier is an arm robot commits the later Deliver to a
+  robot without a tray), or
+- needs static facts that do not hold (facts no process changes: a PickUp of a
+  water can for a guest who ordered cola fails the later Deliver's `ofKind`).
+Without these checks the depth-first search explores every ordering of the
+steps in between before it backtracks past the binding.
+(runtime.deadends' delete-relaxed test was tried per node as well: on the
+party it cost four nodes in five and still found no plan for four guests.)
 
 Must-run steps are the atomic Performs already entered (or directly inside an
 entered Sequence, Split-Join, Split or Any-Order); Choice, If-Then-Else and
@@ -14,10 +20,12 @@ loops not entered yet are skipped, so the check never drops a live configuration
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 from compiler import model as m
+from compiler.world import AT
 from runtime import program as pg
+from runtime.timeline import State
 
 Env = dict[m.Var, m.Const]
 
@@ -55,6 +63,65 @@ def must_performs(node: pg.Node, model: m.ProcessModel) -> Iterator[m.Perform]:
         yield from must_performs(node.body, model)
 
 
+def static_predicates(model: m.ProcessModel) -> frozenset[str]:
+    """Predicates no step changes: what holds of them now holds for ever."""
+    changed = {e.atom.predicate for p in model.atomic for r in p.results for e in r.effects}
+    return frozenset(_predicates(model) - changed - {AT, m.FINISHED})
+
+
+def _predicates(model: m.ProcessModel) -> set[str]:
+    return {a.predicate for p in model.atomic for a in _positive_atoms(p.preconditions)}
+
+
+def _positive_atoms(cond: m.Condition) -> Iterator[m.Atom]:
+    """The atoms of the top-level conjunction (negations and disjunctions are left out)."""
+    if isinstance(cond, m.Atom):
+        yield cond
+    elif isinstance(cond, m.And):
+        for c in cond.args:
+            yield from _positive_atoms(c)
+
+
+@dataclass
+class Pruner:
+    """Drops dead configurations of one model's programs."""
+
+    model: m.ProcessModel
+    statics: frozenset[str] = field(init=False)
+    needs: dict[str, m.Condition] = field(init=False)  # process URI -> its static preconditions
+    state: State = field(init=False)  # the static facts (the world's; they never change)
+
+    def __post_init__(self) -> None:
+        self.statics = static_predicates(self.model)
+        self.needs = {p.uri: m.And(tuple(a for a in _positive_atoms(p.preconditions)
+                                         if a.predicate in self.statics)) for p in self.model.atomic}
+        self.state = State(frozenset(self.model.world.facts), self.model.world)
+
+    def dead(self, p: m.Perform, env: Env) -> bool:
+        """Whether this must-run Perform can never start under `env`."""
+        if incapable(p, env, self.model):
+            return True
+        need = self.needs.get(p.process, m.TRUE)
+        return need != m.TRUE and not self.state.holds(need, _param_env(p, env, self.model))
+
+    def live(self, program: pg.Program) -> pg.Program:
+        """The program without its dead configurations (possibly none left)."""
+        keep = tuple((node, env) for node, env in program.configs
+                     if not any(self.dead(p, dict(env)) for p in must_performs(node, self.model)))
+        return program if len(keep) == len(program.configs) else replace(program, configs=keep)
+
+
+def _param_env(p: m.Perform, env: Env, model: m.ProcessModel) -> Env:
+    """The performed process's parameter variables bound to the values known so far."""
+    proc = model.processes[p.process]
+    out: Env = {}
+    for uri, term in p.args:
+        value = env.get(term) if isinstance(term, m.Var) else term
+        if value is not None:
+            out[proc.parameter(uri).var] = value
+    return out
+
+
 def incapable(p: m.Perform, env: Env, model: m.ProcessModel) -> bool:
     """Whether the Perform's robot is already fixed to one that lacks a required capability."""
     proc = model.processes[p.process]
@@ -69,8 +136,5 @@ def incapable(p: m.Perform, env: Env, model: m.ProcessModel) -> bool:
 
 
 def live_configs(program: pg.Program) -> pg.Program:
-    """The program without its dead configurations (possibly none left)."""
-    model = program.model
-    live = tuple((node, env) for node, env in program.configs
-                 if not any(incapable(p, dict(env), model) for p in must_performs(node, model)))
-    return program if len(live) == len(program.configs) else replace(program, configs=live)
+    """The program without its dead configurations (a one-off Pruner)."""
+    return Pruner(program.model).live(program)

@@ -15,7 +15,7 @@ from compiler.generate import create_family
 from compiler.load import load
 from compiler.pipeline import resolve_goal
 from runtime.baseline import BaselineResult, execution_size, objective, plan_model, step_limit
-from runtime.baseline_prune import live_configs
+from runtime.baseline_prune import Pruner, live_configs
 from runtime.plan import PlanStep
 from runtime.program import initial_program, progress
 from runtime.validate import validate
@@ -24,6 +24,8 @@ ROOT = Path(__file__).resolve().parent.parent
 CATALOGUE = ROOT / "domains" / "catalogue"
 CARRIER = Path(__file__).parent / "data" / "baseline" / "carrier"
 NS = "http://owlsplan.org/tests/baseline/carrier#"
+CP = "http://owlsplan.org/domains/cocktail_party#"
+OP_AT = "http://owlsplan.org/vocab#at"
 TIMEOUT = 60.0  # a loaded machine is slow, not wrong; these searches take well under a second
 
 
@@ -116,6 +118,21 @@ def test_prune_drops_a_robot_committed_to_a_step_it_cannot_do() -> None:
     assert look_by("PICO").configs
     result = plan_model(model, goal, timeout=TIMEOUT)
     assert {s.robot for s in result.plan.steps} == {NS + "PICO"}
+
+
+def test_prune_drops_a_perform_whose_static_facts_fail(tmp_path: Path) -> None:
+    """Deliver needs ofKind(drink, kind), which no step changes: a juice can is no cola."""
+    model = load(create_family("party").write(tmp_path, 0, robots=2, guests=1))
+    pruner = Pruner(model)
+    assert CP + "ofKind" in pruner.statics and m.FINISHED not in pruner.statics
+    assert not {CP + "holding", CP + "onTray", OP_AT} & pruner.statics
+
+    def deliver(drink: str) -> m.Perform:
+        args = ((CP + "Deliver_drink", m.Const(CP + drink)), (CP + "Deliver_kind", m.Const(CP + "cola")))
+        return m.Perform(CP + "test_deliver", process=CP + "Deliver", args=args)
+
+    assert pruner.dead(deliver("drink_2"), {})  # the second can is juice
+    assert not pruner.dead(deliver("drink_1"), {})
 
 
 @pytest.mark.parametrize(("family", "params"), [
