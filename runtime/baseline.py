@@ -18,7 +18,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from compiler import model as m
 from compiler.pipeline import Compilation
@@ -134,7 +134,9 @@ class Enumeration:
             for args in bindings(w, env, self.model):
                 hit = scheduler.earliest(w, args)
                 if hit is not None:
-                    placed.setdefault(hit[0], hit)
+                    # one step for identical Performs (anonymous twin branches): the interpreter
+                    # keeps every reading, so trying each twin would only repeat the search
+                    placed.setdefault(replace(hit[0], path=()), hit)
         rank = self.robot_rank
         return sorted(placed.values(), key=lambda p: (p[0].start, p[0].end, rank.get(p[0].robot or "", -1),
                                                       p[0].process, repr(p[0].args)))
