@@ -334,7 +334,7 @@ def _grid_values(robots: str | None, guests: str | None, params: list[str]) -> d
 
 
 def _bench_cells(family: str | None, suite: str | None, values: dict[str, list[int]], seeds: list[int],
-                 planners: str, encodings: str, timeout: float | None, memory_mb: int):
+                 planners: str, encodings: str, timeout: float | None, memory_mb: int, improve: float):
     """The matrix asked for: a named suite or the grid of one family."""
     from batch.matrix import build_cells, grid_instances
     from batch.suites import create_suite
@@ -342,11 +342,11 @@ def _bench_cells(family: str | None, suite: str | None, values: dict[str, list[i
     if (family is None) == (suite is None):
         raise UsageError("bench: give exactly one of --family, --suite or --resume DIR")
     if suite is not None:
-        return create_suite(suite).cells(timeout, memory_mb)
+        return create_suite(suite).cells(timeout, memory_mb, improve)
     instances = grid_instances(family, values, seeds or [0])
     names = [p for p in planners.split(",") if p]
     return build_cells(instances, names, [e for e in encodings.split(",") if e],
-                       60.0 if timeout is None else timeout, memory_mb)
+                       60.0 if timeout is None else timeout, memory_mb, improve=improve)
 
 
 def _progress_listener(progress, task):
@@ -423,6 +423,8 @@ def bench(
     encodings: Annotated[str, _opt("--encodings", "Comma list of htn, flat, classical.")] = "htn",
     timeout: Annotated[float | None, _opt("--timeout", "Planner seconds per cell.", min=0.1)] = None,
     memory_mb: Annotated[int, _opt("--memory-mb", "Address-space limit per cell.", min=64)] = 4096,
+    improve: Annotated[float, _opt("--improve", "Anytime planners: improve for this many times their "
+                                   "first plan's time (0: report the first plan).", min=0.0)] = 3.0,
     out: Annotated[Folder, _opt("--out", "Results folder (resumable).")] = None,
     suite: Annotated[Text, _opt("--suite", "A built-in matrix, e.g. smoke.")] = None,
     dask: Annotated[Text, _opt("--dask", "Dask scheduler address: run the cells there.")] = None,
@@ -444,7 +446,7 @@ def bench(
     else:
         values = _grid_values(robots, guests, param or [])
         cells = _bench_cells(family, suite, values, _int_list("--seeds", seeds), planners, encodings,
-                             timeout, memory_mb)
+                             timeout, memory_mb, improve)
     _bench_end(_run_batch(cells, out, dask, jobs), json_out)
 
 

@@ -60,10 +60,11 @@ class Cell:
     applicable: bool = True  # False: the planner does not take the encoding (status n/a, never run)
     inputs: tuple[str, ...] = ()  # the instance's files, once generated
     spec: dict[str, Any] = field(default_factory=dict, compare=False)  # the planner's registry entry
+    improve: float = 3.0  # anytime planners improve for this many times their first plan's time
 
     def __post_init__(self) -> None:
-        if self.timeout <= 0 or self.memory_mb <= 0:
-            raise UsageError(f"cell {self.key}: timeout and memory limit must be positive")
+        if self.timeout <= 0 or self.memory_mb <= 0 or self.improve < 0:
+            raise UsageError(f"cell {self.key}: timeout and memory limit must be positive, improve >= 0")
 
     @property
     def key(self) -> str:
@@ -114,11 +115,11 @@ def _pairs(planners: list[str], encodings: list[str]) -> list[tuple[str, str, bo
 
 
 def build_cells(instances: list[Instance], planners: list[str], encodings: list[str], timeout: float,
-                memory_mb: int = DEFAULT_MEMORY_MB, limit_s: float = 0.0) -> list[Cell]:
+                memory_mb: int = DEFAULT_MEMORY_MB, limit_s: float = 0.0, improve: float = 3.0) -> list[Cell]:
     """Every instance x planner x encoding cell, n/a ones included, in a stable order."""
     if not instances or not planners:
         raise UsageError("bench: the matrix is empty (give instances and --planners)")
-    return [Cell(inst, p, e, timeout, memory_mb, limit_s, ok, spec=spec)
+    return [Cell(inst, p, e, timeout, memory_mb, limit_s, ok, spec=spec, improve=improve)
             for inst in instances for p, e, ok, spec in _pairs(planners, encodings)]
 
 

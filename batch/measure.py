@@ -53,7 +53,7 @@ def _register(cell: Cell) -> None:
 
 def planner_version(cell: Cell) -> str:
     """The version of the Python distribution that provides the cell's planner engine."""
-    from importlib.metadata import packages_distributions, version
+    from importlib.metadata import PackageNotFoundError, version
 
     from compiler import __version__
     from runtime.planners import create_planner, up_environment
@@ -62,8 +62,10 @@ def planner_version(cell: Cell) -> str:
         return f"owlsplan {__version__}"
     engine = up_environment().factory.engine(create_planner(cell.planner).engine)
     top = engine.__module__.split(".")[0]
-    dists = packages_distributions().get(top, [])
-    return f"{dists[0]} {version(dists[0])}" if dists else top or "unknown"
+    try:  # engines ship as distributions named like their top-level package (up_aries -> up-aries)
+        return f"{top} {version(top)}"
+    except PackageNotFoundError:
+        return f"{top} (version unknown)"
 
 
 def _compile(cell: Cell, record: dict[str, Any]):
@@ -84,7 +86,7 @@ def _planner(cell: Cell, comp, record: dict[str, Any]):
     """Run the cell's planner; its plan (or None) with status and time recorded."""
     from runtime.planners import PlanStatus, create_planner, solve
 
-    outcome = solve(comp.compiled, cell.planner, cell.timeout)
+    outcome = solve(comp.compiled, cell.planner, cell.timeout, cell.improve)
     record["plan_s"] = round(outcome.seconds, 3)
     record["message"] = outcome.message
     proves = create_planner(cell.planner).proves == "makespan"

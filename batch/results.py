@@ -41,7 +41,8 @@ def result_line(cell: Cell, record: dict[str, Any]) -> dict[str, Any]:
     """One results line: the cell, its figures, and provenance."""
     return {"format": FORMAT, "key": cell.key, "instance": cell.instance.id, "family": cell.instance.family,
             "params": dict(cell.instance.params), "seed": cell.instance.seed, "planner": cell.planner,
-            "encoding": cell.encoding, "timeout": cell.timeout, "memory_mb": cell.memory_mb,
+            "encoding": cell.encoding, "timeout": cell.timeout, "improve": cell.improve,
+            "memory_mb": cell.memory_mb,
             "inputs": list(cell.inputs), **record, "provenance": provenance()}
 
 

@@ -23,7 +23,8 @@ class Suite:
     timeout: float
     description: str = ""
 
-    def cells(self, timeout: float | None = None, memory_mb: int = DEFAULT_MEMORY_MB) -> list[Cell]:
+    def cells(self, timeout: float | None = None, memory_mb: int = DEFAULT_MEMORY_MB,
+              improve: float = 3.0) -> list[Cell]:
         """The suite's cells (timeout: the suite's own unless given)."""
         limit = self.timeout if timeout is None else timeout
         cells = []
@@ -32,7 +33,7 @@ class Suite:
                 spec = planner_entry(planner) if planner != BASELINE else {}
                 applicable = planner == BASELINE or encoding in spec["encodings"]
                 cells.append(Cell(inst, planner, encoding, limit, memory_mb,
-                                  applicable=applicable, spec=spec))
+                                  applicable=applicable, spec=spec, improve=improve))
         return cells
 
 
