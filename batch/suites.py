@@ -45,7 +45,7 @@ SUITES: dict[str, Suite] = {
                Instance("nested", (("depth", 1), ("branching", 2), ("robots", 2))),
                Instance("fleet", (("robots", 2), ("locations", 3), ("tasks", 3)))),
               (("aries", "htn"), ("fast-downward", "classical"), ("tamer", "htn"), (BASELINE, NO_ENCODING)),
-              10.0, "small instances of each family, a few planner/encoding pairs and the baseline"),
+              20.0, "small instances of each family, a few planner/encoding pairs and the baseline"),
     )
 }
 

@@ -49,11 +49,11 @@ def test_smoke_suite_runs_every_cell_with_a_real_status(smoke_local) -> None:
         line = by_key[cell.key]
         if not cell.applicable:
             assert line["status"] == "n/a"
-        elif cell.planner != BASELINE:
+        else:  # small instances: every planner and the baseline solve them, with valid plans
             assert line["status"] in ("solved", "optimal"), line
             assert line["valid"] is True and line["makespan"] >= line["bound"] > 0
             assert line["size"]["actions"] > 0 and line["compile_s"] > 0 and line["peak_mb"] > 0
-            assert line["planner_version"].startswith(("up_aries", "up_fast_downward"))
+            assert line["planner_version"].startswith(("up_aries", "up_fast_downward", "owlsplan"))
         assert line["provenance"]["tool"].startswith("owlsplan")
     assert all((smoke_local / "instances" / c.instance.id / "instance.json").exists() for c in cells)
 
@@ -271,7 +271,9 @@ def test_report_command_on_the_smoke_results(smoke_local, capsys) -> None:
     assert main(["bench", "report", str(smoke_local)]) == 0
     out = capsys.readouterr().out
     assert out.count("\n| ") == len(read_results(smoke_local)) + 1  # header + one row per cell
-    assert (smoke_local / "report.md").exists()
+    rows = write_report(smoke_local).rows
+    planned = [r for r in rows if r["planner"] != BASELINE and r["status"] != "n/a"]
+    assert planned and all(r["time_ratio"] > 0 and r["makespan_ratio"] > 0 for r in planned)
 
 
 def test_cells_the_backend_cannot_run_get_no_line_and_exit_1(tmp_path, monkeypatch, capsys) -> None:
