@@ -441,6 +441,8 @@ def bench(
         if family or suite:
             raise UsageError("bench: --resume DIR continues a saved batch; do not give --family or --suite")
         cells, out = load_matrix(resume), resume
+    elif family is None and suite is None:
+        raise UsageError("bench: give --family or --suite with --out DIR, or --resume DIR")
     elif out is None:
         raise UsageError("bench: give --out DIR for the results (or --resume DIR)")
     else:

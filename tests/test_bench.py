@@ -224,6 +224,7 @@ def test_result_log_cuts_an_incomplete_tail(tmp_path) -> None:
 
 
 @pytest.mark.parametrize("argv, message", [
+    (["bench"], "give --family or --suite"),
     (["bench", "--suite", "smoke"], "give --out DIR"),
     (["bench", "--suite", "smoke", "--family", "party", "--out", "x"], "exactly one of"),
     (["bench", "--suite", "huge", "--out", "x"], "unknown bench suite 'huge'"),
