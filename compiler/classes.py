@@ -14,7 +14,7 @@ import io
 import logging
 import urllib.request
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, redirect_stderr, redirect_stdout
 from typing import Any
 
 import owlready2
@@ -37,7 +37,7 @@ def superclass_closure(graph: Graph) -> dict[str, frozenset[str]]:
     """Map every named class in `graph` to all its named superclasses (not itself, not owl:Thing)."""
     classes = class_uris(graph)
     data = _ntriples_without_imports(graph, classes)
-    with _no_network():
+    with _no_network(), _owlready_prints():
         world = owlready2.World()
         try:
             _load(world, data)
@@ -116,6 +116,17 @@ def _parents(cls: owlready2.ThingClass) -> list[owlready2.ThingClass]:
         operands = expr.Classes if isinstance(expr, owlready2.And) else [expr]
         parents.extend(o for o in operands if isinstance(o, owlready2.ThingClass))
     return parents
+
+
+@contextmanager
+def _owlready_prints() -> Iterator[None]:
+    """Turn what owlready2 prints (warnings, some on stdout) into one log line: stdout stays clean."""
+    buffer = io.StringIO()
+    with redirect_stdout(buffer), redirect_stderr(buffer):
+        yield
+    text = " ".join(buffer.getvalue().split())
+    if text:
+        log.warning("class reasoning: %s", text.replace("* Owlready2 * ", ""))
 
 
 @contextmanager

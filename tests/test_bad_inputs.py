@@ -83,6 +83,8 @@ def test_bad_input(name: str, capsys, caplog, monkeypatch: pytest.MonkeyPatch) -
     assert "Traceback" not in out + err
     assert code == case["exit"], f"{name}: exit {code}, stderr: {err}"
     assert case["message"] in err, f"{name}: {case['message']!r} not in {err!r}"
+    if code == 0 and "--json" in case["args"]:
+        json.loads(out)  # nothing but the JSON document on stdout
     if code == 2:
         lines = owlsplan_lines(err)
         assert len(lines) == 1 and "internal error" not in lines[0], err
