@@ -47,6 +47,7 @@ class Figures:
     kept: int
     latencies: list[float]
     wall: float
+    reason: str = ""
 
     def row(self) -> tuple[str, ...]:
         lat = self.latencies or [0.0]
@@ -62,8 +63,9 @@ def figures(size: str, world: str, records: list[Record], status: str, wall: flo
     plans = [r for r in records if r["type"] == "plan"]
     searched = [p["latency_s"] for p in plans if p.get("searched")]
     ends = [r["end"] for r in records if r["type"] == "result"]
+    end = next((r["summary"]["reason"] for r in records if r["type"] == "end"), "")
     return Figures(size, world, status, max(ends, default=0) * tick, max(0, len(searched) - 1),
-                   sum(1 for p in plans if p["kind"] == "keep"), searched, wall)
+                   sum(1 for p in plans if p["kind"] == "keep"), searched, wall, end)
 
 
 def run_party(robots: int, guests: int, world: str, seed: int, timeout: float, max_wall: float,
@@ -104,6 +106,8 @@ def main() -> None:
             for world in args.world.split(","):
                 f = run_party(robots, guests, world, args.seed, args.timeout, args.max_wall, Path(tmp))
                 print(" | ".join(f.row()), flush=True)
+                if f.reason:
+                    print(f"    {f.size} {f.world}: {f.reason}", flush=True)
 
 
 if __name__ == "__main__":
