@@ -104,13 +104,21 @@ XXE = """<?xml version="1.0"?>
   <rdf:Description rdf:about="http://example.org/leak"><rdfs:comment>&secret;</rdfs:comment></rdf:Description>
 </rdf:RDF>
 """
-XXE_VARIANTS = {
-    "general entity": XXE,
-    "parameter entity": XXE.replace('<!ENTITY secret SYSTEM "{uri}">', '<!ENTITY % s SYSTEM "{uri}"> %s;'),
-    "external DTD": XXE.replace('[ <!ENTITY secret SYSTEM "{uri}"> ]', 'SYSTEM "{uri}"')
-                       .replace("&secret;", "x"),
-    "corpus file": (BAD / "xxe_local_file.rdf").read_text(encoding="utf-8")
-                   .replace("file:///etc/passwd", "{uri}"),
+XXE_VARIANTS = {  # name -> (template, file encoding)
+    "general entity": (XXE, "utf-8"),
+    "parameter entity": (XXE.replace('<!ENTITY secret SYSTEM "{uri}">', '<!ENTITY % s SYSTEM "{uri}"> %s;'),
+                         "utf-8"),
+    "external DTD": (XXE.replace('[ <!ENTITY secret SYSTEM "{uri}"> ]', 'SYSTEM "{uri}"')
+                     .replace("&secret;", "x"), "utf-8"),
+    "comment hides ]>": (XXE.replace("[ <!ENTITY", "[ <!-- ]> --> <!ENTITY"), "utf-8"),
+    "entity value holds ]>": (XXE.replace("[ <!ENTITY", '[ <!ENTITY a "]>"> <!ENTITY'), "utf-8"),
+    "second DOCTYPE": (XXE.replace("<!DOCTYPE", '<!DOCTYPE rdf:RDF [ <!ENTITY a "ok"> ]>\n<!DOCTYPE', 1),
+                       "utf-8"),
+    "UTF-16 file": (XXE, "utf-16"),
+    "UTF-7 declared": (XXE.replace('<?xml version="1.0"?>', '<?xml version="1.0" encoding="utf-7"?>'),
+                       "utf-7"),
+    "corpus file": ((BAD / "xxe_local_file.rdf").read_text(encoding="utf-8")
+                    .replace("file:///etc/passwd", "{uri}"), "utf-8"),
 }
 
 
@@ -121,7 +129,8 @@ def test_xxe_never_leaks_the_local_file(variant: str, command: str, tmp_path: Pa
     secret = tmp_path / "secret.txt"
     secret.write_text(marker + "\n", encoding="utf-8")
     attack = tmp_path / "attack.rdf"
-    attack.write_text(XXE_VARIANTS[variant].replace("{uri}", secret.as_uri()), encoding="utf-8")
+    template, encoding = XXE_VARIANTS[variant]
+    attack.write_bytes(template.replace("{uri}", secret.as_uri()).encode(encoding))
     code, out, err = run(capsys, caplog, [command, attack, "--json"])
     assert code == 2 and marker not in out + err and "Traceback" not in err
     assert str(attack) in err and "entity declarations are not allowed" in err
