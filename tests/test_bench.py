@@ -15,7 +15,7 @@ from fake_engines import PID_FILE_ENV
 from batch.backends import create_backend
 from batch.bench import resume_bench, run_bench
 from batch.matrix import BASELINE, ENCODINGS, Cell, Instance, build_cells, grid_instances
-from batch.report import write_report
+from batch.report import with_ratios, write_report
 from batch.results import RESULTS, ResultLog, read_results, save_matrix
 from batch.suites import SUITES, create_suite
 from cli import main
@@ -272,7 +272,7 @@ def test_report_command_on_the_smoke_results(smoke_local, capsys) -> None:
     assert main(["bench", "report", str(smoke_local)]) == 0
     out = capsys.readouterr().out
     assert out.count("\n| ") == len(read_results(smoke_local)) + 1  # header + one row per cell
-    rows = write_report(smoke_local).rows
+    rows = with_ratios(read_results(smoke_local))
     planned = [r for r in rows if r["planner"] != BASELINE and r["status"] != "n/a"]
     assert planned and all(r["time_ratio"] > 0 and r["makespan_ratio"] > 0 for r in planned)
 
