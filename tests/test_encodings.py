@@ -224,6 +224,23 @@ def test_travel_duration_from_coordinates(encoding: str) -> None:
     assert step.arg(EX + "Drive_to") == m.Const(EX + "near")
 
 
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+@pytest.mark.parametrize("limit", [0, 10**6])
+def test_travel_is_tabled_per_speed_class_only_when_the_table_is_large(encoding: str, limit: int,
+                                                                      monkeypatch) -> None:
+    from compiler.encodings import common
+
+    monkeypatch.setattr(common, "TRAVEL_TABLE_LIMIT", limit)
+    model, goal = eb.travel()  # AMIGO and PICO drive at 1 m/s: one class
+    problem = create_encoding(encoding).compile(model, goal).problem
+    travel = next(f for f in problem.fluents if f.name.startswith("travel"))
+    assert travel.signature[0].type.name == ("speed" if limit == 0 else "robot")
+    assert problem.has_fluent("has_speed") == (limit == 0)
+    plan = solve(encoding, model, goal)
+    assert [(s.robot, s.duration) for s in plan.steps] == [(AMIGO, 30 + 50)]
+    assert validate(plan, model, goal).ok
+
+
 def test_flat_rejects_a_recursive_composite() -> None:
     model, goal = sequence_of_two()
     top = model.process(goal.process)
@@ -324,3 +341,17 @@ def test_the_cocktail_party_plans_and_validates() -> None:
     plan = comp.compiled.decode(result.plan)
     assert validate(plan, comp.model, comp.goal).ok
     assert sum(local(s) in ("HandOver", "Deliver") for s in plan.steps) == 4
+
+
+def test_up_config_file_search_matches_unified_planning_without_inspect() -> None:
+    import inspect
+    import os
+
+    import unified_planning.engines.factory as factory
+
+    from compiler.encodings.upsetup import config_locations
+
+    assert factory.get_possible_config_locations is config_locations  # installed on import
+    outermost = os.path.abspath(inspect.stack()[-1].filename)  # what UP itself looks at
+    beside = [os.path.join(os.path.dirname(outermost), n) for n in ("up.ini", ".up.ini")]
+    assert config_locations()[:2] == beside

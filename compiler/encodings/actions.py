@@ -46,6 +46,7 @@ class ActionSpec:
     conditionals: list[Conditional] = field(default_factory=list)
     ticks: int = 0
     travel: tuple[int, int, int] | None = None  # indices of robot, from, to parameters
+    speed_index: int | None = None  # the robot's speed class, when travel is tabled per class
 
     def add_param(self, base: str, utype: Any, uri: str | None = None) -> Parameter:
         """Append a parameter with a name unique in this action."""
@@ -62,12 +63,19 @@ class ActionSpec:
     def scope(self) -> dict[str, Any]:
         return {u: p for p, u in zip(self.params, self.param_uris, strict=True) if u is not None}
 
+    def travel_args(self) -> tuple[Parameter, Parameter, Parameter]:
+        """Arguments of the travel fluent: robot (or its speed class), from, to."""
+        if self.travel is None:
+            raise ValueError(f"{self.process.uri} does not travel")
+        r, f, t = self.travel
+        who = r if self.speed_index is None else self.speed_index
+        return self.params[who], self.params[f], self.params[t]
+
     def duration(self, b: Builder) -> Any:
         """Fixed ticks plus the precomputed travel time when the process drives somewhere."""
         if self.travel is None:
             return self.ticks
-        r, f, t = (self.params[i] for i in self.travel)
-        return ups.Plus(b.travel_fluent()(r, f, t), self.ticks)
+        return ups.Plus(b.travel_fluent()(*self.travel_args()), self.ticks)
 
 
 def action_spec(b: Builder, proc: m.AtomicProcess, finished_any: set[str]) -> ActionSpec:
@@ -152,6 +160,10 @@ def _add_travel(b: Builder, spec: ActionSpec) -> None:
     robot, to = spec.params[spec.robot_index], spec.params[to_i]
     frm = spec.add_param("from", b.utype("location"))
     spec.travel = (spec.robot_index, len(spec.params) - 1, to_i)
+    if b.speeds is not None:  # travel tabled per speed class: the robot's class is a parameter
+        speed = spec.add_param("speed", b.utype("speed"))
+        spec.speed_index = len(spec.params) - 1
+        spec.pre.append(b.speed_fluent()(robot, speed))
     at = b.property_fluent(AT, ("robot", "location"))
     spec.pre.append(at(robot, frm))
     spec.start_effects.append((at(robot, frm), ups.FALSE()))

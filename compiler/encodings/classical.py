@@ -55,7 +55,7 @@ class _ClassicalCompiler(PcCompiler):
         """Duration ticks as one plain term: a constant or a static travel fluent."""
         if spec.travel is None:
             return ups.Int(spec.ticks)
-        return self.b.travel_fluent(spec.ticks)(*(spec.params[i] for i in spec.travel))
+        return self.b.travel_fluent(spec.ticks)(*spec.travel_args())
 
     def set_objective(self) -> None:
         costs = {a: self.costs.get(a, ups.Int(0)) for a in self.problem.actions}

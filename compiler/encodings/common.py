@@ -34,6 +34,9 @@ OWL_THING = "http://www.w3.org/2002/07/owl#Thing"
 KINDS = ("robot", "location", "hardware", "thing", "value")
 ROOT_CLASSES = {m.ROBOT_CLASS: "robot", m.LOCATION_CLASS: "location", m.HARDWARE_CLASS: "hardware"}
 MAX_INT = 10**6  # aries rejects much larger integer bounds
+# beyond this many (robot, from, to) entries, travel is tabled per speed class instead (robots of
+# one speed share a row): aries' server refuses problems over 4 MB, and 8 robots x 84 places is 9 MB
+TRAVEL_TABLE_LIMIT = 20_000
 COMPARE_FLUENTS: dict[str, tuple[str, Callable[[float, float], bool]]] = {
     "<": ("less", lambda a, b: a < b),
     "<=": ("less_eq", lambda a, b: a <= b),
@@ -67,6 +70,20 @@ class Builder:
         self.resources = True  # busy/free fluents for robots, hardware, locations
         for ind in self.world.individuals():
             self._add_object(ind.uri, ind.name, self.kind_of_individual(ind), m.Const(ind.uri))
+        self.speeds = self._speed_classes()
+
+    def _speed_classes(self) -> dict[str, Object] | None:
+        """Robot URI -> its speed-class object, when a per-robot travel table would be too large."""
+        robots, places = list(self.world.robots.values()), len(self.world.locations)
+        distinct = sorted({r.speed for r in robots})
+        if len(robots) * places * places <= TRAVEL_TABLE_LIMIT or len(distinct) == len(robots):
+            return None
+        self.types["speed"] = ups.UserType(self.names.add("speed", "type", "kind:speed"))
+        objs = {}
+        for i, v in enumerate(distinct):  # a string label, never a number: no comparison fluents
+            label = m.Const(f"{v} m/s", m.XSD + "string")
+            objs[v] = self._add_object(f"speed:{v}", f"speed_{i}", "speed", label)
+        return {r.uri: objs[r.speed] for r in robots}
 
     # ------------------------------------------------------------ kinds --
     def kind_of_individual(self, ind: m.Individual) -> str:
@@ -171,10 +188,15 @@ class Builder:
         return self.fluent(("free", kind), "free_" + short, "resource:" + kind, (kind,))
 
     def travel_fluent(self, offset: int = 0) -> Fluent:
-        """Static ticks to drive (robot, from, to), plus `offset` (FD wants one plain cost term)."""
+        """Static ticks to drive (robot or speed class, from, to), plus `offset` (FD wants one cost term)."""
         base = "travel" if offset == 0 else f"travel_plus_{offset}"
+        who = "robot" if self.speeds is None else "speed"
         return self.fluent(("travel", offset), base, f"ticks:travel+{offset}",
-                           ("robot", "location", "location"), numeric=True)
+                           (who, "location", "location"), numeric=True)
+
+    def speed_fluent(self) -> Fluent:
+        """Static: the speed class of a robot (only when travel is tabled per class)."""
+        return self.fluent(("speed",), "has_speed", OP + "speed", ("robot", "speed"))
 
     def compare_fluent(self, op: str) -> Fluent:
         base, _ = COMPARE_FLUENTS[op]
@@ -243,18 +265,24 @@ class Builder:
                 self.problem.set_initial_value(fl(self.objects[ind.uri]), True)
 
     def _init_travel(self) -> None:
-        """Precompute travel ticks per (robot, from, to): ceil(distance / speed / tick)."""
+        """Precompute travel ticks per (robot or speed class, from, to): ceil(distance / speed / tick)."""
         offsets = {k[1]: fl for k, fl in self.fluents.items() if k[0] == "travel"}
         locs = list(self.world.locations.values())
+        tabled: set[tuple[Object, ...]] = set()
         for r, a, b in itertools.product(self.world.robots.values(), locs, locs) if offsets else ():
             ticks = travel_ticks(a, b, r.speed, self.world.tick)
             if ticks + max(offsets) > MAX_INT:
                 raise ModelError(b.uri, f"travel from {a.uri} takes {ticks} ticks, over {MAX_INT}",
                                  "use a longer op:tickSeconds")
-            key = (self.objects[r.uri], self.objects[a.uri], self.objects[b.uri])
-            for offset, fl in offsets.items():
-                self.problem.set_initial_value(fl(*key), ticks + offset)
-            self.travel[tuple(o.name for o in key)] = ticks  # type: ignore[index]
+            who = self.objects[r.uri] if self.speeds is None else self.speeds[r.uri]
+            key = (who, self.objects[a.uri], self.objects[b.uri])
+            if key not in tabled:
+                tabled.add(key)
+                for offset, fl in offsets.items():
+                    self.problem.set_initial_value(fl(*key), ticks + offset)
+            self.travel[(self.objects[r.uri].name, key[1].name, key[2].name)] = ticks
+        for robot, speed in (self.speeds or {}).items() if offsets else ():
+            self.problem.set_initial_value(self.speed_fluent()(self.objects[robot], speed), True)
 
     def _init_compare(self) -> None:
         values = [(o, float(self.consts[o.name].value)) for k, o in self.objects.items()
