@@ -5,11 +5,14 @@
 
 from __future__ import annotations
 
+from compiler.encodings import upsetup
 from compiler.encodings.base import ActionInfo, CompiledProblem, Encoding
 from compiler.encodings.classical import ClassicalEncoding
 from compiler.encodings.flat import FlatEncoding
 from compiler.encodings.htn import HtnEncoding
 from compiler.errors import UsageError
+
+upsetup.install()  # before the first problem creates UP's environment
 
 ENCODINGS: dict[str, type[Encoding]] = {
     "htn": HtnEncoding,
