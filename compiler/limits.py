@@ -15,8 +15,9 @@ encodings build actions (compiler/encodings/actions.py, pc.py, htn.py):
   one); data parameters take the values bound to them (counted as one);
 - classical: one variant per combination of conditional results (2^k).
 
-The estimate ignores static preconditions that grounders prune by, so it is
-an upper bound of what a grounder keeps; the cap is set to match.
+Static binary preconditions (relations no process changes) cut the pairs
+they join to the facts that exist, as a grounder's static pruning does;
+everything else counts in full, so the estimate errs high.
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ def max_ground() -> int:
         return DEFAULT_MAX_GROUND
     try:
         cap = int(float(raw))
-    except ValueError:
+    except (ValueError, OverflowError):  # "lots", "inf"
         cap = 0
     if cap <= 0:
         raise UsageError(f"{MAX_GROUND_ENV}={raw!r} is not a positive number of ground actions; "
@@ -67,7 +68,7 @@ def check_ground_size(model: m.ProcessModel, goal: m.Goal, encoding: str, where:
 
 
 def estimate_ground_actions(model: m.ProcessModel, goal: m.Goal, encoding: str) -> int:
-    """Ground actions the planner would build for `goal` in `encoding` (an upper bound)."""
+    """Estimate the ground actions a planner would build for `goal` in `encoding`."""
     ground = _Grounding(model)
     if encoding == "htn":
         return sum(ground.action(p, frozenset()) for p in _reachable_atomic(model, goal.process))

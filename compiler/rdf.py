@@ -110,11 +110,11 @@ def max_input_bytes() -> int:
     raw = os.environ.get(MAX_BYTES_ENV)
     if raw is None:
         return DEFAULT_MAX_INPUT_BYTES
-    try:
-        return int(raw)
-    except ValueError:
-        raise UsageError(f"{MAX_BYTES_ENV}={raw!r} is not a whole number of bytes; "
-                         "unset it or give e.g. 100000000") from None
+    cap = int(raw) if raw.strip().isdigit() else 0
+    if cap <= 0:
+        raise UsageError(f"{MAX_BYTES_ENV}={raw!r} is not a positive whole number of bytes; "
+                         "unset it or give e.g. 100000000")
+    return cap
 
 
 def _check_size(found: list[tuple[Path, Path, bool]]) -> None:
