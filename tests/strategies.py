@@ -41,6 +41,10 @@ class Instance:
     def __repr__(self) -> str:
         return f"Instance({self.summary})"
 
+    def _repr_pretty_(self, printer, cycle: bool) -> None:
+        """Hypothesis prints a counterexample this way: the summary, not every field."""
+        printer.text(repr(self))
+
 
 @dataclass
 class _Builder:
@@ -57,10 +61,19 @@ class _Builder:
         return f"{EX}{kind}{next(self.ids)}"
 
 
+def hardware_superclasses() -> dict[str, frozenset[str]]:
+    """Superclasses of every hardware class, inner ones too (Camera: Sensor, Hardware), as loaded."""
+    table: dict[str, frozenset[str]] = {}
+    for cls, supers in HARDWARE_SUPERS.items():
+        for i, c in enumerate((cls,) + supers):
+            table[c] = frozenset(supers[i:]) if i else frozenset(supers)
+    return table
+
+
 @st.composite
 def worlds(draw: st.DrawFn) -> m.World:
     """1-3 robots with kits drawn from KITS, at a start location, and 1-2 more locations."""
-    world = m.World(superclasses={c: frozenset(s) for c, s in HARDWARE_SUPERS.items()})
+    world = m.World(superclasses=hardware_superclasses())
     kits = draw(st.lists(st.sampled_from(sorted(KITS)), min_size=1, max_size=3))
     for name, kit in zip(ROBOT_NAMES, kits, strict=False):
         speed = draw(st.sampled_from((0.5, 1.0, 2.0)))

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 import strategies as gen
+from builders import EX, OP, action, composite, location, perform, robot, sequence_of_two
 from hypothesis import HealthCheck, assume, event, given, settings
 from unified_planning.io import PDDLReader
 
@@ -33,6 +34,7 @@ TIMEOUT = 30.0  # aries on a loaded machine
 AGREE_TIMEOUT = 10.0  # per side in (c): a timeout is inconclusive, so a short one only skips more
 SCALE = int(os.environ.get("OWLSPLAN_PROPERTY_SCALE", "1"))
 PLANNERS = {"htn": "aries", "flat": "aries"}
+PROVERS = {"htn": "aries", "flat": "tamer", "classical": "fast-downward"}  # quick to prove "no plan"
 SETTINGS = {"deadline": None, "suppress_health_check": [HealthCheck.too_slow]}
 
 
@@ -70,8 +72,10 @@ def test_every_plan_found_is_valid(encoding: str, inst: gen.Instance) -> None:
     try:  # a named planner (not auto): an invalid plan raises PlannerFailure, which fails the test
         result = plan_compiled(comp, PLANNERS[encoding], TIMEOUT, improve=0.0)
     except NoPlan as err:
+        if err.reason.startswith("every planner failed"):  # a crash or garbage on a valid instance
+            pytest.fail(f"{err}\n{inst!r}")
         event(f"{encoding}: no plan")
-        assume("within" not in err.reason)
+        assume("within" not in err.reason)  # timed out: inconclusive
         return
     event(f"{encoding}: plan")
     check_valid(result.plan, inst, PLANNERS[encoding])
@@ -79,19 +83,13 @@ def test_every_plan_found_is_valid(encoding: str, inst: gen.Instance) -> None:
 
 def test_check_valid_rejects_a_broken_plan() -> None:
     """The checker used above fails on a plan that skips a step: the property can fail."""
-    inst = gen.Instance(*_sequence_of_two())
+    inst = gen.Instance(*sequence_of_two())
     comp = compilation(inst, "htn")
     good = plan_compiled(comp, "aries", TIMEOUT, improve=0.0).plan
     check_valid(good, inst, "aries")
     broken = replace(good, steps=good.steps[1:])
     with pytest.raises(pytest.fail.Exception, match="validator rejects"):
         check_valid(broken, inst, "test")
-
-
-def _sequence_of_two() -> tuple[m.ProcessModel, m.Goal]:
-    from builders import sequence_of_two
-
-    return sequence_of_two()
 
 
 # ------------------------------------------------------------------ (c) --
@@ -108,7 +106,40 @@ def verdict(inst: gen.Instance, encoding: str, planner: str) -> str:
 @settings(max_examples=10 * SCALE, **SETTINGS)
 @given(gen.instances(max_depth=2))
 def test_htn_and_flat_agree_on_solvability(inst: gen.Instance) -> None:
-    htn, flat = verdict(inst, "htn", "aries"), verdict(inst, "flat", "tamer")
+    htn, flat = verdict(inst, "htn", PROVERS["htn"]), verdict(inst, "flat", PROVERS["flat"])
     event(f"htn {htn}, flat {flat}")
     assume("unknown" not in (htn, flat))
     assert htn == flat, f"htn says {htn}, flat says {flat}: {inst!r}"
+
+
+# ------------------------------------------------ shrunk counterexamples --
+def camera_nobody_has() -> gen.Instance:
+    """Shrunk from (a): IfThenElse(Open: Act0) | Act0(Camera 10) | robots R0(laser+base) | door closed.
+
+    The strategy's world once lacked Camera's superclasses, and the encodings
+    crashed (is_Camera(Camera) not well-formed); a capability no robot has
+    must compile everywhere and plan to "no plan".
+    """
+    world = m.World(superclasses=gen.hardware_superclasses())
+    r0 = robot("R0", gen.KITS["laser"], speed=0.5)
+    world.robots[r0.uri] = r0
+    for loc in (location("start", 0, 0), location("near", 2, 0)):
+        world.locations[loc.uri] = loc
+    world.things[gen.DOOR] = m.Thing(gen.DOOR, "door", frozenset({OP + "Thing"}))
+    look = action("Act0", 1, requires=("Camera",))
+    cond = m.Atom(gen.OPEN, (m.Const(gen.DOOR),))
+    model = m.ProcessModel(world=world, processes={look.uri: look})
+    top = composite("test", m.IfThenElse(EX + "If1", cond, perform(look, "p0")))
+    model.processes[top.uri] = top
+    return gen.Instance(model, m.Goal(top.uri), "IfThenElse(Open: Act0) | Act0(Camera 10) | R0(laser+base)")
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+def test_capability_nobody_has_compiles_to_no_plan(encoding: str) -> None:
+    inst = camera_nobody_has()
+    open_door = replace(inst.model.world.things[gen.DOOR], types=frozenset({OP + "Thing", gen.OPEN}))
+    inst.model.world.things[gen.DOOR] = open_door  # the branch is taken: the Camera step is needed
+    comp = compilation(inst, encoding)
+    assert comp.compiled.stats["actions"] > 0
+    with pytest.raises(NoPlan):  # proved by the planner: the cheap checks skip avoidable branches
+        plan_compiled(comp, PROVERS[encoding], TIMEOUT, improve=0.0)
