@@ -189,12 +189,26 @@ _PRUNE: dict[type, Callable[[Any, Any], Outcome]] = {
 def degrade(res: Residual, broken: Collection[str]) -> Degraded:
     """The part of the residual the working robots can still do (nothing dropped: the same program)."""
     kept, reasons = _Pruner(without_robots(res.model, broken), res.model).prune(res.remaining)
-    proc = replace(res.model.process(res.goal.process), body=kept)
-    model = replace(res.model, processes={**res.model.processes, proc.uri: proc})
-    done = pg.final(pg.initial_program(model, res.goal))
     unique = tuple(dict.fromkeys(reasons))
     log.info("degraded goal (%s): %s", "; ".join(unique) or "nothing dropped", outline(kept))
-    return Degraded(replace(res, model=model, done=done, remaining=kept), unique)
+    return Degraded(with_body(res, kept), unique)
+
+
+def with_body(res: Residual, body: m.Construct | None) -> Residual:
+    """The residual with another remaining program (same goal URI); done recomputed."""
+    proc = replace(res.model.process(res.goal.process), body=body)
+    model = replace(res.model, processes={**res.model.processes, proc.uri: proc})
+    done = pg.final(pg.initial_program(model, res.goal))
+    return replace(res, model=model, done=done, remaining=body)
+
+
+def opened(model: m.ProcessModel, c: m.Construct | None) -> m.Construct | None:
+    """A composite Perform's body (arguments in, own variables fresh); anything else as it is."""
+    if isinstance(c, m.Perform):
+        proc = model.process(c.process)
+        if isinstance(proc, m.CompositeProcess) and proc.body is not None:
+            return _Pruner(model, model).opened(c, proc)
+    return c
 
 
 # ------------------------------------------------------------ outline ----

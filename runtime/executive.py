@@ -45,6 +45,7 @@ from compiler.pipeline import Compilation
 from runtime.degrade import degrade, without_robots
 from runtime.execution import ExecutionWorld, StepResult, StepStatus, local
 from runtime.feasibility import no_plan_reason
+from runtime.horizon import branches, first_branches, top_processes
 from runtime.journal import Journal, Record, RunStatus, RunSummary, result_json, step_json, summarize
 from runtime.plan import Plan, PlanStep
 from runtime.planning import PlannerFailure, plan_compiled
@@ -61,6 +62,7 @@ REPLAN_IMPROVE = 1.0  # anytime planners improve a replan for as long as its fir
 MAX_TICKS = 36_000  # one hour of sim time at 0.1 s per tick
 MAX_SAME_FAILURES = 5  # the same step failing the same way this often: the world will not change its mind
 TRAIL_EVERY = 5  # ticks between journaled trajectory samples
+OUT_OF_TIME = "no plan found within"  # the planners' timeout reason (DESIGN.md template)
 KEEP_EARLY = 5  # ticks early a step may end and still count as planned (a replan gains at most that)
 KEEP_LATE = 5  # ticks late, likewise (the kept plan's unstarted steps move by that)
 
@@ -177,6 +179,9 @@ class Executive:
         self.assumed: dict[PlanStep, int] = {}  # running step -> the end the accepted plan assumed
         self.rounds = 0
         self.dropped: tuple[str, ...] = ()  # why parts of the goal were dropped (degraded goal)
+        self.horizon = 0  # plan this many top-level branches at a time (0: all; see runtime.horizon)
+        self.partial = False  # the last plan covers only some branches
+        self.fresh = top_processes(model, goal)
         self.as_planned: int | None = None  # the last results went as planned: their lateness (see _keep)
         self.known_broken = world.broken()
         # a resumed world's past trail is in the journal already
@@ -266,15 +271,28 @@ class Executive:
             if committed:
                 return Decision("wait", note="only the running steps are still feasible")
             raise _Stop(RunStatus.FAILED, self._unfinished())
-        world_now = without_robots(res.model, self.world.broken())
-        comp = Compilation(world_now, res.goal, self.encoder.compile(world_now, res.goal))
-        try:
-            result = plan_compiled(comp, self.planner, self.timeout, improve=REPLAN_IMPROVE)
-        except (NoPlan, PlannerFailure) as err:
-            return self._no_plan(getattr(err, "reason", str(err)), committed)
-        decision = self._accept(result.plan.steps, committed)
-        decision.planner, decision.searched = result.plan.planner, True
-        return decision
+        return self._search(res, committed)
+
+    def _search(self, res: Residual, committed: list[PlanStep]) -> Decision:
+        """Plan `res`; once the planner ran out of time on it, its first branches only (runtime.horizon)."""
+        while True:
+            part = first_branches(res, self.horizon, self.fresh) if self.horizon else res
+            self.partial = part is not res
+            world_now = without_robots(part.model, self.world.broken())
+            comp = Compilation(world_now, part.goal, self.encoder.compile(world_now, part.goal))
+            try:
+                result = plan_compiled(comp, self.planner, self.timeout, improve=REPLAN_IMPROVE)
+            except (NoPlan, PlannerFailure) as err:
+                reason = getattr(err, "reason", str(err))
+                fewer = min(self.horizon or branches(res), branches(res)) // 2
+                if fewer < 1 or not reason.startswith(OUT_OF_TIME):  # a subset of an unsolvable goal: no
+                    return self._no_plan(reason, committed)
+                self.horizon = fewer
+                self._emit("horizon", branches=fewer, why=reason)
+                continue
+            decision = self._accept(result.plan.steps, committed)
+            decision.planner, decision.searched = result.plan.planner, True
+            return decision
 
     def _degraded(self, res: Residual) -> Residual:
         """The residual's still-feasible part when broken robots rule the whole out (journaled on change)."""
@@ -318,7 +336,8 @@ class Executive:
     def _combined(self, committed: list[PlanStep], steps: list[PlanStep]) -> str:
         """combined_problem for history + `committed` + `steps` (a degraded goal: a legal beginning)."""
         history = [as_executed(r) for r in self.results if r.ok]
-        return combined_problem(self.model, self.goal, history, committed, steps, complete=not self.dropped)
+        complete = not self.dropped and not self.partial
+        return combined_problem(self.model, self.goal, history, committed, steps, complete=complete)
 
     # -------------------------------------------------------- dispatch ----
     def _dispatch(self) -> str:

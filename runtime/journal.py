@@ -5,7 +5,8 @@ SIGKILL leaves at most its last line incomplete; readers stop at the last
 complete line (one ending in a newline). Record types, in the order a run
 writes them: "start" (provenance), then "plan" (kind "keep": results as
 planned, no search), "dispatch", "result", "observe", "replan", "degrade"
-(parts dropped for want of broken robots: reasons, what is kept) and
+(parts dropped for want of broken robots: reasons, what is kept),
+"horizon" (the planner ran out of time: fewer branches at a time) and
 "resume" after a restart, last "end" (the summary). Format in
 docs/formats.md "Journal"; `summarize` rebuilds the run summary from the
 records alone, which is what `owlsplan replay` prints.
@@ -248,6 +249,8 @@ def record_line(record: Record, tick: float) -> str | None:
         return f"{t}  replan: {record['why']}"
     if kind == "degrade":
         return f"{t}  degraded goal: {record['goal']} (dropped: {'; '.join(record['reasons'])})"
+    if kind == "horizon":
+        return f"{t}  horizon: {record['branches']} top-level branches at a time ({record['why']})"
     if kind == "resume":
         return f"{t}  resumed after {record['results']} journaled results"
     if kind == "plan" and record["kind"] == "plan":
