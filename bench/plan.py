@@ -2,8 +2,9 @@
 
 For each party size (robots/guests) every planner runs on every encoding it
 takes, in one run on one machine, so the ratios are comparable. Columns:
-planning time, makespan, lower bound and gap, and aries-opt's proven optimum
-(where it finishes within --opt-timeout) with the gap to it.
+compile time, time to the first plan, planning time (with the anytime
+planners' improvement), makespan, lower bound and gap, and aries-opt's proven
+optimum (where it finishes within --opt-timeout) with the gap to it.
 Targets (issue 3): the 2-robot party planned in under 1 s by the default
 planner; default makespan within 10 % of the proven optimum where one exists,
 within 25 % of the lower bound elsewhere.
@@ -15,6 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -32,24 +34,29 @@ PROCESS = ROOT / "domains" / "cocktail_party"
 def run_cell(world: Path, encoding: str, planner: str, timeout: float, optimal: bool = False) -> dict:
     """Plan one party with one planner; a row of figures (never raises)."""
     try:
+        t0 = time.perf_counter()
         comp = compile_files([world, PROCESS], encoding=encoding)
+        compiled = time.perf_counter() - t0
         result = plan_compiled(comp, planner=planner, timeout=timeout, optimal=optimal)
     except NoPlan as err:
         return {"status": err.reason}
     except Exception as err:  # noqa: BLE001 - a benchmark reports, it does not stop
         return {"status": f"error: {type(err).__name__}: {err}"[:80]}
     tick = result.plan.tick
+    first = result.attempts[-1].extra.get("first_plan_seconds", result.planning_seconds)
     return {"status": "proven" if result.optimal else "solved", "seconds": result.planning_seconds,
+            "compile": compiled, "first": first,
             "makespan": result.plan.makespan * tick, "bound": result.bound.ticks * tick,
             "gap": result.gap if result.bound.ticks else None, "optimal": result.optimal}
 
 
 def fmt(row: dict, optimum: float | None) -> str:
     if "makespan" not in row:
-        return f"{'-':>8} {'-':>9} {'-':>8} {'-':>6} {'-':>7}  {row['status']}"
+        return f"{'-':>9} {'-':>7} {'-':>8} {'-':>9} {'-':>8} {'-':>6} {'-':>7}  {row['status']}"
     gap = f"{row['gap'] * 100:5.0f}%" if row["gap"] is not None else "   n/a"
     to_opt = f"{(row['makespan'] / optimum - 1) * 100:6.0f}%" if optimum else "    n/a"
-    return (f"{row['seconds']:8.2f} {row['makespan']:9.1f} {row['bound']:8.1f} {gap} {to_opt}  "
+    return (f"{row['compile']:9.2f} {row['first']:7.2f} {row['seconds']:8.2f} {row['makespan']:9.1f} "
+            f"{row['bound']:8.1f} {gap} {to_opt}  "
             f"{row['status']}")
 
 
@@ -60,7 +67,8 @@ def main() -> None:
     parser.add_argument("--opt-timeout", type=float, default=60.0)
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args()
-    print(f"{'party':<7} {'encoding':<10} {'planner':<14} {'plan s':>8} {'makespan':>9} {'bound':>8} "
+    print(f"{'party':<7} {'encoding':<10} {'planner':<14} {'compile s':>9} {'first s':>7} {'plan s':>8} "
+          f"{'makespan':>9} {'bound':>8} "
           f"{'gap':>6} {'to opt':>7}  status")
     with tempfile.TemporaryDirectory() as tmp:
         for size in args.sizes.split(","):

@@ -278,19 +278,29 @@ def improve_deadline(first_plan_seconds: float, timeout: float, factor: float = 
 
 
 def _collect(conn, t0: float, timeout: float, factor: float) -> tuple[PlanningOutcome | None, bool]:
-    """Read outcomes until the child is done or out of time; the best one and whether it finished."""
+    """Read outcomes until the child is done or out of time; the best one and whether it finished.
+
+    The best outcome's `extra["first_plan_seconds"]` says when the first plan arrived.
+    """
     best: PlanningOutcome | None = None
-    deadline = t0 + timeout + GRACE_SECONDS
+    deadline, first = t0 + timeout + GRACE_SECONDS, None
     while True:
         if not conn.poll(max(0.0, deadline - time.perf_counter())):
-            return best, False
+            return _stamped(best, first), False
         outcome = _receive(conn)
         if outcome is None:
-            return best, True
+            return _stamped(best, first), True
         if _better(outcome, best):
             best = outcome
         if best.status.solved and best.plan is not None and deadline > t0 + timeout:
-            deadline = t0 + improve_deadline(time.perf_counter() - t0, timeout, factor)
+            first = time.perf_counter() - t0
+            deadline = t0 + improve_deadline(first, timeout, factor)
+
+
+def _stamped(best: PlanningOutcome | None, first: float | None) -> PlanningOutcome | None:
+    if best is not None and first is not None:
+        best.extra["first_plan_seconds"] = first
+    return best
 
 
 def solve(compiled, planner: str, timeout: float = DEFAULT_TIMEOUT, improve: float = 3.0) -> PlanningOutcome:

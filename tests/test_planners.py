@@ -86,3 +86,9 @@ def test_garbage_plan_from_a_chosen_planner_is_an_error(fakes, compiled) -> None
 def test_wrong_encoding_is_refused_before_solving(compiled) -> None:
     outcome = solve(compiled.compiled, "tamer", timeout=5.0)
     assert outcome.status is PlanStatus.ERROR and "does not take the htn encoding" in outcome.message
+
+
+def test_the_outcome_says_when_the_first_plan_arrived(compiled) -> None:
+    outcome = solve(compiled.compiled, "aries", timeout=30.0)
+    assert outcome.status.solved
+    assert 0 < outcome.extra["first_plan_seconds"] <= outcome.seconds
