@@ -110,6 +110,7 @@ def test_the_executed_history_is_a_legal_complete_execution() -> None:
 
 # ----------------------------------------------------------- the party ----
 WHOLE_TIMEOUT = 90.0  # aries on the whole party: seconds uncontended, past 30 s on a loaded 2-core machine
+BATCH_TIMEOUT = 30.0  # 3 robots, 6 guests: no plan of the whole within minutes; then a few branches at a time
 def succeeded(results: list[StepResult], name: str) -> list[dict[str, str]]:
     """Like `executed`, for any run's results."""
     return [{local(u).split("_", 1)[1]: local(v) for u, v in as_executed(r).args}
@@ -135,8 +136,8 @@ def check_party_done(model: m.ProcessModel, results: list[StepResult]) -> None:
 
 
 @functools.cache
-def party_run(world: str, robots: int = 0, guests: int = 0,
-              seed: int = 0) -> tuple[m.ProcessModel, Executive]:
+def party_run(world: str, robots: int = 0, guests: int = 0, seed: int = 0,
+              timeout: float = WHOLE_TIMEOUT) -> tuple[m.ProcessModel, Executive]:
     """One whole party run (the default world, or a generated one) on `world`."""
     inputs = [PARTY]
     if robots:
@@ -144,21 +145,22 @@ def party_run(world: str, robots: int = 0, guests: int = 0,
         inputs = [write_party(folder, robots, guests, seed), PARTY / "process.ttl"]
     model = load(inputs)
     goal = resolve_goal(model, None)
-    ex = Executive(model, goal, create_world(world, model, seed=seed), planner="aries", timeout=WHOLE_TIMEOUT,
+    ex = Executive(model, goal, create_world(world, model, seed=seed), planner="aries", timeout=timeout,
                    records=[start_record(model, goal)])
     ex.run()
     ex.close()
     return model, ex
 
 
-@pytest.mark.parametrize("world, robots, guests, seed", [
-    pytest.param("bullet", 0, 0, 0, id="default world, PyBullet"),
-    pytest.param("memory", 3, 6, 7, id="6 guests 3 robots seed 7, memory world"),
+@pytest.mark.parametrize("world, robots, guests, seed, timeout", [
+    pytest.param("bullet", 0, 0, 0, WHOLE_TIMEOUT, id="default world, PyBullet"),
+    pytest.param("memory", 3, 6, 7, BATCH_TIMEOUT, id="6 guests 3 robots seed 7, memory world"),
 ])
-def test_the_whole_party_completes(world: str, robots: int, guests: int, seed: int) -> None:
+def test_the_whole_party_completes(world: str, robots: int, guests: int, seed: int, timeout: float) -> None:
     """The default party in PyBullet (the README's main command; physics decides durations and poses),
-    and a bigger generated one in the memory world (the logic: three robots share the work)."""
-    model, ex = party_run(world, robots, guests, seed)
+    and a bigger generated one in the memory world (the logic: three robots share the work, planned a
+    few top-level branches at a time once the whole is too big for the planner)."""
+    model, ex = party_run(world, robots, guests, seed, timeout)
     summary = ex.records[-1]["summary"]
     assert summary["status"] == "done", summary["reason"]
     check_party_done(model, ex.results)
