@@ -19,7 +19,7 @@ A running step past the end the last accepted plan assumed for it holds
 back every planned step due at or after that end: they may depend on its
 effects.
 
-Two refinements. A result that is exactly what the plan assumed
+Three refinements. A result that is exactly what the plan assumed
 (succeeded, ending at most KEEP_EARLY ticks early or KEEP_LATE ticks late,
 outputs equal to the planned values, no breakdown) keeps the plan instead of
 searching again, its unstarted steps later by the lateness, provided they
@@ -27,7 +27,9 @@ still pass the combined check: a "plan" record of kind "keep" stands for
 that round. When broken robots rule the remaining program
 out, the executive keeps planning and executing its still-feasible part
 (runtime.degrade; a "degrade" record says what was dropped and why) and
-ends FAILED with those reasons once that part is done.
+ends FAILED with those reasons once that part is done. When the planner
+runs out of time on the whole remaining program, it plans a few top-level
+branches at a time (runtime.horizon; a "horizon" record says how many).
 """
 
 from __future__ import annotations
@@ -95,8 +97,8 @@ def combined_problem(model: m.ProcessModel, goal: m.Goal, history: list[PlanStep
 
     The validator's checks, except the per-step checks of history and committed
     steps: they already happened (or started), and real durations differ from
-    modelled ones under speed faults. With `complete` False (a degraded goal:
-    parts were dropped) the steps need only be a legal beginning.
+    modelled ones under speed faults. With `complete` False (a degraded goal,
+    or only the first branches planned) the steps need only be a legal beginning.
     """
     steps = Plan(history + committed + new, tick=model.world.tick).steps
     timeline = Timeline(model, steps)
