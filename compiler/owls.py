@@ -586,6 +586,8 @@ WORLD_KINDS = {m.ROBOT_CLASS: "robot", m.LOCATION_CLASS: "location", m.HARDWARE_
 def _check_type(world: m.World, cid: str, param: m.Parameter, term: m.Term) -> None:
     """Reject a binding whose value can never have the input's type (a literal for a robot, ...)."""
     want, got = _class_kind(world, param.type), _term_kind(world, term)
+    if want is None and got == "value":  # any class-typed input takes an individual, never a literal
+        want = "class instance"
     if want is not None and got is not None and want != got:
         raise ModelError(cid, f"type clash: binds {term} (a {got}) to {local_name(param.uri)}, "
                               f"which takes a {want}", hint="bind a value of the input's parameterType")
