@@ -21,6 +21,7 @@ import shutil
 import signal
 import sys
 import time
+import warnings
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -64,7 +65,9 @@ def _graph_edit(data: bytes, rng: random.Random, edit: Callable) -> bytes:
     triples = sorted(graph, key=lambda t: tuple(str(x) for x in t))  # rdflib's order is not stable
     if triples:
         edit(graph, triples, rng)
-    return graph.serialize(format="turtle").encode("utf-8")
+    with warnings.catch_warnings():  # rdflib warns when it writes an ill-typed literal: that is the point
+        warnings.simplefilter("ignore")
+        return graph.serialize(format="turtle").encode("utf-8")
 
 
 def drop_triples(data: bytes, rng: random.Random) -> bytes:

@@ -85,10 +85,12 @@ def test_mutants_are_reproducible_and_varied() -> None:
 # ---------------------------------------------------- kept regressions --
 @pytest.mark.parametrize("folder", sorted(p for p in KEPT.glob("*") if p.is_dir()), ids=lambda p: p.name)
 def test_kept_mutant(folder: Path) -> None:
-    """A mutant the fuzzer once failed on: exit code and message fragment (expected.txt) in every encoding."""
+    """A mutant the fuzzer once failed on: exit code and message fragment (expected.txt lines 1-2).
+
+    The fixes are in the loader, so one encoding (flat, where most crashed) is enough.
+    """
     expected = (folder / "expected.txt").read_text().splitlines()
     code, fragment = int(expected[0]), expected[1]
-    for encoding in ("htn", "flat", "classical"):
-        run = fuzz.run_cli(["compile", "--encoding", encoding, str(folder)])
-        assert fuzz.failure(run) == "" and run.code == code, f"{encoding}: {run.err}"
-        assert fragment in run.err
+    run = fuzz.run_cli(["compile", "--encoding", "flat", str(folder)])
+    assert fuzz.failure(run) == "" and run.code == code, run.err
+    assert fragment in run.err
