@@ -75,6 +75,13 @@ class _Places:
         self.world = model.world
         self.initial = _initial_atoms(model.world)
         self.added = [e.atom for p in model.atomic for r in p.results for e in r.effects if e.positive]
+        self._members: dict[str, frozenset[str]] = {}
+
+    def members(self, cls: str) -> frozenset[str]:
+        """URIs of the individuals of a class (cached: asked once per atom and step)."""
+        if cls not in self._members:
+            self._members[cls] = frozenset(i.uri for i in self.world.instances(cls))
+        return self._members[cls]
 
     def of(self, proc: m.AtomicProcess, args: dict[str, m.Term]) -> list[str]:
         """Locations the step's target may be (its class, cut down by pinning preconditions)."""
@@ -103,16 +110,22 @@ class _Places:
                 continue
             pairs = [(a, b) for i, (a, b) in enumerate(zip(atom.args, others, strict=True)) if i != slot]
             if all(self._unifies(a, b) for a, b in pairs):
-                out |= self._values(atom.args[slot])
+                values = self._values(atom.args[slot])
+                if values is None:
+                    return None
+                out |= values
         return out
 
-    def _values(self, t: m.Term) -> set[str]:
-        return {str(t.value)} if isinstance(t, m.Const) else {i.uri for i in self.world.instances(t.type)}
+    def _values(self, t: m.Term) -> set[str] | None:
+        """What an effect's argument may be; None when its class names no individual (anything)."""
+        if isinstance(t, m.Const):
+            return {str(t.value)}
+        return set(self.members(t.type)) or None
 
     def _maybe_robot(self, t: m.Term) -> bool:
         if isinstance(t, m.Const):
             return t.value in self.world.robots
-        return any(t.type in r.types for r in self.world.robots.values()) or not self.world.instances(t.type)
+        return any(t.type in r.types for r in self.world.robots.values()) or not self.members(t.type)
 
     def _unifies(self, fact: m.Term, wanted: m.Term) -> bool:
         """Whether one argument of a possible atom can equal one of the needed atom."""
@@ -120,10 +133,8 @@ class _Places:
             return True
         if isinstance(wanted, m.Const):
             return fact.value == wanted.value
-        try:
-            return wanted.type in self.world.individual(str(fact.value)).types
-        except KeyError:
-            return True  # a literal or an individual we do not know: could match
+        members = self.members(wanted.type)
+        return not members or fact.value in members  # a class with no members: could be anything
 
 
 def _bound(t: m.Term, args: dict[str, m.Term]) -> m.Term:
