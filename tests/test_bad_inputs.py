@@ -12,6 +12,7 @@ import logging
 import socket
 import tracemalloc
 import urllib.request
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -30,15 +31,20 @@ class NetworkUsed(AssertionError):
 
 
 @pytest.fixture(autouse=True)
-def no_network(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Make every connection attempt fail the test loudly."""
+def no_network(monkeypatch: pytest.MonkeyPatch) -> Iterator[list[str]]:
+    """Make every connection attempt raise, and fail the test even if the code swallowed it."""
+    attempts: list[str] = []
+
     def refuse(*args: object, **kwargs: object) -> None:
+        attempts.append(repr(args))
         raise NetworkUsed(f"network access attempted: {args!r}")
 
     monkeypatch.setattr(socket.socket, "connect", refuse)
     monkeypatch.setattr(socket.socket, "connect_ex", refuse)
     monkeypatch.setattr(socket, "create_connection", refuse)
     monkeypatch.setattr(urllib.request, "urlopen", refuse)
+    yield attempts
+    assert not attempts, f"network access attempted: {attempts}"
 
 
 def run(capsys: pytest.CaptureFixture[str], caplog: pytest.LogCaptureFixture,
@@ -51,11 +57,13 @@ def run(capsys: pytest.CaptureFixture[str], caplog: pytest.LogCaptureFixture,
     return code, out, err + logged
 
 
-def test_network_is_cut_off() -> None:
+def test_network_is_cut_off(no_network: list[str]) -> None:
     with pytest.raises(NetworkUsed):
         socket.create_connection(("example.org", 80))
     with pytest.raises(NetworkUsed):
         urllib.request.urlopen("http://example.org/")
+    assert len(no_network) == 2
+    no_network.clear()  # expected attempts: the fixture's final check is for the code under test
 
 
 def owlsplan_lines(err: str) -> list[str]:
