@@ -93,7 +93,8 @@ class PcCompiler(ABC):
             return self.enable(kids[0]) if kids else self.cont(n)
         if n.kind in ("splitjoin", "split"):
             started = tuple(a for k in kids for a in self.enable(k))
-            pend = tuple((self.flag(k, "pending"), T()) for k in kids)
+            pend = tuple(a for k in kids
+                         for a in ((self.flag(k, "pending"), T()), (self.flag(k, "clear"), F())))
             rest = self.cont(n) if n.kind == "split" or not kids else ()
             return started + pend + rest
         if n.kind == "anyorder":
@@ -112,7 +113,7 @@ class PcCompiler(ABC):
             nxt = parent.children[i + 1] if i + 1 < len(parent.children) else None
             return self.enable(nxt) if nxt is not None else self.cont(parent)
         if parent.kind in ("splitjoin", "split"):
-            return ((self.flag(n, "pending"), F()), (self.flag(n, "done"), T()))
+            return ((self.flag(n, "pending"), F()), (self.flag(n, "clear"), T()), (self.flag(n, "done"), T()))
         if parent.kind == "anyorder":
             return ((self.flag(parent, "busy"), F()), (self.flag(n, "done"), T()))
         if parent.kind == "while":
@@ -167,13 +168,16 @@ class PcCompiler(ABC):
                 self.problem.set_initial_value(self.is_set(v), True)
                 self.problem.set_initial_value(self.bound(v)(term_expr(self.b, given[v.id], {})),
                                                True)
+        # a Split child ends clear (never started, or finished): a positive goal, since fast-downward
+        # multiplies a negative goal out over its mutex group (2^17 goal copies for the party: 34 s)
+        split_kids = [n for n in nodes if n.parent is not None and n.parent.kind in ("split", "splitjoin")]
+        for n in split_kids:
+            self.problem.set_initial_value(self.flag(n, "clear"), True)
         for f, val in self.enable(self.root):
-            if val.is_true():
-                self.problem.set_initial_value(f, True)
+            self.problem.set_initial_value(f, val.is_true())
         self.problem.add_goal(self.flag(self.root, "done"))
-        for n in nodes:
-            if n.parent is not None and n.parent.kind in ("split", "splitjoin"):
-                self.problem.add_goal(ups.Not(self.flag(n, "pending")))
+        for n in split_kids:
+            self.problem.add_goal(self.flag(n, "clear"))
 
     # ---------------------------------------------------- control actions --
     def control(self, base: str, uri: str, pre: list[Any], effects: list[Assign],
