@@ -355,3 +355,12 @@ def test_up_config_file_search_matches_unified_planning_without_inspect() -> Non
     outermost = os.path.abspath(inspect.stack()[-1].filename)  # what UP itself looks at
     beside = [os.path.join(os.path.dirname(outermost), n) for n in ("up.ini", ".up.ini")]
     assert config_locations()[:2] == beside
+
+
+@pytest.mark.parametrize("encoding", ["flat", "classical"])
+def test_split_children_have_positive_goals(encoding: str) -> None:
+    """fast-downward multiplies a negative goal out over its mutex group (the party took 35 s)."""
+    problem = create_encoding(encoding).compile(*_split_model()).problem
+    goals = [g for goal in problem.goals for g in (goal.args if goal.is_and() else [goal])]
+    assert len(goals) == 3 and not any(g.is_not() for g in goals)  # the root, and both Split children
+    assert validate(solve(encoding, *_split_model()), *_split_model()).ok
