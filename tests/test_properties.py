@@ -33,7 +33,6 @@ from runtime.validate import validate
 TIMEOUT = 30.0  # aries on a loaded machine
 AGREE_TIMEOUT = 10.0  # per side in (c): a timeout is inconclusive, so a short one only skips more
 SCALE = int(os.environ.get("OWLSPLAN_PROPERTY_SCALE", "1"))
-PLANNERS = {"htn": "aries", "flat": "aries"}
 PROVERS = {"htn": "aries", "flat": "tamer", "classical": "fast-downward"}  # quick to prove "no plan"
 SETTINGS = {"deadline": None, "suppress_health_check": [HealthCheck.too_slow]}
 
@@ -64,21 +63,27 @@ def test_every_encoding_compiles_writes_and_reads_back(inst: gen.Instance) -> No
 
 
 # ------------------------------------------------------------------ (b) --
-@pytest.mark.parametrize("encoding", sorted(PLANNERS))
-@settings(max_examples=12 * SCALE, **SETTINGS)
+PLAN_CASES = [("htn", "aries"), ("flat", "aries"), ("flat", "tamer")]
+
+
+@pytest.mark.parametrize("encoding, planner", PLAN_CASES)
+@settings(max_examples=10 * SCALE, **SETTINGS)
 @given(inst=gen.instances(max_depth=2))
-def test_every_plan_found_is_valid(encoding: str, inst: gen.Instance) -> None:
+def test_every_plan_found_is_valid(encoding: str, planner: str, inst: gen.Instance) -> None:
     comp = compilation(inst, encoding)
+    if planner == "aries":  # aries may run to its timeout when there is no plan; tamer proves it at once
+        flat = comp.compiled if encoding == "flat" else compilation(inst, "flat").compiled
+        assume(solve(flat, "tamer", AGREE_TIMEOUT).status is not PlanStatus.UNSOLVABLE)
     try:  # a named planner (not auto): an invalid plan raises PlannerFailure, which fails the test
-        result = plan_compiled(comp, PLANNERS[encoding], TIMEOUT, improve=0.0)
+        result = plan_compiled(comp, planner, TIMEOUT, improve=0.0)
     except NoPlan as err:
         if err.reason.startswith("every planner failed"):  # a crash or garbage on a valid instance
             pytest.fail(f"{err}\n{inst!r}")
-        event(f"{encoding}: no plan")
+        event(f"{planner} on {encoding}: no plan")
         assume("within" not in err.reason)  # timed out: inconclusive
         return
-    event(f"{encoding}: plan")
-    check_valid(result.plan, inst, PLANNERS[encoding])
+    event(f"{planner} on {encoding}: plan")
+    check_valid(result.plan, inst, planner)
 
 
 def test_check_valid_rejects_a_broken_plan() -> None:
