@@ -364,3 +364,16 @@ def test_split_children_have_positive_goals(encoding: str) -> None:
     goals = [g for goal in problem.goals for g in (goal.args if goal.is_and() else [goal])]
     assert len(goals) == 3 and not any(g.is_not() for g in goals)  # the root, and both Split children
     assert validate(solve(encoding, *_split_model()), *_split_model()).ok
+
+
+@pytest.mark.parametrize("arms, capable", [(1, ["AMIGO"]), (2, ["AMIGO"]), (3, [])])
+def test_classical_needs_distinct_items_without_item_parameters(arms: int, capable: list[str]) -> None:
+    from builders import default_world, single_model
+
+    model, goal = single_model(lambda a: perform(a[0], "p1"), [action("Lift", requires=("Arm",) * arms)])
+    problem = create_encoding("classical").compile(model, goal).problem
+    (lift,) = [a for a in problem.actions if a.name.startswith("Lift")]
+    assert [p.type.name for p in lift.parameters] == ["robot"]  # no hardware parameters
+    can = problem.fluent("can_Lift")
+    assert [r.name for r in default_world().robots.values()
+            if problem.initial_value(can(problem.object(r.name))).is_true()] == capable

@@ -115,6 +115,10 @@ def _add_agent(b: Builder, spec: ActionSpec) -> None:
         raise ModelError(proc.uri, f"agent {proc.agent} is not a parameter", "fix op:agent")
     spec.robot_index = uris.index(proc.agent)
     robot = spec.params[spec.robot_index]
+    if not b.resources:  # sequential: no item is ever busy, so which item serves is irrelevant
+        if proc.requires:  # and a parameter per item would multiply the ground actions
+            spec.pre.append(b.capable_fluent(proc)(robot))
+        return
     hws = [_hardware_param(b, spec, robot, cls) for cls in proc.requires]
     for i, first in enumerate(hws):
         spec.pre += [ups.Not(ups.Equals(first, other)) for other in hws[i + 1:]]

@@ -194,6 +194,10 @@ class Builder:
         return self.fluent(("travel", offset), base, f"ticks:travel+{offset}",
                            (who, "location", "location"), numeric=True)
 
+    def capable_fluent(self, proc: m.AtomicProcess) -> Fluent:
+        """Static: the robot carries distinct items for all of `proc`'s requirements."""
+        return self.fluent(("capable", proc.uri), "can_" + proc.name, proc.uri, ("robot",))
+
     def speed_fluent(self) -> Fluent:
         """Static: the speed class of a robot (only when travel is tabled per class)."""
         return self.fluent(("speed",), "has_speed", OP + "speed", ("robot", "speed"))
@@ -208,6 +212,7 @@ class Builder:
         for fl, args in self._true_atoms():
             self.problem.set_initial_value(fl(*args), True)
         self._init_resources()
+        self._init_capable()
         self._init_travel()
         self._init_compare()
 
@@ -264,6 +269,15 @@ class Builder:
             for ind in members if fl is not None else ():
                 self.problem.set_initial_value(fl(self.objects[ind.uri]), True)
 
+    def _init_capable(self) -> None:
+        for key, fl in self.fluents.items():
+            if key[0] != "capable":
+                continue
+            needs = self.model.process(key[1]).requires
+            for r in self.world.robots.values():
+                if _serves(r.hardware, needs):
+                    self.problem.set_initial_value(fl(self.objects[r.uri]), True)
+
     def _init_travel(self) -> None:
         """Precompute travel ticks per (robot or speed class, from, to): ceil(distance / speed / tick)."""
         offsets = {k[1]: fl for k, fl in self.fluents.items() if k[0] == "travel"}
@@ -304,6 +318,14 @@ def travel_ticks(a: m.Location, b: m.Location, speed: float, tick: float) -> int
     dist = math.dist(a.coords, b.coords) if a.coords else 0.0
     # round away float noise first so 3 m at 1 m/s with 0.1 s ticks is 30, not 31
     return math.ceil(round(dist / speed / tick, 6))
+
+
+def _serves(items: tuple[m.Hardware, ...], needs: tuple[str, ...]) -> bool:
+    """Whether distinct items cover every needed class (one item per need)."""
+    if not needs:
+        return True
+    return any(_serves(items[:i] + items[i + 1:], needs[1:])
+               for i, h in enumerate(items) if needs[0] in h.types)
 
 
 def _numeric(c: m.Const) -> bool:
