@@ -17,6 +17,7 @@ import contextlib
 import io
 import logging
 import random
+import re
 import shutil
 import signal
 import sys
@@ -26,6 +27,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from xml.sax.saxutils import escape
 
 ROOT = Path(__file__).resolve().parent.parent
 DOMAINS = ROOT / "domains"
@@ -123,11 +125,43 @@ def dangle(data: bytes, rng: random.Random) -> bytes:
     return _graph_edit(data, rng, edit)
 
 
+def as_xml(data: bytes, rng: random.Random) -> bytes:
+    """Rewrite the Turtle as RDF/XML, then flip, delete or truncate bytes (the XML reader's turn)."""
+    damage = rng.choice((flip_bytes, delete_bytes, truncate))
+    return damage(_stable_xml(data).encode("utf-8"), rng)
+
+
+def _attr(node) -> str:
+    return escape(str(node), {'"': "&quot;"})
+
+
+def _stable_xml(turtle: bytes) -> str:
+    """Plain RDF/XML of a Turtle file, the same text in every process (rdflib's writer orders by hash)."""
+    import rdflib
+    from rdflib.compare import to_canonical_graph
+
+    graph = to_canonical_graph(rdflib.Graph().parse(data=turtle.decode("utf-8"), format="turtle"))
+    lines = ['<?xml version="1.0" encoding="utf-8"?>',
+             '<rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#">']
+    for s, p, o in sorted(graph, key=lambda t: tuple(str(x) for x in t)):
+        ns, local = re.match(r"(.*[#/])([^#/]*)$", str(p)).groups()
+        subject = f'rdf:nodeID="{s}"' if isinstance(s, rdflib.BNode) else f'rdf:about="{_attr(s)}"'
+        if isinstance(o, rdflib.Literal):
+            dtype = f' rdf:datatype="{o.datatype}"' if o.datatype else ""
+            value = f'<p:{local} xmlns:p="{ns}"{dtype}>{escape(str(o))}</p:{local}>'
+        else:
+            ref = "nodeID" if isinstance(o, rdflib.BNode) else "resource"
+            value = f'<p:{local} xmlns:p="{ns}" rdf:{ref}="{_attr(o)}"/>'
+        lines.append(f"  <rdf:Description {subject}>{value}</rdf:Description>")
+    return "\n".join(lines + ["</rdf:RDF>"]) + "\n"
+
+
 MUTATORS: dict[str, Mutator] = {
     "flip": flip_bytes, "delete": delete_bytes, "truncate": truncate,
     "drop-triples": drop_triples, "duplicate-triple": duplicate_triple, "retarget-triple": retarget_triple,
-    "hostile-literal": hostile_literal, "dangle": dangle,
+    "hostile-literal": hostile_literal, "dangle": dangle, "xml": as_xml,
 }
+XML_MUTATORS = {"xml"}  # their output is RDF/XML: written as .owl so the loader reads it as XML
 
 
 def create_mutator(name: str) -> Mutator:
@@ -178,9 +212,11 @@ def write_mutant(mutant: Mutant, seed: int, into: Path) -> Path:
     rng = random.Random(f"{seed}:{mutant.index}:bytes")
     for src in sorted(mutant.domain.glob("*.ttl")):
         data = src.read_bytes()
+        name = src.name
         if src.name == mutant.file:
             data = create_mutator(mutant.mutator)(data, rng)
-        (into / src.name).write_bytes(data)
+            name = src.stem + ".owl" if mutant.mutator in XML_MUTATORS else name
+        (into / name).write_bytes(data)
     return into
 
 

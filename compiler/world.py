@@ -16,6 +16,7 @@ op:z, op:speed and op:tickSeconds live in fields, not facts.
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 import re
@@ -30,6 +31,7 @@ from rdflib.term import Node
 from compiler import model as m
 from compiler.classes import superclass_closure
 from compiler.errors import ModelError
+from compiler.limits import MAX_TICKS
 
 log = logging.getLogger(__name__)
 
@@ -110,6 +112,7 @@ def build_world(graph: Graph) -> m.World:
     world = m.World(superclasses=reading.closure, tick=_tick(graph))
     world.locations = {reading.uri(n): _location(reading, n) for n in _locations(reading)}
     world.robots = _robots(reading, world.locations)
+    _check_travel_span(world)
     mounted = {h.uri for r in world.robots.values() for h in r.hardware}
     for node in reading.types:
         uri = reading.uri(node)
@@ -123,6 +126,23 @@ def build_world(graph: Graph) -> m.World:
              len(world.robots), len(mounted), len(world.locations), len(world.things),
              len(world.facts))
     return world
+
+
+def _check_travel_span(world: m.World) -> None:
+    """The longest drive of the slowest robot must count in ticks (1e308 m coordinates would overflow)."""
+    if not world.robots or len(world.locations) < 2:
+        return
+    points = [loc.coords + (0.0,) * (3 - len(loc.coords)) for loc in world.locations.values()]
+    axes = list(zip(*points, strict=True))
+    span = math.dist(tuple(map(min, axes)), tuple(map(max, axes)))  # the box's diagonal: >= any drive
+    slowest = min(world.robots.values(), key=lambda r: (r.speed, r.uri))
+    if span / slowest.speed / world.tick > MAX_TICKS:  # rare: find the true longest drive
+        span = max(math.dist(a, b) for a, b in itertools.combinations(points, 2))
+    ticks = span / slowest.speed / world.tick
+    if not ticks <= MAX_TICKS:  # also catches inf and nan
+        raise ModelError(slowest.uri, f"driving {span:.3g} m between locations at {slowest.speed:g} m/s "
+                                      f"takes {ticks:.3g} ticks, over {MAX_TICKS}",
+                         hint="bring the locations closer or use a longer op:tickSeconds")
 
 
 def _is_language(uri: str) -> bool:
