@@ -7,6 +7,7 @@ are kept under tests/data/fuzz/ as regression cases.
 
 from __future__ import annotations
 
+import importlib.util
 import random
 import sys
 from pathlib import Path
@@ -14,9 +15,18 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "bench"))
 
-import fuzz  # noqa: E402
+
+def _load_fuzz():
+    """Import bench/fuzz.py by path: bench/ on sys.path would shadow the sim package with bench/sim.py."""
+    spec = importlib.util.spec_from_file_location("owlsplan_bench_fuzz", ROOT / "bench" / "fuzz.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up while the class is built
+    spec.loader.exec_module(module)
+    return module
+
+
+fuzz = _load_fuzz()
 
 SEED = 7
 MUTANTS = 60
