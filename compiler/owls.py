@@ -192,8 +192,18 @@ class ProcessReader:
             raise ModelError(param, f"parameter of {process} has parameterType {text or 'none'!r}, "
                                     "not a URI", hint="set process:parameterType to a class or "
                                                       "xsd datatype URI")
+        self._check_is_class(text, param, process)
         self._warn_if_undefined(text, param)
         return text
+
+    def _check_is_class(self, cls: str, param: str, process: str) -> None:
+        """Refuse a parameterType that names an individual (a Perform, a location...) rather than a class."""
+        kinds = sorted(local_name(str(t)) for t in self.graph.objects(URIRef(cls), RDF.type)
+                       if not str(t).startswith(LANGUAGE_PREFIXES))
+        if kinds and cls not in self.world.superclasses:
+            raise ModelError(param, f"parameter of {process} has parameterType {cls}, an individual "
+                                    f"({', '.join(kinds)}), not a class",
+                             hint="set process:parameterType to a class or xsd datatype URI")
 
     def _warn_if_undefined(self, cls: str, param: str) -> None:
         """Warn once per class that no input file defines."""
@@ -577,6 +587,9 @@ class CompositeReader:
                              hint="use a Perform of this composite, ThisPerform or TheParentPerform")
         terms = self.perform_args(origin)
         return terms[self._param_of(source, self._target(origin, self.ids[origin]), terms, where)]
+
+
+LANGUAGE_PREFIXES = (str(RDF), str(RDFS), "http://www.w3.org/2002/07/owl#")  # owl:Class, rdfs:Datatype...
 
 
 # ------------------------------------------------------------ type clashes -
