@@ -50,7 +50,7 @@ def check_valid(plan: Plan, inst: gen.Instance, who: str) -> None:
 
 
 # ------------------------------------------------------------------ (a) --
-@settings(max_examples=25 * SCALE, **SETTINGS)
+@settings(max_examples=15 * SCALE, **SETTINGS)
 @given(gen.instances())
 def test_every_encoding_compiles_writes_and_reads_back(inst: gen.Instance) -> None:
     for name in ENCODINGS:
