@@ -93,7 +93,10 @@ def test_mutants_are_reproducible_and_varied() -> None:
 
 
 # ---------------------------------------------------- kept regressions --
-@pytest.mark.parametrize("folder", sorted(p for p in KEPT.glob("*") if p.is_dir()), ids=lambda p: p.name)
+KEPT_FOLDERS = sorted(p.parent for p in KEPT.glob("*/expected.txt"))  # open/ holds unfixed ones
+
+
+@pytest.mark.parametrize("folder", KEPT_FOLDERS, ids=lambda p: p.name)
 def test_kept_mutant(folder: Path) -> None:
     """A mutant the fuzzer once failed on: exit code and message fragment (expected.txt lines 1-2).
 
@@ -104,3 +107,13 @@ def test_kept_mutant(folder: Path) -> None:
     run = fuzz.run_cli(["compile", "--encoding", "flat", str(folder)])
     assert fuzz.failure(run) == "" and run.code == code, run.err
     assert fragment in run.err
+
+
+@pytest.mark.xfail(strict=True, reason="loader lets a composite's ?robot (op:Robot) bind an input of an "
+                                       "unrelated undefined class (vocabRobot); the flat encoding then "
+                                       "raises UPTypeError. Refusing it breaks test_load's valueType case: "
+                                       "needs a decision on bindings to undefined classes")
+def test_open_var_bound_to_an_unrelated_class() -> None:
+    """fuzz seed 11 mutant 967 (RDF/XML of B1.2.8, a byte deleted: op:Robot became vocabRobot)."""
+    run = fuzz.run_cli(["compile", "--encoding", "flat", str(KEPT / "open" / "unrelated-class-binding")])
+    assert fuzz.failure(run) == "", run.err
