@@ -129,7 +129,8 @@ def test_swrl_in_an_xml_literal_equals_swrl_rdf(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("text, expected", [
     ("(finished Q)", m.Atom(m.FINISHED, (m.Const(EX + "Q"),))),
-    ("(finished P ?r ?x ?n)", m.Atom(m.FINISHED, (m.Const(EX + "P"), R, X, N))),
+    # finished(P, ...) arguments follow P's inputs in model order (unordered hasInput: by URI: n, r, x)
+    ("(finished P ?n ?r ?x)", m.Atom(m.FINISHED, (m.Const(EX + "P"), N, R, X))),
     ("(or (Drink ?x) (Drink can1))", m.Or((m.Atom(EX + "Drink", (X,)), m.Atom(EX + "Drink", (CAN,))))),
     ("(DRINK ?X)", m.Atom(EX + "Drink", (X,))),
     ('(weight ?x \\"heavy\\")', m.Atom(EX + "weight", (X, m.Const("heavy", m.XSD + "string")))),
