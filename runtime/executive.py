@@ -60,7 +60,8 @@ log = logging.getLogger(__name__)
 
 DEFAULT_TIMEOUT = 20.0  # seconds per planning call
 MAX_REPLANS = 200
-REPLAN_IMPROVE = 1.0  # anytime planners improve a replan for as long as its first plan took (plan: 3x)
+REPLAN_IMPROVE = 1.0  # anytime planners improve a replan for as long as its first plan took
+FIRST_IMPROVE = 3.0  # the opening plan, as `owlsplan plan`: it is kept while results go as planned
 MAX_TICKS = 36_000  # one hour of sim time at 0.1 s per tick
 MAX_SAME_FAILURES = 5  # the same step failing the same way this often: the world will not change its mind
 TRAIL_EVERY = 5  # ticks between journaled trajectory samples
@@ -283,7 +284,8 @@ class Executive:
             world_now = without_robots(part.model, self.world.broken())
             comp = Compilation(world_now, part.goal, self.encoder.compile(world_now, part.goal))
             try:
-                result = plan_compiled(comp, self.planner, self.timeout, improve=REPLAN_IMPROVE)
+                improve = REPLAN_IMPROVE if self.results or self.pending else FIRST_IMPROVE
+                result = plan_compiled(comp, self.planner, self.timeout, improve=improve)
             except (NoPlan, PlannerFailure) as err:
                 reason = getattr(err, "reason", str(err))
                 fewer = min(self.horizon or branches(res), branches(res)) // 2
@@ -480,6 +482,7 @@ def new_run(inputs: list[Path], goal: str | None = None, goal_inputs: tuple[str,
             runs_dir: Path = Path("runs"), command: tuple[str, ...] = (),
             listener: Listener | None = None) -> Executive:
     """An executive for a new run, journaled under runs_dir/<id>/ (its start record written)."""
+    from compiler.limits import check_ground_size
     from compiler.load import load
     from compiler.pipeline import resolve_goal
     from runtime.planners import create_planner
@@ -489,6 +492,7 @@ def new_run(inputs: list[Path], goal: str | None = None, goal_inputs: tuple[str,
         create_planner(planner)
     model = load(inputs)
     the_goal = resolve_goal(model, goal, goal_inputs)
+    check_ground_size(model, the_goal, encoding, the_goal.process)  # "too large" before a run folder exists
     the_world = _world(world, model, seed, list(faults), gui)
     journal = Journal.create(runs_dir, local(the_goal.process))
     start = start_record(model, the_goal, command=list(command), inputs=[str(p.resolve()) for p in inputs],

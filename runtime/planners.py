@@ -26,7 +26,7 @@ log = logging.getLogger(__name__)
 
 DEFAULT_TIMEOUT = 60.0
 GRACE_SECONDS = 5.0  # beyond the planner's own timeout before the child is killed
-MIN_IMPROVE_SECONDS = 0.5  # small problems: enough for aries to prove most optima, short for replanning
+MIN_IMPROVE_SECONDS = 1.0  # small problems: enough for aries to prove most optima, short for replanning
 
 
 class PlanStatus(Enum):
@@ -273,7 +273,7 @@ def _kill_group(pid: int) -> None:
 
 
 def improve_deadline(first_plan_seconds: float, timeout: float, factor: float = 3.0) -> float:
-    """When an anytime planner must stop improving: `factor` x the first plan's time, at least 0.5 s."""
+    """How long an anytime planner may improve after its first plan: `factor` x its time, at least 1 s."""
     return min(timeout, max(MIN_IMPROVE_SECONDS, factor * first_plan_seconds))
 
 
@@ -293,8 +293,10 @@ def _collect(conn, t0: float, timeout: float, factor: float) -> tuple[PlanningOu
         if _better(outcome, best):
             best = outcome
         if best.status.solved and best.plan is not None and deadline > t0 + timeout:
-            first = time.perf_counter() - t0
-            deadline = t0 + improve_deadline(first, timeout, factor)
+            now = time.perf_counter()
+            first = now - t0
+            # counted from the first plan: the optimiser first spends about as long re-finding it
+            deadline = min(t0 + timeout, now + improve_deadline(first, timeout, factor))
 
 
 def _stamped(best: PlanningOutcome | None, first: float | None) -> PlanningOutcome | None:
