@@ -160,3 +160,11 @@ def test_run_builds_the_party_world_from_sizes(capsys, tmp_path: Path) -> None:
 
     model = load([saved, PARTY])
     assert len(model.world.robots) == 3
+
+
+def test_run_refuses_a_problem_over_the_grounding_cap(capsys, tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.setenv("OWLSPLAN_MAX_GROUND", "10")
+    code, out, err = run(capsys, "run", PARTY, "--world", "memory", "--runs-dir", tmp_path / "runs")
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and "problem too large" in err and "OWLSPLAN_MAX_GROUND" in err
+    assert not (tmp_path / "runs").exists()  # refused before a run folder was made
