@@ -8,34 +8,20 @@ degraded goals.
 
 from __future__ import annotations
 
-import functools
-from pathlib import Path
-
 import pytest
 from builders import EX, action, perform, single_model
+from party_model import CP, party, performed
 
 from compiler import model as m
-from compiler.load import load
 from compiler.pipeline import resolve_goal
 from runtime.degrade import degrade, left_wording, named, outline
 from runtime.plan import PlanStep
 from runtime.residual import residual
 
-PARTY = Path(__file__).resolve().parents[1] / "domains" / "cocktail_party"
-CP = "http://owlsplan.org/domains/cocktail_party#"
 AMIGO = CP + "AMIGO"
 ARM_SERVE = "no robot left with capability Arm needed by ServeDrink"
 ARM_CLEAN = "no robot left with capability Arm needed by CleanupDrink"
 
-
-@functools.cache
-def party() -> tuple[m.ProcessModel, m.Goal]:
-    model = load([PARTY])
-    return model, resolve_goal(model, None)
-
-
-def performed(c: m.Construct | None) -> list[str]:
-    return [] if c is None else [x.process.rsplit("#", 1)[-1] for x in m.walk(c) if isinstance(x, m.Perform)]
 
 
 def test_party_without_its_arm_robot_keeps_orders_and_the_search_for_empties() -> None:

@@ -6,28 +6,12 @@ cannot plan whole.
 
 from __future__ import annotations
 
-import functools
-from pathlib import Path
+from party_model import CP, party, performed
 
 from compiler import model as m
-from compiler.load import load
-from compiler.pipeline import resolve_goal
 from runtime.horizon import branches, first_branches, top_processes
 from runtime.plan import PlanStep
 from runtime.residual import residual
-
-PARTY = Path(__file__).resolve().parents[1] / "domains" / "cocktail_party"
-CP = "http://owlsplan.org/domains/cocktail_party#"
-
-
-@functools.cache
-def party() -> tuple[m.ProcessModel, m.Goal]:
-    model = load([PARTY])
-    return model, resolve_goal(model, None)
-
-
-def performed(c: m.Construct | None) -> list[str]:
-    return [] if c is None else [x.process.rsplit("#", 1)[-1] for x in m.walk(c) if isinstance(x, m.Perform)]
 
 
 def test_the_party_is_cut_to_its_first_branches() -> None:
