@@ -61,3 +61,12 @@ class Garbage(_Fake):
     def _solve(self, problem, heuristic=None, timeout=None, output_stream=None):
         solved = PlanGenerationResultStatus.SOLVED_SATISFICING
         return PlanGenerationResult(solved, SequentialPlan([]), self.name)
+
+
+def alive(pid: int) -> bool:
+    """Whether a process with this pid still exists (a fake's helper must not outlive its planner)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True

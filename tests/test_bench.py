@@ -10,7 +10,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 import pytest
-from fake_engines import PID_FILE_ENV
+from fake_engines import PID_FILE_ENV, alive
 
 from batch.backends import create_backend
 from batch.bench import resume_bench, run_bench
@@ -124,7 +124,7 @@ def test_a_killed_batch_leaves_no_process_behind(tmp_path, monkeypatch) -> None:
     tree = psutil.Process(batch.pid).children(recursive=True)
     batch.kill()
     batch.wait()
-    gone = lambda: not _alive(helper) and not any(p.is_running() and p.status() != "zombie" for p in tree)  # noqa: E731
+    gone = lambda: not alive(helper) and not any(p.is_running() and p.status() != "zombie" for p in tree)  # noqa: E731
     assert _wait_for(gone, 20), "cell processes outlived the killed batch"  # else alive for 60 s
     assert [line["key"] for line in read_results(out)] == [cells[0].key]  # resumable: see the next test
 
@@ -141,14 +141,6 @@ def _fake_cells(timeout: float, hang_limit_s: float) -> list[Cell]:
     return [Cell(TINY, name, "htn", timeout, limit_s=hang_limit_s if name == "fake-hang" else 0.0,
                  spec={**asdict(spec), "encodings": ["htn"]})
             for name, spec in FAKES.items()]
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
 
 
 def _fake_env(monkeypatch, tmp_path: Path) -> None:
@@ -168,10 +160,10 @@ def test_crashing_hanging_and_lying_planners_are_recorded_not_fatal(tmp_path, mo
     assert lines["fake-garbage"]["status"] == "invalid" and lines["fake-garbage"]["valid"] is False
     pid = int((tmp_path / "hang.pid").read_text())
     for _ in range(50):  # a killed process may take a moment to be reaped by init
-        if not _alive(pid):
+        if not alive(pid):
             break
         time.sleep(0.1)
-    assert not _alive(pid), "the hanging planner's helper process survived its cell"
+    assert not alive(pid), "the hanging planner's helper process survived its cell"
 
 
 def test_a_cell_over_its_memory_limit_is_a_memout(tmp_path) -> None:

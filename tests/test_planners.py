@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
 import pytest
-from fake_engines import PID_FILE_ENV
+from fake_engines import PID_FILE_ENV, alive
 
 from compiler.pipeline import compile_files
 from runtime import planners
@@ -32,14 +31,6 @@ def fakes(monkeypatch):
     planners.up_environment()
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
-
-
 @pytest.mark.parametrize("name", sorted(PLANNERS))
 def test_every_registered_planner_is_installed_and_named(name: str) -> None:
     spec = planners.create_planner(name)
@@ -56,10 +47,10 @@ def test_hanging_planner_times_out_and_leaves_no_process(fakes, compiled, tmp_pa
     assert time.perf_counter() - t0 < 5
     pid = int(pid_file.read_text())
     for _ in range(50):  # the killed helper may take a moment to be reaped by init
-        if not _alive(pid):
+        if not alive(pid):
             break
         time.sleep(0.05)
-    assert not _alive(pid), "the planner's helper process survived"
+    assert not alive(pid), "the planner's helper process survived"
 
 
 def test_crashing_planner_is_reported(fakes, compiled) -> None:
