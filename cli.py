@@ -24,6 +24,7 @@ app = typer.Typer(
     help="Compile OWL-S robot service models to PDDL/HDDL, plan, and run them on simulated robots.",
 )
 STATE = {"debug": False}
+PIPED_WIDTH = 160  # columns for tables when stdout is a file or pipe (rich would pick 80)
 
 Inputs = Annotated[
     list[Path], typer.Argument(help="OWL-S / world files or folders (RDF/XML, Turtle, N-Triples).")
@@ -55,9 +56,10 @@ def _main(
 
 
 def _console():
+    """Rich console for stdout; piped output gets a wide fixed width so tables keep whole names."""
     from rich.console import Console
 
-    return Console(highlight=False)
+    return Console(highlight=False, width=None if sys.stdout.isatty() else PIPED_WIDTH)
 
 
 @app.command()
