@@ -65,11 +65,25 @@ def plan_json(result: PlanResult) -> dict[str, Any]:
         "gap": round(result.gap, 4) if result.bound.ticks > 0 else None,
         "robots_used": sorted(local_name(r) for r in plan.robots),
         "busy_ticks": plan.busy_time, "planning_seconds": round(result.planning_seconds, 3),
+        "first_plan_seconds": _first_plan_seconds(result),
         "steps": [step_json(s, comp.model, tick, owners) for s in plan.steps],
         "attempts": [{"planner": a.planner, "status": a.status.value, "seconds": round(a.seconds, 3),
+                      "first_plan_seconds": _rounded(a.extra.get("first_plan_seconds")),
                       "message": a.message} for a in result.attempts],
         "notes": result.notes,
     }
+
+
+def _rounded(seconds: float | None) -> float | None:
+    return None if seconds is None else round(seconds, 3)
+
+
+def _first_plan_seconds(result: PlanResult) -> float:
+    """Wall seconds until the first plan of the planner that succeeded (earlier failed attempts included)."""
+    if not result.attempts:
+        return round(result.planning_seconds, 3)
+    *failed, last = result.attempts
+    return round(sum(a.seconds for a in failed) + last.extra.get("first_plan_seconds", last.seconds), 3)
 
 
 def render_plan(doc: dict[str, Any], console) -> None:
@@ -93,7 +107,8 @@ def render_plan(doc: dict[str, Any], console) -> None:
     gap = "n/a" if doc["gap"] is None else f"{doc['gap'] * 100:.0f}%"
     console.print(f"makespan {ms['seconds']:.1f} s; lower bound {lb['seconds']:.1f} s (gap {gap}); {proof}")
     console.print(f"planner {doc['planner']}, encoding {doc['encoding']}, "
-                  f"robots used {len(doc['robots_used'])}, planning {doc['planning_seconds']:.2f} s; "
+                  f"robots used {len(doc['robots_used'])}, planning {doc['planning_seconds']:.2f} s "
+                  f"(first plan after {doc['first_plan_seconds']:.2f} s); "
                   f"validated against the OWL-S program")
     for note in doc["notes"]:
         console.print(f"note: {note}")

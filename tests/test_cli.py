@@ -119,6 +119,8 @@ def test_plan_sequence_json(capsys) -> None:
     assert steps[0]["end"] <= steps[1]["start"]
     assert doc["validated"] and doc["makespan"]["seconds"] == 20.0
     assert doc["robots_used"] in (["AMIGO"], ["PICO"])  # one robot: a second one would not shorten it
+    assert 0 < doc["first_plan_seconds"] <= doc["planning_seconds"]  # aries keeps improving after it
+    assert doc["attempts"][-1]["first_plan_seconds"] == doc["first_plan_seconds"]
 
 
 def test_plan_without_order_location_says_why_and_exits_1(capsys) -> None:
