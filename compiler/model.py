@@ -110,6 +110,17 @@ def map_terms(c: Condition, f: Callable[[Term], Term]) -> Condition:
     return type(c)(tuple(map_terms(a, f) for a in c.args))
 
 
+def atoms(c: Condition) -> Iterator[Atom]:
+    """Every atom of a condition, negated ones included (comparisons have none)."""
+    if isinstance(c, Atom):
+        yield c
+    elif isinstance(c, Not):
+        yield from atoms(c.arg)
+    elif isinstance(c, (And, Or)):
+        for arg in c.args:
+            yield from atoms(arg)
+
+
 @dataclass(frozen=True)
 class Effect:
     """Make `atom` true (positive) or false."""

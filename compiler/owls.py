@@ -716,7 +716,7 @@ def check_finished_types(processes: dict[str, m.AtomicProcess | m.CompositeProce
     """Reject finished(P, ?x...) where a variable's class cannot fill P's input (encodings type it)."""
     for proc in processes.values():
         for where, cond in _conditions(proc):
-            for atom in _atoms(cond):
+            for atom in m.atoms(cond):
                 target = processes.get(str(atom.args[0].value)) if atom.predicate == m.FINISHED else None
                 if target is not None and len(atom.args) == len(target.inputs) + 1:
                     for arg, param in zip(atom.args[1:], target.inputs, strict=True):
@@ -743,13 +743,3 @@ def _conditions(proc: m.AtomicProcess | m.CompositeProcess) -> Iterator[tuple[st
         if isinstance(c, (m.IfThenElse, m.RepeatWhile, m.RepeatUntil)):
             yield c.uri, c.condition
 
-
-def _atoms(cond: m.Condition) -> Iterator[m.Atom]:
-    """Every atom of a condition."""
-    if isinstance(cond, m.Atom):
-        yield cond
-    elif isinstance(cond, m.Not):
-        yield from _atoms(cond.arg)
-    elif isinstance(cond, (m.And, m.Or)):
-        for arg in cond.args:
-            yield from _atoms(arg)

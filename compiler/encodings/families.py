@@ -126,16 +126,7 @@ def _atoms(proc: m.Process) -> Iterator[m.Atom]:
     if isinstance(proc, m.CompositeProcess) and proc.body is not None:
         conds += [getattr(c, "condition", m.TRUE) for c in m.walk(proc.body)]
     for cond in conds:
-        yield from _cond_atoms(cond)
+        yield from m.atoms(cond)
     for r in proc.results:
         yield from (e.atom for e in r.effects)
 
-
-def _cond_atoms(cond: m.Condition) -> Iterator[m.Atom]:
-    if isinstance(cond, m.Atom):
-        yield cond
-    elif isinstance(cond, m.Not):
-        yield from _cond_atoms(cond.arg)
-    elif isinstance(cond, (m.And, m.Or)):
-        for c in cond.args:
-            yield from _cond_atoms(c)
