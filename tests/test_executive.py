@@ -141,12 +141,18 @@ def test_breakdown_of_the_only_capable_robot_stops_with_the_reason() -> None:
 
 
 # ------------------------------------------------------- combined check ---
-def test_combined_check_rejects_a_new_step_overlapping_a_running_one() -> None:
+def e1_first_plan() -> tuple[m.ProcessModel, m.Goal, MemoryWorld, Executive, PlanStep, PlanStep]:
+    """E1's executive after its first planning round, nothing started: its two pending steps."""
     model, goal = problem(CATALOGUE / "E1")
     world = MemoryWorld(model)
     ex = Executive(model, goal, world, timeout=TIMEOUT)
     ex._replan("start")
     a1, a2 = ex.pending
+    return model, goal, world, ex, a1, a2
+
+
+def test_combined_check_rejects_a_new_step_overlapping_a_running_one() -> None:
+    model, goal, _, _, a1, a2 = e1_first_plan()
     assert combined_problem(model, goal, [], [a1], [a2]) == ""
     early = PlanStep(a1.start + 50, a2.duration, a2.process, a2.args, a2.robot)
     assert "Arbitrary_Action_2" in combined_problem(model, goal, [], [a1], [early])
@@ -154,11 +160,7 @@ def test_combined_check_rejects_a_new_step_overlapping_a_running_one() -> None:
 
 
 def test_a_plan_the_running_step_invalidates_is_delayed_or_waits() -> None:
-    model, goal = problem(CATALOGUE / "E1")
-    world = MemoryWorld(model)
-    ex = Executive(model, goal, world, timeout=TIMEOUT)
-    ex._replan("start")
-    a1, a2 = ex.pending
+    _, _, world, ex, a1, a2 = e1_first_plan()
     world.start(a1)  # running until t=100; a new plan made "from now" has a2 at once
     decision = ex._accept([replace(a2, start=0)], ex._committed(0))
     assert decision.kind == "plan" and [s.start for s in decision.steps] == [a1.end]
