@@ -188,8 +188,9 @@ def main(argv: list[str]) -> int:
     try:
         record = measure(cell)
     except Exception as err:  # noqa: BLE001 - a cell reports, the batch goes on
-        message = f"{type(err).__name__}: {err}"[:500]
-        record = {"status": "memout" if is_memout(message) else "crash", "message": message}
+        # judged whole, kept short: numpy's import advice puts the real cause past 500 characters
+        message = f"{type(err).__name__}: {err}"
+        record = {"status": "memout" if is_memout(message) else "crash", "message": message[:500]}
     Path(argv[1]).write_text(json.dumps(record), encoding="utf-8")
     return 0
 
