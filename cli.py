@@ -439,6 +439,9 @@ def bench(
         return
     from batch.results import load_matrix
 
+    if dask is not None and not dask.strip():
+        raise UsageError("bench: --dask needs a scheduler address, e.g. tcp://host:8786 (omit it to run locally)")
+
     if resume is not None:
         if family or suite:
             raise UsageError("bench: --resume DIR continues a saved batch; do not give --family or --suite")

@@ -226,6 +226,7 @@ def test_result_log_cuts_an_incomplete_tail(tmp_path) -> None:
     (["bench", "--family", "party", "--encodings", "pddl3", "--out", "x"], "unknown encoding 'pddl3'"),
     (["bench", "--resume", "nowhere"], "no benchmark matrix here"),
     (["bench", "report", "nowhere"], "no benchmark results"),
+    (["bench", "--suite", "smoke", "--out", "x", "--dask", " "], "--dask needs a scheduler address"),
 ])
 def test_bad_usage_exits_2_with_one_line(argv, message, capsys, tmp_path, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)
