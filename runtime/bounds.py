@@ -5,28 +5,46 @@ Two bounds, the larger wins:
   fixed time, no step waits for a resource, and a step that drives to a
   location cannot end before the closest capable robot could have got there
   from its start (triangle inequality: earlier detours only add time);
-- work: the fixed ticks of every unavoidable step needing hardware class C,
-  shared among all hardware items of class C (robot bodies for steps with no
-  requirement); the steps at one location, which serves one at a time,
-  after the earliest arrival there; and, per robot, the steps only it can do
-  that drive it or need it whole, which never overlap on that robot, plus
-  the travel between the places those steps must take it to (a walk through
-  them from the start is at least their minimum spanning tree). Of a Choice
-  or If-Then-Else only the work every alternative needs counts.
-
-Where a travel target may be: the one given, or the locations of its class
-that a precondition such as at(?drink, ?loc) can ever pin it to (true at the
-start, or added by some effect of the model).
+- work: for each way the program may run (the branches of Choice and
+  If-Then-Else, runtime.bound_options) the unavoidable work of that way,
+  then the least over the ways. Of one way, the largest of:
+  * per hardware class C: the fixed ticks of its steps needing C over all
+    items of class C;
+  * per location: the earliest arrival there plus the ticks of the steps
+    there (one at a time);
+  * per robot R, for the steps only R can do: the ticks of those that drive
+    it or name no hardware (they hold all of R), plus the most ticks of
+    those needing class C over R's items of class C (AMIGO's two arms may
+    load two drinks at once, never while it drives), plus the least travel
+    through the places they must take it to (runtime.bound_tours); or the
+    same from the earliest start of any of them, with travel from anywhere;
+  * all robot bodies: the ticks of all whole-robot steps plus every robot's
+    travel, over the number of robots.
+  Producers of used-up facts are counted per use (runtime.bound_supply).
+A branch whose guard no earlier step can make true is left out, and a
+Repeat-While whose exit needs its own body's effect runs once
+(runtime.bound_guards).
 """
 
 from __future__ import annotations
 
 import math
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass
+from fractions import Fraction
 
 from compiler import model as m
-from compiler.world import AT
+from runtime.bound_guards import Guards, bind, occurrences
+from runtime.bound_options import Ways, Work
+from runtime.bound_places import Places, initial_atoms, release
+from runtime.bound_supply import adds, agents, consumes, supplies
+from runtime.bound_tours import tour_ticks
+
+# Work keys: ("hw", class) ticks; ("loc", location) ticks; ("robot", robot) whole-robot ticks;
+# ("part", robot, class) ticks over the robot's items of the class; ("visit", robot, places) 1;
+# ("bodies",) whole-robot ticks of any robot; ("consume" | "produce", predicate) step counts.
+Path = tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -40,327 +58,222 @@ class LowerBound:
         return 0.0 if self.ticks <= 0 else (makespan - self.ticks) / self.ticks
 
 
-def capable_robots(world: m.World, proc: m.AtomicProcess) -> list[m.Robot]:
-    return [r for r in world.robots.values() if all(r.has_capability(c) for c in proc.requires)]
-
-
-def _agents(world: m.World, proc: m.AtomicProcess, args: dict[str, m.Term]) -> list[m.Robot]:
-    """Robots that can run a step: the bound agent if it is capable, else every capable robot."""
-    capable = capable_robots(world, proc)
-    bound = args.get(proc.agent) if proc.agent else None
-    if isinstance(bound, m.Const):
-        return [r for r in capable if r.uri == bound.value]
-    return capable
-
-
-def _conjuncts(c: m.Condition) -> list[m.Atom]:
-    """The positive atoms a condition needs in every case (top-level conjunction)."""
-    if isinstance(c, m.Atom):
-        return [c]
-    if isinstance(c, m.And):
-        return [a for x in c.args for a in _conjuncts(x)]
-    return []
-
-
-def _initial_atoms(world: m.World) -> set[m.Atom]:
-    located = [*world.robots.values(), *world.things.values()]
-    where = {m.Atom(AT, (m.Const(x.uri), m.Const(x.location))) for x in located if x.location}
-    return set(world.facts) | where
-
-
-class _Places:
-    """Which locations a travel target can stand for in a legal execution."""
-
-    def __init__(self, model: m.ProcessModel):
-        self.world = model.world
-        self.initial = _initial_atoms(model.world)
-        self.added = [e.atom for p in model.atomic for r in p.results for e in r.effects if e.positive]
-        self._members: dict[str, frozenset[str]] = {}
-
-    def members(self, cls: str) -> frozenset[str]:
-        """URIs of the individuals of a class (cached: asked once per atom and step)."""
-        if cls not in self._members:
-            self._members[cls] = frozenset(i.uri for i in self.world.instances(cls))
-        return self._members[cls]
-
-    def of(self, proc: m.AtomicProcess, args: dict[str, m.Term]) -> list[str]:
-        """Locations the step's target may be (its class, cut down by pinning preconditions)."""
-        target_param = proc.duration.travel_to or ""
-        target = args.get(target_param)
-        places = set(_targets(self.world, target))
-        if not isinstance(target, m.Var):
-            return sorted(places)
-        for atom in _conjuncts(proc.preconditions):
-            slots = [i for i, a in enumerate(atom.args) if a == m.Var(target_param, a.type)]
-            if len(slots) == 1:
-                others = tuple(_bound(a, args) for a in atom.args)
-                pinned = self._pinned(atom.predicate, others, slots[0])
-                if pinned is not None:
-                    places &= pinned
-        return sorted(places)
-
-    def _pinned(self, pred: str, others: tuple[m.Term, ...], slot: int) -> set[str] | None:
-        """Values at `slot` that can make pred(others) true; None when anything can."""
-        rest = [a for i, a in enumerate(others) if i != slot]
-        if pred == m.FINISHED or (pred == AT and any(self._maybe_robot(a) for a in rest)):
-            return None  # robots move by travel, not by effects
-        out: set[str] = set()
-        for atom in [*self.initial, *self.added]:
-            if atom.predicate != pred or len(atom.args) != len(others):
-                continue
-            pairs = [(a, b) for i, (a, b) in enumerate(zip(atom.args, others, strict=True)) if i != slot]
-            if all(self._unifies(a, b) for a, b in pairs):
-                values = self._values(atom.args[slot])
-                if values is None:
-                    return None
-                out |= values
-        return out
-
-    def _values(self, t: m.Term) -> set[str] | None:
-        """What an effect's argument may be; None when its class names no individual (anything)."""
-        if isinstance(t, m.Const):
-            return {str(t.value)}
-        return set(self.members(t.type)) or None
-
-    def _maybe_robot(self, t: m.Term) -> bool:
-        if isinstance(t, m.Const):
-            return t.value in self.world.robots
-        return any(t.type in r.types for r in self.world.robots.values()) or not self.members(t.type)
-
-    def _unifies(self, fact: m.Term, wanted: m.Term) -> bool:
-        """Whether one argument of a possible atom can equal one of the needed atom."""
-        if isinstance(fact, m.Var):
-            return True
-        if isinstance(wanted, m.Const):
-            return fact.value == wanted.value
-        members = self.members(wanted.type)
-        return not members or fact.value in members  # a class with no members: could be anything
-
-
-def _bound(t: m.Term, args: dict[str, m.Term]) -> m.Term:
-    return args.get(t.id, t) if isinstance(t, m.Var) else t
-
-
-def _targets(world: m.World, target: m.Term | None) -> list[str]:
-    """Locations a travel target may stand for: the one given, or every one of its class."""
-    if isinstance(target, m.Const):
-        return [str(target.value)] if target.value in world.locations else []
-    if isinstance(target, m.Var):
-        return [loc.uri for loc in world.locations.values() if target.type in loc.types]
-    return []
-
-
-def _release(world: m.World, robots: list[m.Robot], places: list[str]) -> int:
-    """Earliest end of the drive of a step: the nearest capable robot's travel from its start."""
-    times = [world.travel_ticks(r.uri, r.location, loc)
-             for loc in places for r in robots if r.location in world.locations]
-    return min(times, default=0)
-
-
-def spanning_tree_ticks(world: m.World, robot: m.Robot, places: set[str]) -> int:
-    """Weight of a minimum spanning tree over `places` in the robot's travel ticks (Prim)."""
-    todo = sorted(places)
-    if len(todo) < 2:
-        return 0
-    best = {p: world.travel_ticks(robot.uri, todo[0], p) for p in todo[1:]}
-    total = 0
-    while best:
-        nxt = min(best, key=lambda p: (best[p], p))
-        total += best.pop(nxt)
-        for p in best:
-            best[p] = min(best[p], world.travel_ticks(robot.uri, nxt, p))
-    return total
-
-
-Work = Counter  # ("hw", class) | ("loc", location) | ("robot", robot) -> ticks; ("visit", robot, loc) -> 1
-
-
-def _min_work(branches: list[Work]) -> Work:
-    """What every alternative needs: the elementwise minimum of their work."""
-    if not branches:
-        return Counter()
-    keys = set.intersection(*(set(b) for b in branches))
-    return Counter({k: min(b[k] for b in branches) for k in keys})
-
-
-def _consumes(proc: m.AtomicProcess) -> set[str]:
-    """Predicates of preconditions the process deletes unconditionally (used up at its start)."""
-    needed = set(_conjuncts(proc.preconditions))
-    deleted = {e.atom for r in proc.results if r.condition == m.TRUE for e in r.effects if not e.positive}
-    return {a.predicate for a in needed & deleted}
-
-
-def _adds(proc: m.AtomicProcess) -> set[str]:
-    return {e.atom.predicate for r in proc.results for e in r.effects if e.positive}
-
-
-def _add_count(proc: m.AtomicProcess, pred: str) -> int:
-    """How many atoms of `pred` one step of the process can make true."""
-    return sum(1 for r in proc.results for e in r.effects if e.positive and e.atom.predicate == pred)
-
-
-@dataclass(frozen=True)
-class Supply:
-    """A used-up predicate whose every producer is a whole-robot step of one robot.
-
-    Each step that uses up an atom of it needs a distinct making-true: the
-    start state or one of the `per_step` atoms a producer step adds. So
-    producers >= (consumers - initial atoms) / per_step, and all of them
-    occupy `robot` for at least `ticks` each.
-    """
-
-    predicate: str
-    robot: str
-    ticks: int
-    initial: int
-    per_step: int = 1
-
-    def producers(self, consumers: int) -> int:
-        """Producer steps that `consumers` uses of the predicate need at least."""
-        return max(0, math.ceil((consumers - self.initial) / self.per_step))
-
-
-def supplies(model: m.ProcessModel) -> dict[str, Supply]:
-    """The used-up predicates whose producers can be charged to one robot (one predicate per producer)."""
-    world, used = model.world, {p for proc in model.atomic for p in _consumes(proc)} - {AT, m.FINISHED}
-    adders = {p: [a for a in model.atomic if p in _adds(a)] for p in used}
-    shared = {p for p in used for a in adders[p] if len(_adds(a) & used) > 1}
-    initial = Counter(a.predicate for a in _initial_atoms(world))
-    out = {}
-    for p in sorted(used - shared):
-        robots = {r.uri for a in adders[p] for r in capable_robots(world, a)}
-        whole = all(a.agent and (a.duration.travel_to or not a.requires) for a in adders[p])
-        if adders[p] and whole and len(robots) == 1:
-            out[p] = Supply(p, robots.pop(), min(a.duration.ticks for a in adders[p]), initial[p],
-                            max(_add_count(a, p) for a in adders[p]))
-    return out
+Walked = tuple[int, Ways]  # earliest end, unavoidable work
 
 
 class _Bounder:
     """Walks the goal program once, computing earliest ends and unavoidable work."""
 
-    def __init__(self, model: m.ProcessModel):
+    def __init__(self, model: m.ProcessModel, guards: Guards):
         self.model = model
-        self.places = _Places(model)
+        self.guards = guards
+        self.places = Places(model)
         self.supplies = supplies(model)
-        self.work: Work = Counter()
         self.arrival: dict[str, int] = {}  # location -> earliest arrival of any capable robot
+        self.first: dict[str, int] = {}  # robot -> earliest start of a step only it can do
+        self.cut = math.inf  # earliest start of a recursive perform (not walked)
         self.stack: list[str] = []
 
-    def end(self, c: m.Construct, start: int, env: dict[str, m.Term]) -> int:
-        """Earliest end of construct `c` started at `start`; adds its unavoidable work."""
-        if isinstance(c, m.Perform):
-            return self._perform(c, start, env)
-        if isinstance(c, m.Sequence):
-            return self._sequence(c.children, start, env)
-        if isinstance(c, (m.SplitJoin, m.Split)):
-            return max((self.end(x, start, env) for x in c.children), default=start)
-        if isinstance(c, m.AnyOrder):
-            return self._sequence(c.children, start, env)  # never overlapping
-        if isinstance(c, m.Choice):
-            return self._alternatives(list(c.children), start, env)
-        if isinstance(c, m.IfThenElse):
-            return self._alternatives([c.then, c.orelse], start, env)
-        if isinstance(c, m.RepeatUntil) and c.body is not None:
-            return self.end(c.body, start, env)
-        return start  # Repeat-While may run zero times
+    def end(self, c: m.Construct | None, start: int, env: dict[str, m.Term], path: Path) -> Walked:
+        """Earliest end of construct `c` started at `start`, and the work it surely needs."""
+        if c is None:
+            return start, Ways()
+        return WALKERS[type(c)](self, c, start, env, path + (c.uri,))
 
-    def _alternatives(self, options: list[m.Construct | None], start: int, env) -> int:
-        """The earliest end of the quickest option; only work every option needs counts."""
-        outer, ends, works = self.work, [], []
-        for option in options:
-            self.work = Counter()
-            ends.append(self.end(option, start, env) if option is not None else start)
-            works.append(self.work)
-        self.work = outer + _min_work(works)
-        return min(ends, default=start)
-
-    def _sequence(self, items: tuple[m.Construct, ...], start: int, env) -> int:
-        t = start
+    def sequence(self, items: tuple[m.Construct, ...], start: int, env, path: Path) -> Walked:
+        t, ways = start, Ways()
         for i, child in enumerate(items):
             if isinstance(child, m.Split):  # successors do not wait for a Split's children
-                return max(self.end(child, t, env), self._sequence(items[i + 1:], t, env))
-            t = self.end(child, t, env)
-        return t
+                (a, wa), (b, wb) = self.end(child, t, env, path), self.sequence(items[i + 1:], t, env, path)
+                return max(a, b), ways.then(wa).then(wb)
+            t, more = self.end(child, t, env, path)
+            ways = ways.then(more)
+        return t, ways
 
-    def _perform(self, p: m.Perform, start: int, env: dict[str, m.Term]) -> int:
+    def together(self, items: tuple[m.Construct, ...], start: int, env, path: Path) -> Walked:
+        t, ways = start, Ways()
+        for child in items:
+            end, more = self.end(child, start, env, path)
+            t, ways = max(t, end), ways.then(more)
+        return t, ways
+
+    def alternatives(self, options: list[m.Construct | None], start: int, env, path: Path) -> Walked:
+        """The earliest end of the quickest option; the work of each option is one way."""
+        walked = [self.end(o, start, env, path) for o in options]
+        return min((e for e, _ in walked), default=start), Ways.of([w for _, w in walked])
+
+    def perform(self, p: m.Perform, start: int, env: dict[str, m.Term], path: Path) -> Walked:
         proc = self.model.process(p.process)
-        args = {uri: _bound(t, env) for uri, t in p.args}
+        args = {uri: bind(t, env) for uri, t in p.args}
         if isinstance(proc, m.CompositeProcess):
-            if proc.uri in self.stack or proc.body is None:
-                return start
-            self.stack.append(proc.uri)
-            result = self.end(proc.body, start, args)
-            self.stack.pop()
-            return result
-        robots = _agents(self.model.world, proc, args)
+            return self._composite(proc, start, args, path)
+        world = self.model.world
+        robots = agents(world, proc, args)
         places = self.places.of(proc, args) if proc.duration.travel_to else []
-        self._count(proc, robots, places)
-        return max(start, _release(self.model.world, robots, places)) + proc.duration.ticks
+        work = self._step_work(proc, robots, places, start)
+        return max(start, release(world, robots, places)) + proc.duration.ticks, Ways(work)
 
-    def _count(self, proc: m.AtomicProcess, robots: list[m.Robot], places: list[str]) -> None:
-        """Add one step's fixed ticks to every resource it is sure to occupy."""
-        world, ticks = self.model.world, proc.duration.ticks
-        for cls in proc.requires or ("",):
-            self.work["hw", cls] += ticks
+    def _composite(self, proc: m.CompositeProcess, start: int, args: dict[str, m.Term], path: Path) -> Walked:
+        if proc.uri in self.stack:
+            self.cut = min(self.cut, start)  # its steps may run from here on: no robot is idle for sure
+            return start, Ways()
+        self.stack.append(proc.uri)
+        try:
+            return self.end(proc.body, start, args, path)
+        finally:
+            self.stack.pop()
+
+    def _step_work(self, proc: m.AtomicProcess, robots: list[m.Robot], places: list[str], start: int) -> Work:
+        """One step's fixed ticks on every resource it is sure to occupy."""
+        ticks, work = proc.duration.ticks, Counter()
+        if proc.agent:  # agent-less web services hold no robot
+            for cls in proc.requires:
+                work["hw", cls] += ticks
         if len(places) == 1:  # one location serves one step at a time
-            self.work["loc", places[0]] += ticks
-            release = _release(world, robots, places)
-            self.arrival[places[0]] = min(self.arrival.get(places[0], release), release)
-        for pred in _consumes(proc) & set(self.supplies):
-            self.work["consume", pred] += 1
-        produces = _adds(proc) & set(self.supplies)
+            work["loc", places[0]] += ticks
+            reach = release(self.model.world, robots, places)
+            self.arrival[places[0]] = min(self.arrival.get(places[0], reach), reach)
+        for pred in consumes(proc) & set(self.supplies):
+            work["consume", pred] += 1
+        produces = adds(proc) & set(self.supplies)
         for pred in produces:
-            self.work["produce", pred] += 1
-        drives = bool(proc.duration.travel_to)
-        if proc.agent and len(robots) == 1 and (drives or not proc.requires):
-            if not produces:  # producers are charged once, in _supplied
-                self.work["robot", robots[0].uri] += ticks  # drives it, or needs it whole
-            if drives and len(places) == 1:
-                self.work["visit", robots[0].uri, places[0]] = 1
+            work["produce", pred] += 1
+        whole = bool(proc.agent) and (bool(proc.duration.travel_to) or not proc.requires)
+        if whole and not produces:  # producers are charged once, in _supplied
+            work["bodies",] += ticks
+        if proc.agent and len(robots) == 1:
+            self._charge(work, proc, robots[0], places, start, bool(produces))
+        return work
 
-    def _supplied(self) -> Work:
+    def _charge(self, work: Work, proc: m.AtomicProcess, robot: m.Robot, places: list[str], start: int,
+                produced: bool) -> None:
+        """Charge a step only `robot` can do: to all of it, or to its items of each class it needs."""
+        ticks = proc.duration.ticks
+        self.first[robot.uri] = min(self.first.get(robot.uri, start), start)
+        if proc.duration.travel_to or not proc.requires:
+            if not produced:
+                work["robot", robot.uri] += ticks
+            if proc.duration.travel_to and places:
+                work["visit", robot.uri, frozenset(places)] = 1
+            return
+        for cls in dict.fromkeys(proc.requires):
+            units = sum(1 for h in robot.hardware if cls in h.types)
+            work["part", robot.uri, cls] += Fraction(ticks, max(units, 1))
+
+
+def _if(b: _Bounder, c: m.IfThenElse, start: int, env, path: Path) -> Walked:
+    """The branches whose guard can hold when tested (both if neither seems to)."""
+    options = [x for x, guard in ((c.then, c.condition), (c.orelse, m.Not(c.condition)))
+               if not b.guards.impossible(guard, path, env)]
+    return b.alternatives(options or [c.then, c.orelse], start, env, path)
+
+
+def _while(b: _Bounder, c: m.RepeatWhile, start: int, env, path: Path) -> Walked:
+    """No run, unless leaving the loop at once needs what only its body makes true: then one."""
+    run = b.end(c.body, start, env, path)  # walked even when skipped: its steps' releases count
+    return run if b.guards.impossible(m.Not(c.condition), path, env) else (start, Ways())
+
+
+def _any_order(b: _Bounder, c: m.AnyOrder, start: int, env, path: Path) -> Walked:
+    """Every child from `start`, and never overlapping: at least the sum of their own spans."""
+    late = 10 ** 9  # started this late, no child waits for a robot's first drive
+    spans = sum(b.end(x, late, env, path)[0] - late for x in c.children)
+    t, ways = b.together(c.children, start, env, path)
+    return max(t, start + spans), ways
+
+
+WALKERS: dict[type, Callable[..., Walked]] = {
+    m.Perform: _Bounder.perform,
+    m.Sequence: lambda b, c, s, e, p: b.sequence(c.children, s, e, p),
+    m.SplitJoin: lambda b, c, s, e, p: b.together(c.children, s, e, p),
+    m.Split: lambda b, c, s, e, p: b.together(c.children, s, e, p),
+    m.AnyOrder: _any_order,
+    m.Choice: lambda b, c, s, e, p: b.alternatives(list(c.children), s, e, p),
+    m.IfThenElse: _if,
+    m.RepeatWhile: _while,
+    m.RepeatUntil: lambda b, c, s, e, p: b.end(c.body, s, e, p),
+}
+
+
+class _Judge:
+    """The work bound of each way the program may run (tours cached: ways share most places)."""
+
+    def __init__(self, b: _Bounder):
+        self.b, self.world = b, b.model.world
+        self.tours: dict[tuple[str, frozenset, bool], int] = {}
+
+    def supplied(self, work: Work) -> Work:
         """Robot time of the producer steps every supply needs."""
         out: Work = Counter()
-        for pred, sup in self.supplies.items():
-            need = max(self.work["produce", pred], sup.producers(self.work["consume", pred]))
+        for pred, sup in self.b.supplies.items():
+            need = max(work["produce", pred], sup.producers(work["consume", pred]))
             out["robot", sup.robot] += need * sup.ticks
+            out["bodies",] += need * sup.ticks
         return out
 
-    def work_bound(self) -> int:
-        world, best = self.model.world, 0
-        work = self.work + self._supplied()
+    def cheap(self, work: Work) -> int:
+        """The bound of one way without travel (a lower bound of `full`)."""
+        best = 0
         for key, ticks in work.items():
-            kind, name = key[0], key[1]
-            if kind == "loc":
-                best = max(best, self.arrival.get(name, 0) + ticks)
-            elif kind == "robot":
-                best = max(best, ticks + self._tour(world.robots[name]))
-            elif kind == "hw" and name:
-                units = sum(1 for r in world.robots.values() for h in r.hardware if name in h.types)
+            if key[0] == "loc":
+                best = max(best, self.b.arrival.get(key[1], 0) + ticks)
+            elif key[0] == "hw":
+                units = sum(1 for r in self.world.robots.values() for h in r.hardware if key[1] in h.types)
                 best = max(best, math.ceil(ticks / units) if units else 0)
-            elif kind == "hw" and world.robots:
-                best = max(best, math.ceil(ticks / len(world.robots)))
+        loads = [self._load(work, r) for r in self.world.robots]
+        return max([best, *(math.ceil(x) for x in loads)])
+
+    def full(self, work: Work) -> int:
+        """The bound of one way: `cheap`, then every robot's load with its travel, then all bodies."""
+        best, travel = self.cheap(work), 0
+        for uri, robot in self.world.robots.items():
+            groups = frozenset(k[2] for k in work if k[0] == "visit" and k[1] == uri)
+            tour = self._tour(robot, groups, False)
+            travel += tour
+            load = self._load(work, uri)
+            best = max(best, math.ceil(load + tour))
+            first = min(self.b.first.get(uri, math.inf), self.b.cut)
+            if load and first < math.inf:
+                best = max(best, math.ceil(first + load + self._tour(robot, groups, True)))
+        if self.world.robots:
+            best = max(best, math.ceil((work["bodies",] + travel) / len(self.world.robots)))
         return best
 
-    def _tour(self, robot: m.Robot) -> int:
-        """Least travel of `robot` through the places its own steps must take it to."""
-        places = {k[2] for k in self.work if k[0] == "visit" and k[1] == robot.uri}
-        if robot.location in self.model.world.locations:
-            places.add(robot.location)
-        return spanning_tree_ticks(self.model.world, robot, places)
+    def _load(self, work: Work, robot: str) -> Fraction:
+        """Time the robot is surely busy: whole-robot ticks plus its busiest class of items."""
+        parts = [v for k, v in work.items() if k[0] == "part" and k[1] == robot]
+        return work["robot", robot] + max(parts, default=0)
+
+    def _tour(self, robot: m.Robot, groups: frozenset, free: bool) -> int:
+        key = (robot.uri, groups, free)
+        if key not in self.tours:
+            self.tours[key] = tour_ticks(self.world, robot, groups, free)
+        return self.tours[key]
+
+    def least(self, ways: Ways) -> int:
+        """The least bound over the ways (cheapest first; stop when no way can beat the best)."""
+        works = sorted(((self.cheap(w + self.supplied(w)), w + self.supplied(w)) for w in ways),
+                       key=lambda x: x[0])
+        best = math.inf
+        for cheap, work in works:
+            if cheap >= best:
+                break
+            best = min(best, self.full(work))
+        return 0 if best == math.inf else int(best)
 
 
 def lower_bound(model: m.ProcessModel, goal: m.Goal) -> LowerBound:
     """Makespan lower bound (ticks) of any legal execution of the goal program."""
     proc = model.process(goal.process)
-    bounder = _Bounder(model)
     env = {uri: t for uri, t in goal.inputs}
     if isinstance(proc, m.CompositeProcess):
-        bounder.stack.append(proc.uri)
-        chain = bounder.end(proc.body, 0, env) if proc.body is not None else 0
+        body: m.Construct | None = proc.body
     else:
         args = tuple((p.uri, env.get(p.uri, p.var)) for p in proc.parameters)
-        chain = bounder.end(m.Perform(goal.process + "#goal", proc.uri, args), 0, {})
-    work = bounder.work_bound()
+        body, env = m.Perform(goal.process + "#goal", proc.uri, args), {}
+    found = list(occurrences(model, body, env, (), (proc.uri,)))
+    bounder = _Bounder(model, Guards(model, found, frozenset(initial_atoms(model.world))))
+    bounder.stack.append(proc.uri)
+    chain, ways = bounder.end(body, 0, env, ())
+    work = _Judge(bounder).least(ways)
     return LowerBound(max(chain, work), chain, work)

@@ -49,8 +49,8 @@ def test_a_robot_that_must_drive_to_two_places_pays_the_travel_between_them() ->
                                              perform(a[0], "p2", to=m.Const(EX + "far"))))
     model, goal = single_model(both, [go])
     bound = lower_bound(model, goal)
-    # 2 x 2 s of work plus the spanning tree start-near (3 m) + start-far (4 m); the best plan takes 12 s
-    assert (bound.chain, bound.work) == (60, 40 + 70)
+    # 2 x 2 s of work plus the shortest walk start-near (3 m) -near-far (5 m): the best plan, 12 s
+    assert (bound.chain, bound.work) == (60, 40 + 80)
 
 
 def _fetch_world() -> tuple[m.AtomicProcess, m.Thing]:
@@ -94,7 +94,8 @@ def _supply_model(uses: int) -> tuple[m.ProcessModel, m.Goal]:
 def test_every_use_of_a_used_up_fact_needs_a_producer_step(uses: int) -> None:
     model, goal = _supply_model(uses)
     # a Choice lets each Fill be skipped, but each Use needs a fresh full(AMIGO): Fill, Use, Fill, Use, ...
-    assert lower_bound(model, goal).work == uses * 100
+    # plus each Use's 1 s on one of AMIGO's two arms, never while a Fill holds all of it
+    assert lower_bound(model, goal).work == uses * (100 + 5)
 
 
 @pytest.mark.parametrize(
@@ -183,6 +184,8 @@ def test_party_bound_counts_the_arm_robots_pickups_and_tour() -> None:
 
     model = load([PARTY])
     bound = lower_bound(model, resolve_goal(model, None))
-    # AMIGO alone has arms: 6 PickUps (one per handed-over or loaded drink, two empties), 2 Disposes,
-    # 4 HandOvers at least as short as the shortest alternative, and its drive to both side tables and the bin
-    assert bound.work == 893 and bound.ticks == bound.work
+    # AMIGO alone has arms: 6 PickUps (one per handed-over or loaded drink, two empties) and 2 Disposes
+    # (all of AMIGO), 4 PlaceOnTrays on its two arms (cheaper than HandOvers, which add their seats to
+    # its walk), not before the first empty is spotted (11.3 s), then its shortest walk from a side
+    # table through the other, the bar or fridge, and the bin: 11.3 + 70 + 10 + 20.7 s
+    assert bound.work == 1120 and bound.ticks == bound.work

@@ -1,0 +1,117 @@
+"""Which branches and loop exits of a goal program can never be taken, for the makespan bound.
+
+A guard tested at the start of an If-Then-Else or Repeat-While needs some
+literals. One that is false at the start can only have been made true by a
+step that ran before the test, that is by a perform outside the construct
+(its own branches and body run after the test). So if no perform outside the
+construct can make it true, that branch (or leaving the loop without a run)
+is impossible. FindEmptyDrink = Repeat-While (not SpottedDrink ?d) DetectDrink:
+nothing but the loop's own DetectDrink spots ?d, so the loop runs at least once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+from compiler import model as m
+from compiler.world import AT
+from runtime.timeline import State
+
+Path = tuple[str, ...]  # construct URIs from the goal's body down to a construct
+
+
+@dataclass(frozen=True)
+class Occurrence:
+    """One perform of an atomic process in the unfolded goal program."""
+
+    path: Path
+    process: m.AtomicProcess
+    args: dict[str, m.Term]
+
+
+def bind(t: m.Term, env: dict[str, m.Term]) -> m.Term:
+    """A term with the enclosing composite's arguments filled in."""
+    return env.get(t.id, t) if isinstance(t, m.Var) else t
+
+
+def occurrences(model: m.ProcessModel, c: m.Construct | None, env: dict[str, m.Term],
+                path: Path = (), stack: tuple[str, ...] = ()) -> Iterator[Occurrence]:
+    """Every atomic perform under `c`, composites unfolded once (recursion cut as the bound does)."""
+    if c is None:
+        return
+    here = path + (c.uri,)
+    if isinstance(c, m.Perform):
+        proc = model.process(c.process)
+        args = {uri: bind(t, env) for uri, t in c.args}
+        if isinstance(proc, m.AtomicProcess):
+            yield Occurrence(here, proc, args)
+        elif proc.uri not in stack:
+            yield from occurrences(model, proc.body, args, here, stack + (proc.uri,))
+        return
+    for child in m.children(c):
+        yield from occurrences(model, child, env, here, stack)
+
+
+def literals(c: m.Condition) -> list[m.Atom | m.Not]:
+    """Literals every way of making `c` true needs (atoms and negated atoms of its conjunction)."""
+    if isinstance(c, m.Atom):
+        return [c]
+    if isinstance(c, m.And):
+        return [x for a in c.args for x in literals(a)]
+    if isinstance(c, m.Not):
+        inner = c.arg
+        if isinstance(inner, m.Atom):
+            return [c]
+        if isinstance(inner, m.Not):
+            return literals(inner.arg)
+        if isinstance(inner, m.Or):
+            return [x for a in inner.args for x in literals(m.Not(a))]
+    return []  # disjunctions and comparisons: no literal is needed in every case
+
+
+def _fits(effect: m.Term, wanted: m.Term) -> bool:
+    """Whether a perform's effect argument may equal the literal's argument."""
+    if isinstance(effect, m.Var) or isinstance(wanted, m.Var):
+        return True
+    return effect.value == wanted.value
+
+
+class Guards:
+    """Answers whether a construct's guard can hold when it is tested."""
+
+    def __init__(self, model: m.ProcessModel, found: list[Occurrence], initial: frozenset[m.Atom]):
+        self.model = model
+        self.found = found
+        self.state = State(initial, model.world)
+
+    def impossible(self, needed: m.Condition, path: Path, env: dict[str, m.Term]) -> bool:
+        """Whether `needed` has a literal false at the start that no perform outside `path` makes true."""
+        for lit in literals(needed):
+            ground = m.map_terms(lit, lambda t: bind(t, env))
+            atom, positive = (ground.arg, False) if isinstance(ground, m.Not) else (ground, True)
+            if atom.predicate == AT or (atom.predicate == m.FINISHED and not positive):
+                continue  # robots move by travel, not effects; the executive retracts finished
+            if self.state.holds(ground, {}):
+                continue
+            outside = (o for o in self.found if o.path[:len(path)] != path)
+            if not any(self._makes(o, atom, positive) for o in outside):
+                return True
+        return False
+
+    def _makes(self, o: Occurrence, atom: m.Atom, positive: bool) -> bool:
+        """Whether performing `o` may add (positive) or delete `atom`."""
+        if atom.predicate == m.FINISHED:
+            return bool(atom.args) and o.process.uri == atom.args[0].value
+        for r in o.process.results:
+            for e in r.effects:
+                if e.positive == positive and self._same(e.atom, atom, o.args):
+                    return True
+        return False
+
+    def _same(self, effect: m.Atom, atom: m.Atom, args: dict[str, m.Term]) -> bool:
+        world = self.model.world
+        related = effect.predicate == atom.predicate or world.is_subclass(effect.predicate, atom.predicate) \
+            or world.is_subclass(atom.predicate, effect.predicate)
+        return related and len(effect.args) == len(atom.args) and all(
+            _fits(bind(a, args), b) for a, b in zip(effect.args, atom.args, strict=True))

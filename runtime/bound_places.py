@@ -1,0 +1,112 @@
+"""Where the travel target of a step may be, and how early a robot can get there, for the makespan bound.
+
+A target is the location given, or one of its class that a precondition such
+as at(?drink, ?loc) can ever pin it to (true at the start, or added by some
+effect of the model): PickUp of a full drink goes to the bar or the fridge.
+"""
+
+from __future__ import annotations
+
+from compiler import model as m
+from compiler.world import AT
+from runtime.bound_guards import bind
+
+
+def conjuncts(c: m.Condition) -> list[m.Atom]:
+    """The positive atoms a condition needs in every case (top-level conjunction)."""
+    if isinstance(c, m.Atom):
+        return [c]
+    if isinstance(c, m.And):
+        return [a for x in c.args for a in conjuncts(x)]
+    return []
+
+
+def initial_atoms(world: m.World) -> set[m.Atom]:
+    located = [*world.robots.values(), *world.things.values()]
+    where = {m.Atom(AT, (m.Const(x.uri), m.Const(x.location))) for x in located if x.location}
+    return set(world.facts) | where
+
+
+class Places:
+    """Which locations a travel target can stand for in a legal execution."""
+
+    def __init__(self, model: m.ProcessModel):
+        self.world = model.world
+        self.initial = initial_atoms(model.world)
+        self.added = [e.atom for p in model.atomic for r in p.results for e in r.effects if e.positive]
+        self._members: dict[str, frozenset[str]] = {}
+
+    def members(self, cls: str) -> frozenset[str]:
+        """URIs of the individuals of a class (cached: asked once per atom and step)."""
+        if cls not in self._members:
+            self._members[cls] = frozenset(i.uri for i in self.world.instances(cls))
+        return self._members[cls]
+
+    def of(self, proc: m.AtomicProcess, args: dict[str, m.Term]) -> list[str]:
+        """Locations the step's target may be (its class, cut down by pinning preconditions)."""
+        target_param = proc.duration.travel_to or ""
+        target = args.get(target_param)
+        places = set(targets(self.world, target))
+        if not isinstance(target, m.Var):
+            return sorted(places)
+        for atom in conjuncts(proc.preconditions):
+            slots = [i for i, a in enumerate(atom.args) if a == m.Var(target_param, a.type)]
+            if len(slots) == 1:
+                others = tuple(bind(a, args) for a in atom.args)
+                pinned = self._pinned(atom.predicate, others, slots[0])
+                if pinned is not None:
+                    places &= pinned
+        return sorted(places)
+
+    def _pinned(self, pred: str, others: tuple[m.Term, ...], slot: int) -> set[str] | None:
+        """Values at `slot` that can make pred(others) true; None when anything can."""
+        rest = [a for i, a in enumerate(others) if i != slot]
+        if pred == m.FINISHED or (pred == AT and any(self._maybe_robot(a) for a in rest)):
+            return None  # robots move by travel, not by effects
+        out: set[str] = set()
+        for atom in [*self.initial, *self.added]:
+            if atom.predicate != pred or len(atom.args) != len(others):
+                continue
+            pairs = [(a, b) for i, (a, b) in enumerate(zip(atom.args, others, strict=True)) if i != slot]
+            if all(self._unifies(a, b) for a, b in pairs):
+                values = self._values(atom.args[slot])
+                if values is None:
+                    return None
+                out |= values
+        return out
+
+    def _values(self, t: m.Term) -> set[str] | None:
+        """What an effect's argument may be; None when its class names no individual (anything)."""
+        if isinstance(t, m.Const):
+            return {str(t.value)}
+        return set(self.members(t.type)) or None
+
+    def _maybe_robot(self, t: m.Term) -> bool:
+        if isinstance(t, m.Const):
+            return t.value in self.world.robots
+        return any(t.type in r.types for r in self.world.robots.values()) or not self.members(t.type)
+
+    def _unifies(self, fact: m.Term, wanted: m.Term) -> bool:
+        """Whether one argument of a possible atom can equal one of the needed atom."""
+        if isinstance(fact, m.Var):
+            return True
+        if isinstance(wanted, m.Const):
+            return fact.value == wanted.value
+        members = self.members(wanted.type)
+        return not members or fact.value in members  # a class with no members: could be anything
+
+
+def targets(world: m.World, target: m.Term | None) -> list[str]:
+    """Locations a travel target may stand for: the one given, or every one of its class."""
+    if isinstance(target, m.Const):
+        return [str(target.value)] if target.value in world.locations else []
+    if isinstance(target, m.Var):
+        return [loc.uri for loc in world.locations.values() if target.type in loc.types]
+    return []
+
+
+def release(world: m.World, robots: list[m.Robot], places: list[str]) -> int:
+    """Earliest end of the drive of a step: the nearest capable robot's travel from its start."""
+    times = [world.travel_ticks(r.uri, r.location, loc)
+             for loc in places for r in robots if r.location in world.locations]
+    return min(times, default=0)

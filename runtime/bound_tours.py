@@ -1,0 +1,76 @@
+"""Least travel of one robot that must visit some places: a lower bound for the makespan bound.
+
+A robot's walk through places, ordered by first visit, is at least the sum of
+the straight-line legs between those first visits (triangle inequality), so
+the shortest path from the start through every place is a lower bound; a
+"group" is met by a visit to any one of its places (a drink at the bar or in
+the fridge). Small cases are solved exactly (Held-Karp over groups); larger
+ones fall back to a minimum spanning tree over the single-place groups.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from compiler import model as m
+
+MAX_EXACT_GROUPS = 9  # 2^9 masks x places^2: a few milliseconds
+MAX_EXACT_PLACES = 14
+
+
+def _needed(start: str | None, groups: Iterable[frozenset[str]]) -> list[frozenset[str]]:
+    """The groups still to meet: not met at the start, and not implied by a smaller group."""
+    todo = {g for g in groups if g and (start is None or start not in g)}
+    return sorted((g for g in todo if not any(h < g for h in todo)), key=sorted)
+
+
+def spanning_tree_ticks(world: m.World, robot: str, places: set[str]) -> int:
+    """Weight of a minimum spanning tree over `places` in the robot's travel ticks (Prim)."""
+    todo = sorted(places)
+    if len(todo) < 2:
+        return 0
+    best = {p: world.travel_ticks(robot, todo[0], p) for p in todo[1:]}
+    total = 0
+    while best:
+        nxt = min(best, key=lambda p: (best[p], p))
+        total += best.pop(nxt)
+        for p in best:
+            best[p] = min(best[p], world.travel_ticks(robot, nxt, p))
+    return total
+
+
+def _held_karp(world: m.World, robot: str, start: str | None, groups: list[frozenset[str]]) -> int:
+    """Shortest walk from `start` (anywhere when None) meeting every group (exact DP)."""
+    places = sorted(set().union(*groups))
+    covers = {p: sum(1 << i for i, g in enumerate(groups) if p in g) for p in places}
+    full = (1 << len(groups)) - 1
+    best: dict[tuple[int, str], int] = {}
+    for p in places:
+        leg = 0 if start is None else world.travel_ticks(robot, start, p)
+        key = (covers[p], p)
+        best[key] = min(best.get(key, leg), leg)
+    for mask in range(1, full + 1):  # masks only grow, so increasing order is topological
+        for p in places:
+            here = best.get((mask, p))
+            if here is None or mask == full:
+                continue
+            for q in places:
+                if covers[q] & ~mask:
+                    key = (mask | covers[q], q)
+                    cost = here + world.travel_ticks(robot, p, q)
+                    if cost < best.get(key, cost + 1):
+                        best[key] = cost
+    return min(best[(full, p)] for p in places if (full, p) in best)
+
+
+def tour_ticks(world: m.World, robot: m.Robot, groups: Iterable[frozenset[str]],
+               free_start: bool = False) -> int:
+    """Least travel of `robot` from its start (or from anywhere) meeting every group of places."""
+    start = robot.location if robot.location in world.locations and not free_start else None
+    todo = _needed(start, groups)
+    if not todo:
+        return 0
+    if len(todo) <= MAX_EXACT_GROUPS and len(set().union(*todo)) <= MAX_EXACT_PLACES:
+        return _held_karp(world, robot.uri, start, todo)
+    single = {next(iter(g)) for g in todo if len(g) == 1}
+    return spanning_tree_ticks(world, robot.uri, single | ({start} if start else set()))
