@@ -54,6 +54,7 @@ class PlannerSpec:
     cls: str = ""
     anytime: bool = False  # stream improving plans; the parent keeps the last one in time
     metrics: bool = True  # False: the engine rejects quality metrics, so they are dropped first
+    depth_option: str = ""  # engine option taking the htn problem's least decomposition depth
 
 
 PLANNERS: dict[str, PlannerSpec] = {
@@ -61,9 +62,10 @@ PLANNERS: dict[str, PlannerSpec] = {
     for spec in (
         PlannerSpec("aries", "aries", ("htn", "flat"), "makespan",
                     "constraint-based, anytime: improves the makespan until proven optimal or out of time",
-                    anytime=True),
+                    anytime=True, depth_option="min-depth"),
         PlannerSpec("aries-opt", "aries-opt", ("htn",), "makespan",
-                    "aries proving the optimal makespan (HTN)", "up_aries", "AriesOpt"),
+                    "aries proving the optimal makespan (HTN)", "up_aries", "AriesOpt",
+                    depth_option="min-depth"),
         PlannerSpec("tamer", "tamer", ("flat",), "", "temporal forward search; flat typing, no metrics",
                     metrics=False),
         PlannerSpec("fast-downward", "fast-downward", ("classical",), "", "classical heuristic search"),
@@ -126,6 +128,18 @@ def candidates(encoding: str, optimal: bool = False) -> list[PlannerSpec]:
     return [PLANNERS[n] for n in order if installed(PLANNERS[n])]
 
 
+def engine_kwargs(compiled, spec: PlannerSpec) -> dict[str, Any]:
+    """Factory arguments for the engine: aries starts at the least depth a plan can have.
+
+    aries otherwise proves every shallower depth plan-free first (on the party
+    depths 0-5, about 0.5 s); the depth is a sound lower bound (compiler/encodings/depth.py).
+    """
+    depth = getattr(compiled, "min_depth", 0)
+    if spec.depth_option and depth > 0:
+        return {"name": spec.engine, "params": {spec.depth_option: str(depth)}}
+    return {"name": spec.engine}
+
+
 def _map_status(up_status, optimal_engine: bool) -> PlanStatus:
     """Translate UP's result status into ours."""
     from unified_planning.engines.results import PlanGenerationResultStatus as S
@@ -180,7 +194,7 @@ def _tighten(conn, compiled, spec: PlannerSpec, timeout: float, best: PlanningOu
         # aries takes integer times only; its plans may end a fraction of a tick late
         bounded = with_deadline(base, best.plan.makespan - 1)
         try:
-            with OneshotPlanner(name=spec.engine) as engine:
+            with OneshotPlanner(**engine_kwargs(compiled, spec)) as engine:
                 result = engine.solve(bounded, timeout=max(0.1, timeout - (time.perf_counter() - t0)))
         except Exception as err:  # noqa: BLE001 - keep the best plan so far
             log.info("%s failed under a deadline: %s", spec.name, err)
@@ -209,7 +223,7 @@ def _anytime(conn, compiled, spec: PlannerSpec, timeout: float, stream) -> None:
     if not best.status.solved:
         return
     try:
-        with AnytimePlanner(name=spec.engine) as engine:
+        with AnytimePlanner(**engine_kwargs(compiled, spec)) as engine:
             for result in engine.get_solutions(compiled.problem, timeout=timeout, output_stream=stream):
                 conn.send(_outcome(compiled, spec, result, time.perf_counter() - t0))
     except Exception as err:  # noqa: BLE001 - e.g. a server panic while improving a plan
@@ -233,7 +247,7 @@ def _oneshot(compiled, spec: PlannerSpec, timeout: float, stream) -> PlanningOut
     from unified_planning.shortcuts import OneshotPlanner
 
     t0 = time.perf_counter()
-    with OneshotPlanner(name=spec.engine) as engine:
+    with OneshotPlanner(**engine_kwargs(compiled, spec)) as engine:
         result = engine.solve(compiled.problem, timeout=timeout, output_stream=stream)
     stream.seek(0)
     return _outcome(compiled, spec, result, time.perf_counter() - t0, stream.read()[-2000:])

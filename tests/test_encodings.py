@@ -377,3 +377,38 @@ def test_classical_needs_distinct_items_without_item_parameters(arms: int, capab
     can = problem.fluent("can_Lift")
     assert [r.name for r in default_world().robots.values()
             if problem.initial_value(can(problem.object(r.name))).is_true()] == capable
+
+
+# ---------------------------------------------------------- min depth --
+CATALOGUE = Path(__file__).parent.parent / "domains" / "catalogue"
+
+
+@pytest.mark.parametrize(("build", "depth"), [
+    (lambda: eb.list_construct("sequence", 2), 2),  # goal method -> actions
+    (lambda: eb.list_construct("choice", 3), 3),  # goal method -> choice task -> action
+    (lambda: eb.repeat_while(False), 2),  # the loop task's exit method is empty
+    (lambda: eb.repeat_until(), 3),  # the body runs once, then the test task exits
+])
+def test_min_depth_is_the_shortest_derivation(build, depth: int) -> None:
+    assert create_encoding("htn").compile(*build()).min_depth == depth
+
+
+def _aries_plan_depth(problem) -> int:
+    """The depth at which aries, starting from 0, finds its first plan (recursive problems)."""
+    import re
+    import tempfile
+
+    with tempfile.TemporaryFile("w+") as log, ups.OneshotPlanner(name="aries") as planner:
+        result = planner.solve(problem, output_stream=log, timeout=20)
+        log.seek(0)
+        depths = re.findall(r"Solving with depth (\d+)", log.read())
+    assert result.plan is not None and depths, result.status
+    return int(depths[-1])
+
+
+@pytest.mark.parametrize("folder", ["A1.7", "A1.8", "E2"])
+def test_min_depth_never_exceeds_the_depth_aries_plans_at(folder: str) -> None:
+    from compiler.pipeline import compile_files
+
+    cp = compile_files([CATALOGUE / folder], "htn").compiled
+    assert 0 < cp.min_depth <= _aries_plan_depth(cp.problem)

@@ -83,3 +83,18 @@ def test_the_outcome_says_when_the_first_plan_arrived(compiled) -> None:
     outcome = solve(compiled.compiled, "aries", timeout=30.0)
     assert outcome.status.solved
     assert 0 < outcome.extra["first_plan_seconds"] <= outcome.seconds
+
+
+@pytest.mark.parametrize(("planner", "encoding", "params"), [
+    ("aries", "htn", {"min-depth": "2"}), ("aries-opt", "htn", {"min-depth": "2"}),
+    ("aries", "flat", None), ("tamer", "flat", None),
+])
+def test_aries_starts_at_the_least_depth_of_an_htn_problem(planner, encoding, params) -> None:
+    cp = compile_files([A1_1], encoding=encoding).compiled
+    assert planners.engine_kwargs(cp, PLANNERS[planner]).get("params") == params
+
+
+def test_aries_with_a_min_depth_plans_a_loop() -> None:
+    cp = compile_files([A1_1.parent / "A1.7"], encoding="htn").compiled
+    outcome = solve(cp, "aries", timeout=30.0)
+    assert outcome.status.solved and len(outcome.plan.steps) == 1

@@ -39,6 +39,7 @@ class CompiledProblem:
     # (method name, subtask ident) -> construct URIs from the method root to that subtask;
     # method name "" is the initial task network
     subtask_paths: dict[tuple[str, str], tuple[str, ...]] = field(default_factory=dict)
+    min_depth: int = 0  # htn: no complete decomposition is shallower (aries may start there)
 
     def decode(self, up_plan: Any) -> Plan:
         """Translate a UP plan of this problem into a Plan in model terms."""

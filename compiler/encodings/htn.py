@@ -21,6 +21,7 @@ from compiler.encodings.actions import action_spec, durative
 from compiler.encodings.base import ActionInfo, CompiledProblem, Encoding
 from compiler.encodings.common import Builder
 from compiler.encodings.conditions import dnf
+from compiler.encodings.depth import min_depth
 from compiler.encodings.fastnames import index_names
 from compiler.encodings.htn_methods import MethodBuilder, VarNames
 from compiler.encodings.scan import (
@@ -83,12 +84,13 @@ class _HtnCompiler:
     def _finish(self, procs: list) -> CompiledProblem:
         cp = self.cp
         cp.objective, cp.consts, cp.travel = "makespan", self.b.consts, self.b.travel
+        cp.min_depth = min_depth(self.problem)
         cp.stats = {"actions": len(self.problem.actions), "tasks": len(self.problem.tasks),
                     "methods": len(self.problem.methods), "fluents": len(self.problem.fluents),
                     "objects": len(self.problem.all_objects)}
         n_atomic = sum(isinstance(p, m.AtomicProcess) for p in procs)
-        log.info("htn: %d atomic processes -> %d actions, %d tasks, %d methods", n_atomic,
-                 cp.stats["actions"], cp.stats["tasks"], cp.stats["methods"])
+        log.info("htn: %d atomic processes -> %d actions, %d tasks, %d methods, depth >= %d", n_atomic,
+                 cp.stats["actions"], cp.stats["tasks"], cp.stats["methods"], cp.min_depth)
         return cp
 
     # ------------------------------------------------------------ actions --
