@@ -8,6 +8,7 @@ from builders import EX, action, default_world, perform, sequence_of_two, single
 
 from compiler import model as m
 from compiler.world import AT
+from runtime.bound_tours import tour_ticks
 from runtime.bounds import lower_bound
 from runtime.feasibility import no_plan_reason
 
@@ -51,6 +52,81 @@ def test_a_robot_that_must_drive_to_two_places_pays_the_travel_between_them() ->
     bound = lower_bound(model, goal)
     # 2 x 2 s of work plus the shortest walk start-near (3 m) -near-far (5 m): the best plan, 12 s
     assert (bound.chain, bound.work) == (60, 40 + 80)
+
+
+def test_arm_steps_share_the_robots_arms_but_never_overlap_its_drives() -> None:
+    load, go = action("Load", 5, requires=("Arm",)), action("Go", 2, requires=("Arm",), travel=True)
+    body = lambda a: m.SplitJoin(EX + "sj", tuple(perform(a[0], f"l{i}") for i in range(4))  # noqa: E731
+                                 + (perform(a[1], "g", to=m.Const(EX + "near")),))
+    model, goal = single_model(body, [load, go])
+    # AMIGO loads two at a time (2 x 5 s) and drives to `near` (3 m + 2 s): exactly the best plan
+    assert lower_bound(model, goal).ticks == 100 + 30 + 20
+
+
+def test_each_way_through_choices_keeps_the_places_it_drives_to() -> None:
+    go = action("Go", 2, requires=("Arm",), travel=True)
+    pick = lambda a, i: m.Choice(EX + f"c{i}", (perform(a[0], f"n{i}", to=m.Const(EX + "near")),  # noqa: E731
+                                                perform(a[0], f"f{i}", to=m.Const(EX + "far"))))
+    model, goal = single_model(lambda a: m.SplitJoin(EX + "sj", (pick(a, 1), pick(a, 2))), [go])
+    # every way drives AMIGO somewhere: near twice is best (3 m, 2 s, 2 s), which the bound meets
+    assert lower_bound(model, goal).ticks == 30 + 40
+
+
+SEEN = m.Atom(EX + "Seen", (m.Const(EX + "can1"),))
+
+
+def _look_model(body_of) -> tuple[m.ProcessModel, m.Goal]:
+    """Look (5 s) is the only step that makes Seen(can1) true; Wave takes 1 s, Long 30 s."""
+    base = action("Look", 5)
+    look = m.AtomicProcess(base.uri, base.name, base.parameters, agent=base.agent, duration=base.duration,
+                           results=(m.Result(effects=(m.Effect(SEEN),)),))
+    return single_model(body_of, [look, action("Wave", 1), action("Long", 30)])
+
+
+def _loop(a) -> m.RepeatWhile:
+    return m.RepeatWhile(EX + "loop", m.Not(SEEN), perform(a[0], "look_in_loop"))
+
+
+@pytest.mark.parametrize("body_of, ticks", [
+    (_loop, 50),  # only its own Look can end the loop: it runs once
+    (lambda a: m.Sequence(EX + "s", (perform(a[0], "look"), _loop(a))), 50),  # seen before: may not run
+])
+def test_a_loop_runs_once_when_only_its_body_can_end_it(body_of, ticks: int) -> None:
+    model, goal = _look_model(body_of)
+    assert lower_bound(model, goal).ticks == ticks
+
+
+def _if(a) -> m.IfThenElse:
+    return m.IfThenElse(EX + "if", SEEN, perform(a[1], "wave"), perform(a[2], "long"))
+
+
+@pytest.mark.parametrize("body_of, ticks", [
+    (_if, 300),  # nothing makes Seen(can1) true before the test: only the else branch can run
+    (lambda a: m.Sequence(EX + "s", (perform(a[0], "look"), _if(a))), 50 + 10),  # Look first: then-branch
+])
+def test_a_branch_whose_guard_nothing_earlier_makes_true_is_left_out(body_of, ticks: int) -> None:
+    model, goal = _look_model(body_of)
+    assert lower_bound(model, goal).ticks == ticks
+
+
+def test_web_services_without_a_robot_run_side_by_side() -> None:
+    service = m.AtomicProcess(EX + "Lookup", "Lookup", (), duration=m.Duration(100))
+    body = lambda a: m.SplitJoin(EX + "sj", tuple(perform(a[0], f"s{i}") for i in range(3)))  # noqa: E731
+    model, goal = single_model(body, [service], robots=1)
+    assert lower_bound(model, goal).ticks == 100  # not 300: they hold no robot
+
+
+@pytest.mark.parametrize("groups, free, ticks", [
+    ([{"near", "far"}], False, 30),  # either place will do: the nearer
+    ([{"near"}, {"far"}], False, 30 + 50),  # start, near, far
+    ([{"near"}, {"far"}], True, 50),  # from anywhere: near to far
+    ([{"near"}, {"near", "far"}, {"start"}], False, 30),  # met on the way, or at the start
+    ([], False, 0),
+])
+def test_shortest_walk_meets_every_group_of_places(groups: list[set[str]], free: bool, ticks: int) -> None:
+    world = default_world(1)
+    amigo = next(iter(world.robots.values()))
+    assert tour_ticks(world, amigo, [frozenset(EX + p for p in g) for g in groups], free) == ticks
 
 
 def _fetch_world() -> tuple[m.AtomicProcess, m.Thing]:
@@ -189,3 +265,47 @@ def test_party_bound_counts_the_arm_robots_pickups_and_tour() -> None:
     # its walk), not before the first empty is spotted (11.3 s), then its shortest walk from a side
     # table through the other, the bar or fridge, and the bin: 11.3 + 70 + 10 + 20.7 s
     assert bound.work == 1120 and bound.ticks == bound.work
+
+
+BOUND_PLANS = sorted((Path(__file__).resolve().parent / "data" / "bounds").glob("*.json"))
+
+
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory):
+    """The model, goal and bound of a generated instance, written once per module."""
+    from compiler.generate import create_family
+    from compiler.load import load
+    from compiler.pipeline import resolve_goal
+
+    cache: dict[tuple, tuple] = {}
+
+    def instance(doc: dict) -> tuple:
+        key = (doc["family"], doc["seed"], tuple(sorted(doc["params"].items())))
+        if key not in cache:
+            folder = tmp_path_factory.mktemp(doc["family"])
+            model = load(create_family(doc["family"]).write(folder, doc["seed"], **doc["params"]))
+            goal = resolve_goal(model, None)
+            cache[key] = (model, goal, lower_bound(model, goal))
+        return cache[key]
+    return instance
+
+
+def _stored_plan(doc: dict):
+    """A plan stored by step (start, duration, process, robot, [param, value, datatype] args)."""
+    from runtime.plan import Plan, PlanStep
+
+    steps = [PlanStep(s["start"], s["duration"], s["process"],
+                      tuple((uri, m.Const(value, dt)) for uri, value, dt in s["args"]), s["robot"])
+             for s in doc["steps"]]
+    return Plan(steps, doc["tick"])
+
+
+@pytest.mark.parametrize("plan_file", BOUND_PLANS, ids=lambda p: p.stem)
+def test_bound_never_exceeds_a_planners_plan_on_a_generated_instance(plan_file: Path, generated) -> None:
+    from runtime.validate import validate
+
+    doc = json.loads(plan_file.read_text(encoding="utf-8"))
+    model, goal, bound = generated(doc)
+    plan = _stored_plan(doc)
+    assert validate(plan, model, goal).ok and plan.makespan == doc["makespan"]
+    assert bound.ticks <= plan.makespan
