@@ -1,0 +1,168 @@
+"""A fast constructive planner: list scheduling over the interpreter's frontier.
+
+`construct(model, goal, timeout)` builds a first plan in a fraction of a
+second where the baseline's enumeration (runtime.baseline) needs minutes. Like
+the baseline it walks the interpreter (runtime.program, the validator's
+semantics) and places every step at the earliest time the plan so far allows,
+in nondecreasing start order; unlike it, it
+- reads bindings off the preconditions (runtime.greedy_steps) instead of
+  trying every value of every open input;
+- commits to the reading of the Perform it chose, so the configurations do not
+  multiply with every PickUp that could serve any guest;
+- drops configurations that must take a step whose needs can never hold, and
+  ranks last the steps that destroy what a waiting step needs now
+  (runtime.greedy_deadends): the baseline's party search fails because a tray
+  robot drives to a side table for a guest's drink early on, and the dead end
+  shows only about fifteen steps later;
+- ranks the candidates by a priority rule (runtime.greedy_rank) and backtracks
+  only a little: a few alternatives per step within a node budget, then the
+  next rule. Every rule that finishes gives a plan; the cheapest by the ranked
+  objective (makespan, robots, busy time) that the validator accepts is returned.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field, replace
+
+from compiler import model as m
+from runtime.baseline import objective, step_limit
+from runtime.baseline_steps import Held, is_done
+from runtime.feasibility import no_plan_reason
+from runtime.greedy_deadends import DeadEnds
+from runtime.greedy_rank import RULES, Joins, Rule, join_facts, rank
+from runtime.greedy_steps import CachedTimeline, Grounder, Option, options
+from runtime.plan import Plan
+from runtime.program import Program, ProgressError, initial_program, progress
+from runtime.timeline import Timeline
+from runtime.validate import validate
+
+log = logging.getLogger(__name__)
+
+PLANNER_NAME = "greedy"
+WIDTH = 3  # live alternatives tried per step before backtracking further up
+NODE_FACTOR = 4  # node budget of one rule: this many times the depth bound
+MAX_CONFIGS = 8  # readings kept per node (twins and all-constant Performs stay ambiguous)
+
+
+@dataclass
+class _Frame:
+    program: Program
+    held: Held
+    children: Iterator[Option]
+    tried: int = 0  # live children entered so far
+
+
+@dataclass
+class Search:
+    """One depth-first pass under one priority rule, with a node budget."""
+
+    model: m.ProcessModel
+    goal: m.Goal
+    rule: Rule
+    deadline: float
+    grounder: Grounder
+    deadends: DeadEnds
+    nodes: int = 0
+    limit: int = field(init=False)
+    joins: Joins = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.limit = step_limit(self.model, self.goal)
+        self.joins = join_facts(self.model)
+
+    def run(self) -> Program | None:
+        """The first finished program this rule reaches, or None (budget, deadline or no plan)."""
+        stack = [self.frame(initial_program(self.model, self.goal), ())]
+        budget = NODE_FACTOR * self.limit
+        while stack and self.nodes < budget and time.monotonic() < self.deadline:
+            top = stack[-1]
+            if top.children is None:  # type: ignore[comparison-overlap]
+                return top.program
+            option = next(top.children, None) if top.tried < WIDTH else None
+            if option is None:
+                stack.pop()
+                continue
+            child = self.commit(top.program, option)
+            if child is not None and len(child.steps) <= self.limit:
+                top.tried += 1
+                stack.append(self.frame(child, top.held + tuple(
+                    (r, option.step.start, option.step.end) for r in option.items)))
+        return None
+
+    def frame(self, program: Program, held: Held) -> _Frame:
+        """A search frame: finished programs carry no children, others their ranked options."""
+        self.nodes += 1
+        timeline = CachedTimeline(self.model, program.steps)
+        if is_done(program, timeline):
+            return _Frame(program, held, None)  # type: ignore[arg-type]
+        found = options(program, held, timeline, self.grounder)
+        ranked = rank(found, program, timeline, self.rule, self.model, self.joins)
+        return _Frame(program, held, iter(ranked))
+
+    def commit(self, program: Program, option: Option) -> Program | None:
+        """The program after the option's step, read as the option's Perform; None if dead."""
+        try:
+            nxt = progress(replace(program, configs=(option.config,)), [option.step])
+        except ProgressError:
+            return None
+        mine = tuple(c for c in nxt.configs if _binds(c[1], option))
+        configs = mine or nxt.configs
+        states = _future_states(CachedTimeline(self.model, nxt.steps), option.step.start)
+        live = tuple(c for c in configs if not self.deadends.dead(c[0], dict(c[1]), states))
+        return replace(nxt, configs=live[:MAX_CONFIGS]) if live else None
+
+
+def _binds(env: frozenset, option: Option) -> bool:
+    """Whether a configuration reads the step as the option's Perform (its variables took the values)."""
+    values, bound = dict(option.step.args), dict(env)
+    terms = [(u, t) for u, t in option.waiting.perform.args if isinstance(t, m.Var) and u in values]
+    return bool(terms) and all(bound.get(t) == values[u] for u, t in terms)
+
+
+def _future_states(timeline: Timeline, floor: int) -> list:
+    """The states later steps may start in: now, and after each running step ends."""
+    times = sorted({s.end for s in timeline.steps if s.end > floor})
+    return [timeline.state_at(t) for t in [floor, *times]]
+
+
+def _plan(program: Program, model: m.ProcessModel) -> Plan:
+    return Plan(list(program.steps), tick=model.world.tick, planner=PLANNER_NAME)
+
+
+def construct(model: m.ProcessModel, goal: m.Goal, timeout: float = 10.0,
+              rules: tuple[str, ...] = tuple(RULES), check: bool = True) -> Plan | None:
+    """A plan built by list scheduling under each priority rule in turn (the cheapest), or None.
+
+    The plan is validated (runtime.validate) unless `check` is False, for a
+    caller that validates every plan itself. None means no rule finished within
+    `timeout` seconds, or the cheap "no plan" checks (runtime.feasibility)
+    fired: it proves nothing about solvability.
+    """
+    t0 = time.monotonic()
+    if no_plan_reason(model, goal):
+        return None
+    grounder = Grounder(model)
+    deadends = DeadEnds(model, grounder)
+    found: list[Plan] = []
+    for name in rules:
+        search = Search(model, goal, RULES[name], t0 + timeout, grounder, deadends)
+        done = search.run()
+        if done is not None:
+            found.append(_plan(done, model))
+        log.info("greedy %s: %s, %d nodes, %.2f s", name,
+                 f"makespan {found[-1].makespan} ticks" if done is not None else "no plan",
+                 search.nodes, time.monotonic() - t0)
+    found.sort(key=objective)
+    best = next((p for p in found if not check or _valid(p, model, goal)), None)
+    log.info("greedy: %s in %.2f s", "a plan" if best else "no plan", time.monotonic() - t0)
+    return best
+
+
+def _valid(plan: Plan, model: m.ProcessModel, goal: m.Goal) -> bool:
+    verdict = validate(plan, model, goal)
+    if not verdict.ok:
+        log.warning("greedy: a plan failed validation (%s)", verdict.reason)
+    return verdict.ok

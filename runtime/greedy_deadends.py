@@ -1,0 +1,225 @@
+"""Cheap dead-end tests for the constructive planner: needs that nothing can ever bring about.
+
+A configuration is dead when a step it must still take (runtime.baseline_prune's
+must-run Performs, with the bindings made so far) needs a positive fact that
+holds in no state from now on and that no effect of any process (nor a robot's
+drive) can ever add. Variables count with their types, so a tray robot sent to
+a side table for a guest's drink is dead at once: no full drink stands there
+and nothing puts one there (Dispose only puts cans in a bin). The baseline
+finds this about fifteen steps later, after trying every ordering in between.
+The test is sound (a relaxation: it ignores deletes and order), so it never
+drops a configuration that could finish.
+
+`clobbers` is the matching heuristic test: a step that destroys a fact a
+must-run step of its configuration counts on right now (a carrier leaving the
+storage place where it waits to be loaded).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+from compiler import model as m
+from compiler.world import AT
+from runtime import program as pg
+from runtime.baseline_prune import Pruner, must_performs
+from runtime.greedy_steps import THING, Grounder, positive_conjuncts
+from runtime.timeline import State
+
+Env = dict[m.Var, m.Const]
+Pattern = tuple[str, tuple[m.Term, ...]]  # a predicate and the terms an effect gives it
+
+
+def _effect_patterns(model: m.ProcessModel) -> Iterator[tuple[str, tuple[m.Term, ...]]]:
+    """What any step may make true: positive effects (any condition) and robots at travel targets."""
+    for proc in model.atomic:
+        for result in proc.results:
+            for e in result.effects:
+                if e.positive and e.atom.predicate != m.FINISHED:
+                    yield e.atom.predicate, e.atom.args
+        if proc.duration.travel_to is not None:
+            robot = m.Var("urn:owlsplan:greedy:robot", m.ROBOT_CLASS)
+            yield AT, (robot, proc.parameter(proc.duration.travel_to).var)
+
+
+def perform_atoms(proc: m.AtomicProcess, p: m.Perform, env: Env) -> list[m.Atom]:
+    """The positive preconditions of a Perform, its terms (and their known values) substituted."""
+    sub: dict[m.Var, m.Term] = {}
+    for uri, term in p.args:
+        value = env.get(term) if isinstance(term, m.Var) else term
+        sub[proc.parameter(uri).var] = value if value is not None else term
+    return [m.Atom(a.predicate, tuple(sub.get(t, t) if isinstance(t, m.Var) else t for t in a.args))
+            for a in positive_conjuncts(proc.preconditions)]
+
+
+@dataclass
+class DeadEnds:
+    """The dead-end test of one model (effect patterns and type overlaps computed once)."""
+
+    model: m.ProcessModel
+    grounder: Grounder
+    pruner: Pruner = field(init=False)
+    adds: dict[tuple[str, int], list[tuple[m.Term, ...]]] = field(default_factory=dict)
+    overlap: dict[tuple[str, str], bool] = field(default_factory=dict)
+    uses: dict[str, set[tuple[str, int]]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.pruner = Pruner(self.model)
+        for pred, args in _effect_patterns(self.model):
+            self.adds.setdefault((pred, len(args)), []).append(args)
+
+    def _types_meet(self, a: str, b: str) -> bool:
+        """Whether some value may have both types."""
+        if a == THING or b == THING or a == b:
+            return True
+        if a.startswith(m.XSD) or b.startswith(m.XSD):
+            return a.startswith(m.XSD) and b.startswith(m.XSD)
+        if (a, b) not in self.overlap:
+            self.overlap[(a, b)] = any(a in t and b in t for t in self.grounder.types.values())
+        return self.overlap[(a, b)]
+
+    def _term_meets(self, need: m.Term, gives: m.Term) -> bool:
+        if isinstance(need, m.Const) and isinstance(gives, m.Const):
+            return need.value == gives.value
+        if isinstance(need, m.Const):
+            return self.grounder.is_a(gives.type, need)  # type: ignore[union-attr]
+        if isinstance(gives, m.Const):
+            return self.grounder.is_a(need.type, gives)
+        return self._types_meet(need.type, gives.type)
+
+    def producible(self, atom: m.Atom) -> bool:
+        """Whether some step's effect could make (an instance of) `atom` true."""
+        return any(all(self._term_meets(n, g) for n, g in zip(atom.args, gives, strict=True))
+                   for gives in self.adds.get((atom.predicate, len(atom.args)), ()))
+
+    def available(self, atom: m.Atom, states: list[State]) -> bool:
+        """Whether an instance of `atom` (its variables typed) holds in one of `states`."""
+        typed = [m.Atom(a.type, (a,)) for a in atom.args
+                 if isinstance(a, m.Var) and not a.type.startswith(m.XSD) and a.type != THING]
+        cond = m.And((atom, *typed))
+        return any(s.holds(cond, {}) for s in states)
+
+    def dead(self, node: pg.Node, env: Env, states: list[State]) -> bool:
+        """Whether a must-run step of the configuration needs a fact that can never hold."""
+        needs: list[tuple[m.AtomicProcess, list[m.Atom]]] = []
+        for p in must_performs(node, self.model):
+            if self.pruner.dead(p, env):
+                return True
+            proc = self.model.processes[p.process]
+            if not isinstance(proc, m.AtomicProcess):
+                continue
+            atoms = perform_atoms(proc, p, env)
+            if any(not self.producible(a) and not self.available(a, states) for a in atoms):
+                return True
+            needs.append((proc, atoms))
+        return not self._matched(needs, states)
+
+    def _matched(self, needs: list[tuple[m.AtomicProcess, list[m.Atom]]], states: list[State]) -> bool:
+        """Whether every must-run step can get its own instance of the facts it uses up.
+
+        A fact a step deletes at its start that nothing can make again serves one
+        step only: three guests served from a fridge with two colas left cannot all be.
+        """
+        rigid = [a for _, atoms in needs for a in atoms if not self.producible(a)]
+        wants = []
+        for proc, atoms in needs:
+            for a in atoms:
+                if _key(a) in self.used_up(proc) and not self.producible(a):
+                    facts = self._instances(a, rigid, states)
+                    if facts is not None:
+                        wants.append(facts)
+        return _matching(wants)
+
+    def used_up(self, proc: m.AtomicProcess) -> set[tuple[str, int]]:
+        """Predicates (with arity) of the preconditions the process deletes unconditionally."""
+        if proc.uri not in self.uses:
+            deleted = {(e.atom.predicate, e.atom.args) for r in proc.results if r.condition == m.TRUE
+                       for e in r.effects if not e.positive}
+            self.uses[proc.uri] = {_key(a) for a in positive_conjuncts(proc.preconditions)
+                                   if (a.predicate, a.args) in deleted}
+        return self.uses[proc.uri]
+
+    def _instances(self, atom: m.Atom, rigid: list[m.Atom], states: list[State]) -> list[m.Atom] | None:
+        """The ground facts that may serve `atom` (one open variable at most; else None: unknown)."""
+        open_vars = {a for a in atom.args if isinstance(a, m.Var)}
+        if not open_vars:
+            return [atom]
+        if len(open_vars) > 1:
+            return None
+        (v,) = open_vars
+        on_v = [a for a in rigid if v in a.args and len({x for x in a.args if isinstance(x, m.Var)}) == 1]
+        out = []
+        for c in self.values(v):
+            ground = [_put(a, v, c) for a in on_v]
+            if all(self.producible(g) or self.available(g, states) for g in ground):
+                out.append(_put(atom, v, c))
+        return out
+
+    def values(self, v: m.Var) -> list[m.Const]:
+        """Individuals of a variable's type."""
+        return [m.Const(uri) for uri, types in self.grounder.types.items()
+                if v.type == THING or v.type in types]
+
+
+def _key(atom: m.Atom) -> tuple[str, int]:
+    return atom.predicate, len(atom.args)
+
+
+def _put(atom: m.Atom, v: m.Var, c: m.Const) -> m.Atom:
+    return m.Atom(atom.predicate, tuple(c if a == v else a for a in atom.args))
+
+
+def _matching(wants: list[list[m.Atom]]) -> bool:
+    """Whether each want gets a different fact of its list (augmenting paths; lists are short)."""
+    owner: dict[m.Atom, int] = {}
+
+    def place(i: int, seen: set[m.Atom]) -> bool:
+        for fact in wants[i]:
+            if fact not in seen:
+                seen.add(fact)
+                if fact not in owner or place(owner[fact], seen):
+                    owner[fact] = i
+                    return True
+        return False
+
+    return all(place(i, set()) for i in range(len(wants)))
+
+
+def _deletes(proc: m.AtomicProcess, env: Env) -> set[m.Atom]:
+    """Ground facts a step makes false: unconditional deletes (its own uses aside)."""
+    out = set()
+    for r in proc.results:
+        for e in r.effects if r.condition == m.TRUE else ():
+            args = tuple(env.get(a) if isinstance(a, m.Var) else a for a in e.atom.args)
+            if not e.positive and all(a is not None for a in args):
+                out.add(m.Atom(e.atom.predicate, args))  # type: ignore[arg-type]
+    return out
+
+
+def _target(proc: m.AtomicProcess, env: Env) -> m.Const | None:
+    """Where a travelling step drives to (None when it does not drive)."""
+    return env.get(proc.parameter(proc.duration.travel_to).var) if proc.duration.travel_to else None
+
+
+def needed_now(model: m.ProcessModel, node: pg.Node, env: Env, now: State) -> list[tuple[m.Perform, m.Atom]]:
+    """The ground facts that hold now and that a must-run step of the configuration needs."""
+    out = []
+    for p in must_performs(node, model):
+        proc = model.processes[p.process]
+        if isinstance(proc, m.AtomicProcess):
+            out += [(p, a) for a in perform_atoms(proc, p, env)
+                    if not any(isinstance(x, m.Var) for x in a.args) and now.holds(a, {})]
+    return out
+
+
+def clobbers(step_proc: m.AtomicProcess, step_env: Env, robot: str | None, own: m.Perform,
+             needed: list[tuple[m.Perform, m.Atom]]) -> bool:
+    """Whether the step destroys a fact (from `needed_now`) that another must-run step needs."""
+    gone = _deletes(step_proc, step_env)
+    target = _target(step_proc, step_env) if robot is not None else None
+    for p, atom in needed:
+        if p != own and (atom in gone or (target is not None and atom.predicate == AT and
+                                          atom.args[0] == m.Const(robot) and atom.args[1] != target)):
+            return True
+    return False

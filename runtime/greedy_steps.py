@@ -1,0 +1,207 @@
+"""Candidate next steps for the constructive planner: bindings read off the preconditions.
+
+The baseline (runtime.baseline_steps) tries the product of every value of
+every open input and schedules each; here the positive conjuncts of a
+process's precondition are solved in the states the step could start in, so
+only bindings that can hold are scheduled (a PickUp is offered for the drinks
+that stand where it drives, not for all drinks times all places). Each
+candidate remembers the configuration and the Perform it came from, so the
+search can commit to that reading of the step.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field, replace
+
+from compiler import model as m
+from runtime.baseline_steps import Held, Scheduler, frontier
+from runtime.plan import PlanStep
+from runtime.program import Config, Program, Waiting
+from runtime.timeline import State, Timeline, solutions
+from runtime.validate import Demand, demands
+
+Env = dict[m.Var, m.Const]
+THING = "http://www.w3.org/2002/07/owl#Thing"
+
+
+@dataclass(frozen=True)
+class Option:
+    """One schedulable next step: the step, the resources it takes, and whose Perform it is."""
+
+    step: PlanStep
+    items: tuple[str, ...]
+    config: Config
+    waiting: Waiting
+    env: Env
+
+
+class CachedTimeline(Timeline):
+    """A Timeline that remembers states and robot locations (one search node asks for them often)."""
+
+    def __init__(self, model: m.ProcessModel, steps: Iterable[PlanStep]):
+        super().__init__(model, steps)
+        self._state_cache: dict[float, State] = {}
+        self._where: dict[tuple[str, float], str | None] = {}
+
+    def state_at(self, t: float) -> State:
+        if t not in self._state_cache:
+            self._state_cache[t] = super().state_at(t)
+        return self._state_cache[t]
+
+    def location_at(self, robot: str, t: float) -> str | None:
+        key = (robot, t)
+        if key not in self._where:
+            self._where[key] = super().location_at(robot, t)
+        return self._where[key]
+
+
+@dataclass(frozen=True)
+class QuickScheduler(Scheduler):
+    """The baseline's Scheduler with each step's resource demands computed once per search."""
+
+    known: dict[tuple, list[Demand]] = field(default_factory=dict)
+
+    def assign(self, step: PlanStep) -> tuple[str, ...] | None:
+        """Free resources for each of the step's demands (as Scheduler.assign)."""
+        key = (step.process, step.args)
+        if key not in self.known:
+            self.known[key] = demands(step, self.model)
+        busy = {r for r, s, e in self.held if s < step.end and step.start < e}
+        chosen: list[str] = []
+        for need in self.known[key]:
+            pick = next((r for r in need.options if r in chosen or r not in busy), None)
+            if pick is None:
+                return None
+            chosen.append(pick)
+        return tuple(chosen)
+
+
+def positive_conjuncts(cond: m.Condition) -> Iterator[m.Atom]:
+    """The positive atoms of the top-level conjunction (negations and disjunctions left out)."""
+    if isinstance(cond, m.Atom):
+        if cond.predicate != m.FINISHED:
+            yield cond
+    elif isinstance(cond, m.And):
+        for c in cond.args:
+            yield from positive_conjuncts(c)
+
+
+def _param_env(proc: m.AtomicProcess, w: Waiting, env: Env) -> Env:
+    """The process's parameter variables bound to what the Perform and its configuration fix."""
+    out: Env = {}
+    for uri, term in w.perform.args:
+        value = env.get(term) if isinstance(term, m.Var) else term
+        if value is not None:
+            out[proc.parameter(uri).var] = value
+    return out
+
+
+@dataclass
+class Grounder:
+    """Fills a Perform's arguments fast: types and value pools are looked up once per model."""
+
+    model: m.ProcessModel
+    types: dict[str, frozenset[str]] = field(init=False)
+    pools: dict[tuple[str, str, str], list[m.Const] | None] = field(default_factory=dict)
+    needs: dict[str, m.Condition] = field(default_factory=dict)  # process URI -> positive conjuncts
+    demands: dict[tuple, list[Demand]] = field(default_factory=dict)  # (process, args) -> demands
+
+    def __post_init__(self) -> None:
+        self.types = {i.uri: i.types for i in self.model.world.individuals()}
+
+    def is_a(self, cls: str, value: m.Const) -> bool:
+        """runtime.program.type_ok with the world's individuals indexed."""
+        if cls.startswith(m.XSD):
+            return not value.is_individual
+        if not value.is_individual:
+            return False
+        return cls == THING or cls in self.types.get(str(value.value), ())
+
+    def need(self, proc: m.AtomicProcess) -> m.Condition:
+        """The positive conjuncts of the process's precondition (solved to bind arguments)."""
+        if proc.uri not in self.needs:
+            self.needs[proc.uri] = m.And(tuple(positive_conjuncts(proc.preconditions)))
+        return self.needs[proc.uri]
+
+    def pool(self, proc: m.AtomicProcess, param: m.Parameter, term: m.Term) -> list[m.Const] | None:
+        """Values for an input no precondition fixed; None for an output the step leaves open."""
+        key = (proc.uri, param.uri, term.type if isinstance(term, m.Var) else "")
+        if key not in self.pools:
+            self.pools[key] = self._pool(proc, param, term)
+        return self.pools[key]
+
+    def _pool(self, proc: m.AtomicProcess, param: m.Parameter, term: m.Term) -> list[m.Const] | None:
+        world = self.model.world
+        if param.role is not m.Role.INPUT:
+            assumed = dict(proc.assumed).get(param.uri)
+            return [assumed] if isinstance(assumed, m.Const) else None
+        if param.is_data:
+            return []  # an open data input cannot be enumerated
+        if param.uri == proc.agent:
+            pool = [m.Const(r.uri) for r in world.robots.values()
+                    if all(r.has_capability(c) for c in proc.requires)]
+        else:
+            pool = [m.Const(uri) for uri in self.types]
+        return [v for v in pool if self.is_a(param.type, v) and self.is_a(term.type, v)]  # type: ignore
+
+    def fits(self, proc: m.AtomicProcess, w: Waiting, values: Env) -> bool:
+        """Whether solved values fit the parameters' and the Perform's terms' types."""
+        for uri, term in w.perform.args:
+            param = proc.parameter(uri)
+            value = values.get(param.var)
+            if value is None:
+                continue
+            if not self.is_a(param.type, value):
+                return False
+            if isinstance(term, m.Var) and not self.is_a(term.type, value):
+                return False
+        return True
+
+    def complete(self, proc: m.AtomicProcess, w: Waiting, values: Env) -> Iterator[dict[str, m.Const]]:
+        """Every full argument assignment extending solved `values` (open inputs from their pools)."""
+        names, pools = [], []
+        for uri, term in w.perform.args:
+            param = proc.parameter(uri)
+            value = values.get(param.var)
+            options = [value] if value is not None else self.pool(proc, param, term)
+            if options is None:
+                continue
+            names.append(uri)
+            pools.append(options)
+        for combo in itertools.product(*pools):
+            yield dict(zip(names, combo, strict=True))
+
+    def bindings(self, w: Waiting, env: Env, sched: Scheduler, times: list[int]) -> list[dict[str, m.Const]]:
+        """Argument assignments whose positive preconditions hold at one of `times` (deduplicated)."""
+        proc = self.model.processes[w.perform.process]
+        if not isinstance(proc, m.AtomicProcess):
+            return []
+        fixed, need = _param_env(proc, w, env), self.need(proc)
+        seen: dict[tuple, dict[str, m.Const]] = {}
+        for t in times:
+            for values in solutions(need, sched.state(t), dict(fixed)):
+                if self.fits(proc, w, values):
+                    for args in self.complete(proc, w, values):
+                        seen.setdefault(tuple((k, v.value) for k, v in args.items()), args)
+        return list(seen.values())
+
+
+def options(program: Program, held: Held, timeline: Timeline, grounder: Grounder) -> list[Option]:
+    """Every next step the program allows, at its earliest start, from every configuration."""
+    floor = max((s.start for s in program.steps), default=0)
+    live = tuple(h for h in held if h[2] > floor)  # nothing ending by the floor can block a step
+    sched = QuickScheduler(program.model, timeline, live, floor, known=grounder.demands)
+    ends = sorted({e for _, _, e in live})
+    out: dict[tuple, Option] = {}
+    for cfg in program.configs:
+        for w, env in frontier(replace(program, configs=(cfg,)), timeline):
+            t0 = max(floor, w.ready.t)
+            times = [t0] + [e for e in ends if e > t0]
+            for args in grounder.bindings(w, env, sched, times):
+                hit = sched.earliest(w, args)
+                if hit is not None:
+                    key = (w, hit[0].start, repr(hit[0].args), id(cfg))
+                    out.setdefault(key, Option(hit[0], hit[1], cfg, w, env))
+    return list(out.values())
