@@ -90,14 +90,23 @@ class Guards:
         for lit in literals(needed):
             ground = m.map_terms(lit, lambda t: bind(t, env))
             atom, positive = (ground.arg, False) if isinstance(ground, m.Not) else (ground, True)
-            if atom.predicate == AT or (atom.predicate == m.FINISHED and not positive):
-                continue  # robots move by travel, not effects; the executive retracts finished
-            if self.state.holds(ground, {}):
+            if not self._by_effects(atom, positive) or self.state.holds(ground, {}):
                 continue
             outside = (o for o in self.found if o.path[:len(path)] != path)
             if not any(self._makes(o, atom, positive) for o in outside):
                 return True
         return False
+
+    def _by_effects(self, atom: m.Atom, positive: bool) -> bool:
+        """Whether only the effects of steps change the literal (so its producers can be listed)."""
+        # not where robots stand (travel moves them), not a retraction of finished (the executive's),
+        # not finished of a composite (no step adds it: left undecided rather than called impossible)
+        if atom.predicate == AT:
+            return False
+        if atom.predicate == m.FINISHED:
+            target = self.model.processes.get(str(atom.args[0].value)) if atom.args else None
+            return positive and isinstance(target, m.AtomicProcess)
+        return True
 
     def _makes(self, o: Occurrence, atom: m.Atom, positive: bool) -> bool:
         """Whether performing `o` may add (positive) or delete `atom`."""
