@@ -9,9 +9,9 @@ follows where the robot really is), and consumed by the interpreter. That
 "left-shifts" every step, and the interpreter is the legality check, so
 candidates need no separate validation (accepted plans are validated once).
 
-A spec whose values no longer fit (a drink moved to another robot's group,
-a location left over from an older binding) is repaired: values the move
-did not pin are re-chosen, nearest to the spec first. A spec that fits
+A spec whose values no longer fit is repaired: values the move did not pin
+are re-chosen, fewest changes first, but never to a value another spec gives
+the same parameter (that would take another group's can or place). A spec that fits
 nowhere is dropped, and steps the program still needs are appended greedily
 (earliest start first), so every list decodes to a complete plan or to None.
 """
@@ -25,7 +25,7 @@ from compiler import model as m
 from runtime.baseline import step_limit
 from runtime.baseline_steps import Held, Placed, Scheduler, bindings, frontier, is_done
 from runtime.plan import Plan, PlanStep
-from runtime.program import Program, ProgressError, Waiting, initial_program, progress
+from runtime.program import Mark, Program, ProgressError, Waiting, initial_program, progress, type_ok
 from runtime.timeline import same_value
 
 log = logging.getLogger(__name__)
@@ -43,17 +43,42 @@ class Point:
     held: Held
 
 
+@dataclass(frozen=True)
+class Hit:
+    """A placed step, the Perform it matched (and the others of its process then), the replay after it."""
+
+    step: PlanStep
+    perform: Waiting
+    after: Point
+    others: tuple[Waiting, ...] = ()
+
+
 @dataclass
 class Decoded:
     """A replayed list: the steps in placement order, what each matched, and where replay stood."""
 
-    steps: list[PlanStep]
-    links: list[tuple[tuple[str, m.Term], ...]]  # per step: the matched Perform's terms
-    points: list[Point]  # points[i]: before steps[i], the last after all (reused by later decodes)
-    origin: list[int]  # per step: the index of the spec it came from, -1 when appended
-    plan: Plan
+    steps: list[PlanStep] = field(default_factory=list)
+    links: list[tuple[tuple[str, m.Term], ...]] = field(default_factory=list)  # the matched terms
+    marks: list[Mark] = field(default_factory=list)  # when program order let each start, and why
+    points: list[Point] = field(default_factory=list)  # before each step, and after the last
+    origin: list[int] = field(default_factory=list)  # the spec each step came from, -1 if appended
+    others: list[tuple[Waiting, ...]] = field(default_factory=list)  # Performs of its process then
+    plan: Plan = field(default_factory=Plan)
     dropped: int = 0
     completed: int = 0
+
+    def prefix(self, keep: int) -> Decoded:
+        """The first `keep` steps, to go on from."""
+        return Decoded(self.steps[:keep], self.links[:keep], self.marks[:keep], self.points[:keep + 1],
+                       self.origin[:keep], self.others[:keep])
+
+    def append(self, hit: Hit, origin: int) -> None:
+        self.steps.append(hit.step)
+        self.links.append(hit.perform.perform.args)
+        self.marks.append(hit.perform.ready)
+        self.points.append(hit.after)
+        self.origin.append(origin)
+        self.others.append(hit.others)
 
 
 @dataclass
@@ -69,48 +94,41 @@ class Replayer:
     def __post_init__(self) -> None:
         self.limit = self.limit or max(step_limit(self.model, self.goal), 2 * len(self.template.steps) + 10)
 
-    def start(self) -> Point:
-        return Point(initial_program(self.model, self.goal), ())
-
     def decode(self, specs: list[PlanStep], base: Decoded | None = None, keep: int = 0,
                pins: Pins = NO_PINS) -> Decoded | None:
         """Replay `specs`; the first `keep` are `base`'s own first steps (their points are reused)."""
         self.replays += 1
         keep = min(keep, len(base.steps)) if base is not None else 0
-        steps = list(base.steps[:keep]) if base else []
-        links = list(base.links[:keep]) if base else []
-        points = list(base.points[:keep + 1]) if base and keep else [self.start()]
-        origin = list(range(keep))
+        out = base.prefix(keep) if base is not None and keep else Decoded(points=[self.start()])
+        out.origin = list(range(keep))
+        taken = {(u, v) for spec in specs for u, v in spec.args}
         for i in range(keep, len(specs)):
-            hit = self._place(points[-1], specs[i], {u for j, u in pins if j == i})
+            hit = self._place(out.points[-1], specs[i], {u for j, u in pins if j == i}, taken)
             if hit is not None:
-                self._append(hit, steps, links, points)
-                origin.append(i)
-        placed = len(steps)
-        completed = self._complete(steps, links, points)
-        if completed is None:
+                out.append(hit, i)
+        placed = len(out.steps)
+        if not self._complete(out):
+            log.debug("replay: stuck after %d of %d specs (%d dropped)", len(out.steps), len(specs),
+                      len(specs) - placed)
             return None
-        plan = Plan(list(steps), self.template.tick, self.template.encoding, self.template.planner)
-        return Decoded(steps, links, points, origin + [-1] * completed, plan,
-                       len(specs) - placed, completed)
+        out.plan = Plan(list(out.steps), self.template.tick, self.template.encoding, self.template.planner)
+        out.dropped, out.completed = len(specs) - placed, len(out.steps) - placed
+        return out
 
-    def _append(self, hit: tuple[PlanStep, tuple, Point], steps: list, links: list, points: list) -> None:
-        step, terms, after = hit
-        steps.append(step)
-        links.append(terms)
-        points.append(after)
+    def start(self) -> Point:
+        return Point(initial_program(self.model, self.goal), ())
 
-    def _place(self, at: Point, spec: PlanStep, pinned: set[str]) -> tuple[PlanStep, tuple, Point] | None:
+    def _place(self, at: Point, spec: PlanStep, pinned: set[str], taken: set) -> Hit | None:
         """The spec placed at its earliest start (repaired if needed) and the replay after it."""
         timeline = at.program.timeline()
         scheduler = self._scheduler(at, timeline)
         options = [(w, env) for w, env in frontier(at.program, timeline) if w.perform.process == spec.process]
         wanted = dict(spec.args)
-        exact = [(w, env, wanted) for w, env in options if _fits(w, env, wanted)]
+        exact = [(w, env, wanted) for w, env in options if _fits(w, env, wanted, self.model.world)]
         hit = self._first(at, scheduler, exact, spec)
         if hit is None:
-            hit = self._first(at, scheduler, self._repairs(options, wanted, pinned), spec)
-        return hit
+            hit = self._first(at, scheduler, self._repairs(options, wanted, pinned, taken), spec)
+        return replace(hit, others=tuple(w for w, _ in options)) if hit is not None else None
 
     def _scheduler(self, at: Point, timeline) -> Scheduler:
         steps = at.program.steps
@@ -119,7 +137,7 @@ class Replayer:
         ends = tuple((f"end:{i}", s.end, s.end) for i, s in enumerate(steps))
         return Scheduler(self.model, timeline, at.held + ends, floor)
 
-    def _first(self, at: Point, scheduler: Scheduler, tries, spec: PlanStep, enough: int = 8):
+    def _first(self, at: Point, scheduler: Scheduler, tries, spec: PlanStep, enough: int = 8) -> Hit | None:
         """The earliest placement among `tries` (the first `enough` that fit) the interpreter accepts."""
         placed: list[tuple[Placed, Waiting]] = []
         for w, _env, args in tries:
@@ -136,49 +154,86 @@ class Replayer:
             except ProgressError:
                 continue
             held = at.held + tuple((r, step.start, step.end) for r in items)
-            return step, w.perform.args, Point(program, held)
+            return Hit(step, w, Point(program, held), (w,))
         return None
 
-    def _repairs(self, options, wanted: dict[str, m.Const], pinned: set[str]):
-        """Other bindings of the spec's Performs, pinned values kept, fewest changes first."""
+    def _repairs(self, options, wanted: dict[str, m.Const], pinned: set[str], taken: set):
+        """Other bindings of the spec's Performs: pinned values kept, no taken value, fewest changes first."""
         out = []
         for w, env in options:
             for n, args in enumerate(bindings(w, env, self.model)):
                 if n >= REPAIR_LIMIT:
                     break
-                if all(u not in wanted or u not in args or same_value(args[u], wanted[u]) for u in pinned):
-                    changed = sum(1 for u, v in args.items() if u in wanted and not same_value(v, wanted[u]))
-                    out.append((changed, len(out), (w, env, {**wanted, **args})))
+                changed = [u for u, v in args.items() if u in wanted and not same_value(v, wanted[u])]
+                if not set(changed) & pinned and not any((u, args[u]) in taken for u in changed):
+                    out.append((len(changed), len(out), (w, env, {**wanted, **args})))
         return [t for _, _, t in sorted(out, key=lambda o: o[:2])]
 
-    def _complete(self, steps: list, links: list, points: list) -> int | None:
-        """Append the steps the program still needs, earliest first; how many, or None if stuck."""
-        added = 0
-        while not is_done(points[-1].program, points[-1].program.timeline()):
-            if len(steps) >= self.limit:
-                return None
-            hit = self._greedy(points[-1])
-            if hit is None:
-                return None
-            self._append(hit, steps, links, points)
-            added += 1
-        return added
+    def relink(self, d: Decoded) -> Decoded:
+        """The decode with each step's Perform as a finished configuration reads it.
 
-    def _greedy(self, at: Point) -> tuple[PlanStep, tuple, Point] | None:
+        While two Performs fit a step (two guests who ordered the same), the
+        replay keeps both readings; the moves need the one that finished.
+        """
+        program = d.points[-1].program
+        if len(program.configs) == 1 and all(len(o) <= 1 for o in d.others):
+            return d
+        timeline = program.timeline()
+        done = [env for cfg in program.configs
+                for env in [dict(cfg[1])] if is_done(replace(program, configs=(cfg,)), timeline)]
+        if not done:
+            return d
+        links, marks = list(d.links), list(d.marks)
+        for k, step in enumerate(d.steps):
+            w = next((w for w in d.others[k] if _read_by(w, step, done[0])), None)
+            if w is not None:
+                links[k], marks[k] = w.perform.args, w.ready
+        return replace(d, links=links, marks=marks)
+
+    def _complete(self, out: Decoded) -> bool:
+        """Append the steps the program still needs, earliest first; False when stuck."""
+        while not is_done(out.points[-1].program, out.points[-1].program.timeline()):
+            if len(out.steps) >= self.limit:
+                return False
+            hit = self._greedy(out.points[-1])
+            if hit is None:
+                return False
+            out.append(hit, -1)
+        return True
+
+    def _greedy(self, at: Point) -> Hit | None:
         """The earliest step any Perform allowed next can take, with any binding."""
         timeline = at.program.timeline()
         scheduler = self._scheduler(at, timeline)
-        tries = [(w, env, args) for w, env in frontier(at.program, timeline)
+        found = frontier(at.program, timeline)
+        tries = [(w, env, args) for w, env in found
                  for n, args in enumerate(bindings(w, env, self.model)) if n < REPAIR_LIMIT]
-        return self._first(at, scheduler, tries, PlanStep(0, 0, "", ()), enough=len(tries))
+        hit = self._first(at, scheduler, tries, PlanStep(0, 0, "", ()), enough=len(tries))
+        if hit is None:
+            return None
+        return replace(hit, others=tuple(w for w, _ in found if w.perform.process == hit.step.process))
 
 
-def _fits(w: Waiting, env: dict[m.Var, m.Const], args: dict[str, m.Const]) -> bool:
-    """Whether the spec's values agree with the Perform's constants and bound variables."""
+def _fits(w: Waiting, env: dict[m.Var, m.Const], args: dict[str, m.Const], world: m.World) -> bool:
+    """Whether the spec's values agree with the Perform's constants, bound variables and types."""
     for uri, term in w.perform.args:
         value = args.get(uri)
         bound = term if isinstance(term, m.Const) else env.get(term)
-        if value is not None and bound is not None and not same_value(bound, value):
+        if value is None:
+            continue
+        if bound is not None and not same_value(bound, value):
+            return False
+        if bound is None and isinstance(term, m.Var) and not type_ok(term.type, value, world):
+            return False
+    return True
+
+
+def _read_by(w: Waiting, step: PlanStep, env: dict[m.Var, m.Const]) -> bool:
+    """Whether a finished configuration's bindings say the step ran this Perform."""
+    values = dict(step.args)
+    for u, t in w.perform.args:
+        bound = t if isinstance(t, m.Const) else env.get(t)
+        if u in values and (bound is None or not same_value(bound, values[u])):
             return False
     return True
 
