@@ -32,10 +32,12 @@ from runtime.baseline import objective, step_limit
 from runtime.baseline_steps import Held, is_done
 from runtime.feasibility import no_plan_reason
 from runtime.greedy_deadends import DeadEnds
-from runtime.greedy_rank import RULES, Joins, Rule, join_facts, rank
-from runtime.greedy_steps import CachedTimeline, Grounder, Option, options
+from runtime.greedy_rank import RULES, Ranked, rank
+from runtime.greedy_static import Statics, statics
+from runtime.greedy_steps import Grounder, Option, options
+from runtime.greedy_timeline import GrowingTimeline, advance
 from runtime.plan import Plan
-from runtime.program import Program, ProgressError, initial_program, progress
+from runtime.program import Program, initial_program
 from runtime.timeline import Timeline
 from runtime.validate import validate
 
@@ -51,8 +53,27 @@ MAX_CONFIGS = 8  # readings kept per node (twins and all-constant Performs stay 
 class _Frame:
     program: Program
     held: Held
-    children: Iterator[Option]
+    timeline: GrowingTimeline
+    children: Iterator[Ranked] | None  # None: the program is finished
     tried: int = 0  # live children entered so far
+
+
+@dataclass(frozen=True)
+class Known:
+    """What every pass over one model shares: grounding caches, dead-end tests, static facts."""
+
+    grounder: Grounder
+    deadends: DeadEnds
+    statics: Statics
+
+
+def know(model: m.ProcessModel) -> Known:
+    """The shared facts of a model, computed once for all passes."""
+    grounder = Grounder(model)
+    return Known(grounder, DeadEnds(model, grounder), statics(model))
+
+
+PASSES: tuple[tuple[str, bool], ...] = tuple((name, True) for name in RULES) + (("start-follow", False),)
 
 
 @dataclass
@@ -61,57 +82,58 @@ class Search:
 
     model: m.ProcessModel
     goal: m.Goal
-    rule: Rule
+    rule: tuple[str, ...]
+    strict: bool  # skip steps that destroy what a waiting step needs (else: try them last)
     deadline: float
-    grounder: Grounder
-    deadends: DeadEnds
+    known: Known
     nodes: int = 0
     limit: int = field(init=False)
-    joins: Joins = field(init=False)
 
     def __post_init__(self) -> None:
         self.limit = step_limit(self.model, self.goal)
-        self.joins = join_facts(self.model)
 
     def run(self) -> Program | None:
         """The first finished program this rule reaches, or None (budget, deadline or no plan)."""
-        stack = [self.frame(initial_program(self.model, self.goal), ())]
+        start = initial_program(self.model, self.goal)
+        stack = [self.frame(start, (), GrowingTimeline(self.model, ()))]
         budget = NODE_FACTOR * self.limit
         while stack and self.nodes < budget and time.monotonic() < self.deadline:
             top = stack[-1]
-            if top.children is None:  # type: ignore[comparison-overlap]
+            if top.children is None:
                 return top.program
-            option = next(top.children, None) if top.tried < WIDTH else None
-            if option is None:
+            ranked = next(top.children, None) if top.tried < WIDTH else None
+            if ranked is None or (ranked.clobbers and self.strict):
                 stack.pop()
                 continue
-            child = self.commit(top.program, option)
+            option = ranked.option
+            timeline = top.timeline.extend(option.step)
+            child = self.commit(top.program, option, timeline)
             if child is not None and len(child.steps) <= self.limit:
                 top.tried += 1
-                stack.append(self.frame(child, top.held + tuple(
-                    (r, option.step.start, option.step.end) for r in option.items)))
+                held = top.held + tuple((r, option.step.start, option.step.end) for r in option.items)
+                stack.append(self.frame(child, held, timeline))
         return None
 
-    def frame(self, program: Program, held: Held) -> _Frame:
+    def frame(self, program: Program, held: Held, timeline: GrowingTimeline) -> _Frame:
         """A search frame: finished programs carry no children, others their ranked options."""
         self.nodes += 1
-        timeline = CachedTimeline(self.model, program.steps)
         if is_done(program, timeline):
-            return _Frame(program, held, None)  # type: ignore[arg-type]
-        found = options(program, held, timeline, self.grounder)
-        ranked = rank(found, program, timeline, self.rule, self.model, self.joins)
-        return _Frame(program, held, iter(ranked))
+            return _Frame(program, held, timeline, None)
+        found = options(program, held, timeline, self.known.grounder)
+        ranked = rank(found, timeline, self.rule, self.model, self.known.statics)
+        return _Frame(program, held, timeline, iter(ranked))
 
-    def commit(self, program: Program, option: Option) -> Program | None:
-        """The program after the option's step, read as the option's Perform; None if dead."""
-        try:
-            nxt = progress(replace(program, configs=(option.config,)), [option.step])
-        except ProgressError:
+    def commit(self, program: Program, option: Option, timeline: GrowingTimeline) -> Program | None:
+        """The program after the option's step, read as the option's Perform; None if dead.
+
+        `timeline` holds the program's steps and the option's step.
+        """
+        nxt = advance(replace(program, configs=(option.config,)), option.step, timeline)
+        if nxt is None:
             return None
         mine = tuple(c for c in nxt.configs if _binds(c[1], option))
-        configs = mine or nxt.configs
-        states = _future_states(CachedTimeline(self.model, nxt.steps), option.step.start)
-        live = tuple(c for c in configs if not self.deadends.dead(c[0], dict(c[1]), states))
+        states = _future_states(timeline, option.step.start)
+        live = tuple(c for c in mine or nxt.configs if not self.known.deadends.dead(c[0], dict(c[1]), states))
         return replace(nxt, configs=live[:MAX_CONFIGS]) if live else None
 
 
@@ -133,26 +155,26 @@ def _plan(program: Program, model: m.ProcessModel) -> Plan:
 
 
 def construct(model: m.ProcessModel, goal: m.Goal, timeout: float = 10.0,
-              rules: tuple[str, ...] = tuple(RULES), check: bool = True) -> Plan | None:
+              passes: tuple[tuple[str, bool], ...] = PASSES, check: bool = True) -> Plan | None:
     """A plan built by list scheduling under each priority rule in turn (the cheapest), or None.
 
-    The plan is validated (runtime.validate) unless `check` is False, for a
-    caller that validates every plan itself. None means no rule finished within
+    `passes` are (rule name, strict) pairs (runtime.greedy_rank.RULES). The
+    plan is validated (runtime.validate) unless `check` is False, for a caller
+    that validates every plan itself. None means no pass finished within
     `timeout` seconds, or the cheap "no plan" checks (runtime.feasibility)
     fired: it proves nothing about solvability.
     """
     t0 = time.monotonic()
     if no_plan_reason(model, goal):
         return None
-    grounder = Grounder(model)
-    deadends = DeadEnds(model, grounder)
+    known = know(model)
     found: list[Plan] = []
-    for name in rules:
-        search = Search(model, goal, RULES[name], t0 + timeout, grounder, deadends)
+    for name, strict in passes:
+        search = Search(model, goal, RULES[name], strict, t0 + timeout, known)
         done = search.run()
         if done is not None:
             found.append(_plan(done, model))
-        log.info("greedy %s: %s, %d nodes, %.2f s", name,
+        log.info("greedy %s%s: %s, %d nodes, %.2f s", name, " (strict)" if strict else "",
                  f"makespan {found[-1].makespan} ticks" if done is not None else "no plan",
                  search.nodes, time.monotonic() - t0)
     found.sort(key=objective)

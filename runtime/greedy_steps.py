@@ -12,14 +12,14 @@ search can commit to that reading of the step.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 
 from compiler import model as m
 from runtime.baseline_steps import Held, Scheduler, frontier
 from runtime.plan import PlanStep
 from runtime.program import Config, Program, Waiting
-from runtime.timeline import State, Timeline, solutions
+from runtime.timeline import Timeline, solutions
 from runtime.validate import Demand, demands
 
 Env = dict[m.Var, m.Const]
@@ -35,26 +35,6 @@ class Option:
     config: Config
     waiting: Waiting
     env: Env
-
-
-class CachedTimeline(Timeline):
-    """A Timeline that remembers states and robot locations (one search node asks for them often)."""
-
-    def __init__(self, model: m.ProcessModel, steps: Iterable[PlanStep]):
-        super().__init__(model, steps)
-        self._state_cache: dict[float, State] = {}
-        self._where: dict[tuple[str, float], str | None] = {}
-
-    def state_at(self, t: float) -> State:
-        if t not in self._state_cache:
-            self._state_cache[t] = super().state_at(t)
-        return self._state_cache[t]
-
-    def location_at(self, robot: str, t: float) -> str | None:
-        key = (robot, t)
-        if key not in self._where:
-            self._where[key] = super().location_at(robot, t)
-        return self._where[key]
 
 
 @dataclass(frozen=True)
