@@ -82,20 +82,30 @@ class Guards:
 
     def __init__(self, model: m.ProcessModel, found: list[Occurrence], initial: frozenset[m.Atom]):
         self.model = model
-        self.found = found
         self.state = State(initial, model.world)
+        self._initially: dict[m.Atom | m.Not, bool] = {}  # every guest asks the same guard
+        self.changing: dict[str, list[Occurrence]] = {}  # predicate (or finished process) -> performs
+        for o in found:
+            keys = {e.atom.predicate for r in o.process.results for e in r.effects} | {o.process.uri}
+            for key in keys:
+                self.changing.setdefault(key, []).append(o)
 
     def impossible(self, needed: m.Condition, path: Path, env: dict[str, m.Term]) -> bool:
         """Whether `needed` has a literal false at the start that no perform outside `path` makes true."""
         for lit in literals(needed):
             ground = m.map_terms(lit, lambda t: bind(t, env))
             atom, positive = (ground.arg, False) if isinstance(ground, m.Not) else (ground, True)
-            if not self._by_effects(atom, positive) or self.state.holds(ground, {}):
+            if not self._by_effects(atom, positive) or self._holds(ground):
                 continue
-            outside = (o for o in self.found if o.path[:len(path)] != path)
+            outside = (o for o in self._candidates(atom) if o.path[:len(path)] != path)
             if not any(self._makes(o, atom, positive) for o in outside):
                 return True
         return False
+
+    def _holds(self, literal: m.Atom | m.Not) -> bool:
+        if literal not in self._initially:
+            self._initially[literal] = self.state.holds(literal, {})
+        return self._initially[literal]
 
     def _by_effects(self, atom: m.Atom, positive: bool) -> bool:
         """Whether only the effects of steps change the literal (so its producers can be listed)."""
@@ -107,6 +117,15 @@ class Guards:
             target = self.model.processes.get(str(atom.args[0].value)) if atom.args else None
             return positive and isinstance(target, m.AtomicProcess)
         return True
+
+    def _candidates(self, atom: m.Atom) -> list[Occurrence]:
+        """Performs with an effect on the atom's predicate or a related class (or of finished's process)."""
+        if atom.predicate == m.FINISHED:
+            return self.changing.get(str(atom.args[0].value), [])
+        world = self.model.world
+        return [o for pred, found in self.changing.items() if pred == atom.predicate
+                or world.is_subclass(pred, atom.predicate) or world.is_subclass(atom.predicate, pred)
+                for o in found]
 
     def _makes(self, o: Occurrence, atom: m.Atom, positive: bool) -> bool:
         """Whether performing `o` may add (positive) or delete `atom`."""

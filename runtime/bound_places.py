@@ -32,9 +32,13 @@ class Places:
 
     def __init__(self, model: m.ProcessModel):
         self.world = model.world
-        self.initial = initial_atoms(model.world)
-        self.added = [e.atom for p in model.atomic for r in p.results for e in r.effects if e.positive]
+        self.possible: dict[str, list[m.Atom]] = {}  # predicate -> atoms true at the start or added
+        added = [e.atom for p in model.atomic for r in p.results for e in r.effects if e.positive]
+        for atom in [*initial_atoms(model.world), *added]:
+            self.possible.setdefault(atom.predicate, []).append(atom)
         self._members: dict[str, frozenset[str]] = {}
+        self._of: dict[tuple, list[str]] = {}  # one party asks the same of every guest's steps
+        self._reach: dict[tuple, int] = {}
 
     def members(self, cls: str) -> frozenset[str]:
         """URIs of the individuals of a class (cached: asked once per atom and step)."""
@@ -43,6 +47,20 @@ class Places:
         return self._members[cls]
 
     def of(self, proc: m.AtomicProcess, args: dict[str, m.Term]) -> list[str]:
+        """Locations the step's target may be (cached per process and arguments)."""
+        key = (proc.uri, frozenset(args.items()))
+        if key not in self._of:
+            self._of[key] = self._find(proc, args)
+        return self._of[key]
+
+    def reach(self, robots: list[m.Robot], places: list[str]) -> int:
+        """`release` of a step (cached per robots and places)."""
+        key = (tuple(r.uri for r in robots), tuple(places))
+        if key not in self._reach:
+            self._reach[key] = release(self.world, robots, places)
+        return self._reach[key]
+
+    def _find(self, proc: m.AtomicProcess, args: dict[str, m.Term]) -> list[str]:
         """Locations the step's target may be (its class, cut down by pinning preconditions)."""
         target_param = proc.duration.travel_to or ""
         target = args.get(target_param)
@@ -63,9 +81,9 @@ class Places:
         rest = [a for i, a in enumerate(others) if i != slot]
         if pred == m.FINISHED or (pred == AT and any(self._maybe_robot(a) for a in rest)):
             return None  # robots move by travel, not by effects
-        out: set[str] = set()
-        for atom in [*self.initial, *self.added]:
-            if atom.predicate != pred or len(atom.args) != len(others):
+        out: set[str] = set(self.members(pred)) if len(others) == 1 else set()  # class atoms hold by type
+        for atom in self.possible.get(pred, ()):
+            if len(atom.args) != len(others):
                 continue
             pairs = [(a, b) for i, (a, b) in enumerate(zip(atom.args, others, strict=True)) if i != slot]
             if all(self._unifies(a, b) for a, b in pairs):

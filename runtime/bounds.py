@@ -37,7 +37,7 @@ from fractions import Fraction
 from compiler import model as m
 from runtime.bound_guards import Guards, bind, occurrences
 from runtime.bound_options import Ways, Work
-from runtime.bound_places import Places, initial_atoms, release
+from runtime.bound_places import Places, initial_atoms
 from runtime.bound_supply import adds, agents, consumes, supplies
 from runtime.bound_tours import tour_ticks
 
@@ -111,7 +111,7 @@ class _Bounder:
         robots = agents(world, proc, args)
         places = self.places.of(proc, args) if proc.duration.travel_to else []
         work = self._step_work(proc, robots, places, start)
-        return max(start, release(world, robots, places)) + proc.duration.ticks, Ways(work)
+        return max(start, self.places.reach(robots, places)) + proc.duration.ticks, Ways(work)
 
     def _composite(self, proc: m.CompositeProcess, start: int, args: dict[str, m.Term], path: Path) -> Walked:
         if proc.uri in self.stack:
@@ -131,7 +131,7 @@ class _Bounder:
                 work["hw", cls] += ticks
         if len(places) == 1:  # one location serves one step at a time
             work["loc", places[0]] += ticks
-            reach = release(self.model.world, robots, places)
+            reach = self.places.reach(robots, places)
             self.arrival[places[0]] = min(self.arrival.get(places[0], reach), reach)
         for pred in consumes(proc) & set(self.supplies):
             work["consume", pred] += 1
