@@ -1,0 +1,155 @@
+"""The plan improver: never an invalid or worse plan, shorter where the input wastes time, reproducible."""
+
+from __future__ import annotations
+
+import functools
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+from party_model import party
+
+from compiler import model as m
+from compiler.load import load
+from compiler.pipeline import resolve_goal
+from runtime.baseline import objective, plan_model
+from runtime.improve import consolidate_robots, improve_plan
+from runtime.improve_estimate import Estimator, objective_of
+from runtime.improve_replay import Replayer, specs_of
+from runtime.journal import step_from
+from runtime.plan import Plan
+from runtime.validate import validate
+
+ROOT = Path(__file__).resolve().parent.parent
+CATALOGUE = ROOT / "domains" / "catalogue"
+PARTY_PLAN = Path(__file__).parent / "data" / "improve" / "party_aries.json"
+ROUNDS = 4  # rounds end these searches, not the clock: results do not depend on the machine's load
+SECONDS = 120.0  # only a guard
+
+# the baseline's plans for these are optimal (tests/test_baseline.py checks them against expected.json)
+OPTIMAL = ["A1.1", "A1.3", "A1.4", "A1.5", "A1.6.2", "A1.7", "A1.8", "B1.2.2", "B1.2.3", "B1.2.6",
+           "B3", "C1.1", "C3", "D1.1", "D1.2.1", "D2", "E2"]
+
+
+@functools.cache
+def folder(test_id: str) -> tuple[m.ProcessModel, m.Goal, Plan]:
+    """Model, default goal and the baseline's (optimal) plan of a catalogue folder."""
+    model = load([CATALOGUE / test_id])
+    goal = resolve_goal(model, None, ())
+    result = plan_model(model, goal, timeout=60.0)
+    assert result.plan is not None
+    return model, goal, result.plan
+
+
+@functools.cache
+def party_plan() -> Plan:
+    """aries's first plan for the default party (293.7 s), stored so the test needs no planner."""
+    doc = json.loads(PARTY_PLAN.read_text(encoding="utf-8"))
+    return Plan([step_from(s) for s in doc["steps"]], doc["tick"], doc["encoding"], doc["planner"])
+
+
+def padded(plan: Plan, factor: int = 3, gap: int = 10) -> Plan:
+    """The plan with gaps: starts multiplied, plus a gap per rank (same order; ends before starts stay so)."""
+    steps = [replace(s, start=s.start * factor + gap * k) for k, s in enumerate(specs_of(plan))]
+    return Plan(steps, plan.tick, plan.encoding, plan.planner)
+
+
+def one_robot(plan: Plan, model: m.ProcessModel, goal: m.Goal, robot: str) -> Plan | None:
+    """The plan's steps all handed to `robot`, re-timed (None if that is not a plan)."""
+    moved = [replace(s, robot=robot, args=tuple((u, m.Const(robot) if v.value in model.world.robots else v)
+                                                for u, v in s.args)) for s in plan.steps]
+    decoded = Replayer(model, goal, plan).decode(specs_of(Plan(moved)))
+    return decoded.plan if decoded is not None else None
+
+
+@pytest.mark.parametrize("test_id", OPTIMAL)
+def test_never_invalid_or_worse_and_keeps_optima(test_id: str) -> None:
+    model, goal, plan = folder(test_id)
+    better = improve_plan(plan, model, goal, SECONDS, max_rounds=ROUNDS)
+    assert validate(better, model, goal).ok
+    assert objective(better) == objective(plan)  # optimal already: no better plan exists
+
+
+@pytest.mark.parametrize("test_id", ["A1.1", "A1.5", "B1.2.2", "B1.2.6", "B3", "C3", "D2", "E2"])
+def test_padded_plan_shrinks_to_the_optimum(test_id: str) -> None:
+    model, goal, best = folder(test_id)
+    slow = padded(best)
+    assert validate(slow, model, goal).ok and slow.makespan > best.makespan
+    better = improve_plan(slow, model, goal, SECONDS, max_rounds=ROUNDS)
+    assert validate(better, model, goal).ok
+    assert better.makespan == best.makespan
+
+
+def test_hands_work_to_an_idle_robot() -> None:
+    """C3: one robot taking both orders is valid but slow; the improver gives one order to the other."""
+    model, goal, best = folder("C3")
+    robot = sorted(model.world.robots)[0]
+    alone = one_robot(best, model, goal, robot)
+    assert alone is not None and validate(alone, model, goal).ok
+    assert alone.robots == {robot} and alone.makespan > best.makespan
+    better = improve_plan(alone, model, goal, SECONDS, max_rounds=20)
+    assert validate(better, model, goal).ok
+    assert better.makespan == best.makespan and len(better.robots) == 2
+
+
+def test_party_plan_gets_shorter_and_stays_valid() -> None:
+    model, goal = party()
+    plan = party_plan()
+    assert validate(plan, model, goal).ok
+    better = improve_plan(plan, model, goal, SECONDS, max_rounds=ROUNDS)
+    assert validate(better, model, goal).ok
+    assert better.makespan < plan.makespan
+    assert objective(better) < objective(plan)
+
+
+def test_replay_left_shifts_the_party_plan() -> None:
+    """Re-timing alone (no move) already removes waits, and the estimate reproduces it exactly.
+
+    (Two Delivers are re-read: a can placed earlier now serves the guest who ordered earlier.)
+    """
+    model, goal = party()
+    plan = party_plan()
+    decoded = Replayer(model, goal, plan).decode(specs_of(plan))
+    assert decoded is not None and len(decoded.steps) == len(plan.steps)
+    assert decoded.plan.makespan < plan.makespan
+    assert validate(decoded.plan, model, goal).ok
+    ids = list(range(len(decoded.steps)))
+    estimator = Estimator(model)
+    estimator.learn(decoded, ids, current=True)
+    timed = estimator.schedule(decoded.steps, ids)
+    assert timed is not None and objective_of(timed) == objective(decoded.plan)
+
+
+def test_estimate_refuses_a_step_before_its_predecessor() -> None:
+    model, goal = party()
+    decoded = Replayer(model, goal, party_plan()).decode(specs_of(party_plan()))
+    ids = list(range(len(decoded.steps)))
+    estimator = Estimator(model)
+    estimator.learn(decoded, ids, current=True)
+    k = next(k for k in ids if estimator.preds(k))
+    j = min(estimator.preds(k))
+    order = list(ids)
+    order.insert(j, order.pop(k))  # k now comes before its predecessor j
+    assert estimator.schedule([decoded.steps[i] for i in order], order) is None
+
+
+def test_same_seed_same_plan() -> None:
+    model, goal, best = folder("B1.2.6")
+    slow = padded(best)
+    runs = [improve_plan(slow, model, goal, SECONDS, seed=7, max_rounds=ROUNDS) for _ in range(2)]
+    assert runs[0].steps == runs[1].steps
+
+
+def test_an_unreplayable_plan_is_returned_unchanged() -> None:
+    """A plan the replay cannot read (here: empty for a goal with steps) comes back as it was."""
+    model, goal, best = folder("A1.1")
+    empty = Plan([], best.tick, best.encoding, best.planner)
+    assert improve_plan(empty, model, goal, SECONDS, max_rounds=ROUNDS) is empty
+
+
+def test_consolidate_robots_still_merges() -> None:
+    """C1.1: one order location; a two-robot plan at unchanged times becomes a one-robot plan."""
+    model, goal, best = folder("C1.1")
+    assert len(best.robots) == 1
+    assert consolidate_robots(best, model, goal).robots == best.robots
