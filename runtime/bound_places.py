@@ -125,6 +125,7 @@ def targets(world: m.World, target: m.Term | None) -> list[str]:
 
 def release(world: m.World, robots: list[m.Robot], places: list[str]) -> int:
     """Earliest end of the drive of a step: the nearest capable robot's travel from its start."""
-    times = [world.travel_ticks(r.uri, r.location, loc)
-             for loc in places for r in robots if r.location in world.locations]
+    if any(r.location not in world.locations for r in robots):
+        return 0  # a robot placed nowhere starts where it first drives to
+    times = [world.travel_ticks(r.uri, r.location, loc) for loc in places for r in robots]
     return min(times, default=0)

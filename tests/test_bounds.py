@@ -129,6 +129,19 @@ def test_shortest_walk_meets_every_group_of_places(groups: list[set[str]], free:
     assert tour_ticks(world, amigo, [frozenset(EX + p for p in g) for g in groups], free) == ticks
 
 
+def test_a_robot_placed_nowhere_starts_where_it_first_drives_to() -> None:
+    import dataclasses
+
+    go = action("Go", 2, requires=("Arm",), travel=True)
+    both = lambda a: m.SplitJoin(EX + "sj", (perform(a[0], "p1", to=m.Const(EX + "near")),  # noqa: E731
+                                             perform(a[0], "p2", to=m.Const(EX + "far"))))
+    model, goal = single_model(both, [go], robots=1)
+    amigo = next(iter(model.world.robots.values()))
+    model.world.robots[amigo.uri] = dataclasses.replace(amigo, location=None)
+    bound = lower_bound(model, goal)
+    assert (bound.chain, bound.work) == (20, 40 + 50)  # no drive from `start`; near to far is 5 m
+
+
 def _fetch_world() -> tuple[m.AtomicProcess, m.Thing]:
     """Fetch(robot, can, to): drive to where the can is; the can stands at `far`."""
     base = action("Fetch", 1, requires=("Arm",), travel=True)
