@@ -42,9 +42,14 @@ def _undominated(alts: list[Work]) -> list[Work]:
     return kept
 
 
+def _text(key: tuple) -> str:
+    """A key as text that does not depend on hashing (sets of places sorted): merges are reproducible."""
+    return repr(tuple(sorted(k) if isinstance(k, frozenset) else k for k in key))
+
+
 def _merged(alts: list[Work]) -> list[Work]:
     """Halve the ways by merging neighbours with similar keys into their minimum."""
-    alts = sorted(alts, key=lambda w: sorted(map(repr, w)))
+    alts = sorted(alts, key=lambda w: sorted(map(_text, w)))
     return [minimum(alts[i:i + 2]) for i in range(0, len(alts), 2)]
 
 

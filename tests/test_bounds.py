@@ -322,3 +322,31 @@ def test_bound_never_exceeds_a_planners_plan_on_a_generated_instance(plan_file: 
     plan = _stored_plan(doc)
     assert validate(plan, model, goal).ok and plan.makespan == doc["makespan"]
     assert bound.ticks <= plan.makespan
+
+
+def _cover_check(parts: list[list[dict]]) -> None:
+    """Every way of running all parts needs at least what some kept way needs (what soundness rests on)."""
+    import itertools
+    from collections import Counter
+
+    from runtime.bound_options import Ways
+
+    ways = Ways()
+    for options in parts:
+        ways = ways.then(Ways.of([Ways(Counter(o)) for o in options]))
+    kept = list(ways)
+    for combo in itertools.product(*parts):
+        real = sum((Counter(o) for o in combo), Counter())
+        assert any(all(real[k] >= v for k, v in w.items()) for w in kept), real
+
+
+def test_ways_merged_down_still_cover_every_way(monkeypatch) -> None:
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    import runtime.bound_options
+
+    monkeypatch.setattr(runtime.bound_options, "MAX_WAYS", 3)  # merge early and often
+    option = st.dictionaries(st.sampled_from("abcdefgh"), st.integers(1, 5), max_size=4)
+    parts = st.lists(st.lists(option, min_size=1, max_size=3), min_size=1, max_size=6)
+    settings(max_examples=60, deadline=None)(given(parts)(_cover_check))()
