@@ -73,7 +73,9 @@ def know(model: m.ProcessModel) -> Known:
     return Known(grounder, DeadEnds(model, grounder), statics(model))
 
 
-PASSES: tuple[tuple[str, bool], ...] = tuple((name, True) for name in RULES) + (("start-follow", False),)
+# (rule, strict) in the order tried; the permissive pass catches programs that must undo a need
+PASSES: tuple[tuple[str, bool], ...] = (("end-follow", True), ("start-follow", True), ("end", True),
+                                        ("start", True), ("start-follow", False))
 
 
 @dataclass
@@ -120,7 +122,7 @@ class Search:
         if is_done(program, timeline):
             return _Frame(program, held, timeline, None)
         found = options(program, held, timeline, self.known.grounder)
-        ranked = rank(found, timeline, self.rule, self.model, self.known.statics)
+        ranked = rank(found, timeline, self.rule, self.known.statics, self.known.deadends.musts)
         return _Frame(program, held, timeline, iter(ranked))
 
     def commit(self, program: Program, option: Option, timeline: GrowingTimeline) -> Program | None:
@@ -154,15 +156,16 @@ def _plan(program: Program, model: m.ProcessModel) -> Plan:
     return Plan(list(program.steps), tick=model.world.tick, planner=PLANNER_NAME)
 
 
-def construct(model: m.ProcessModel, goal: m.Goal, timeout: float = 10.0,
+def construct(model: m.ProcessModel, goal: m.Goal, timeout: float = 10.0, budget: float = 1.0,
               passes: tuple[tuple[str, bool], ...] = PASSES, check: bool = True) -> Plan | None:
-    """A plan built by list scheduling under each priority rule in turn (the cheapest), or None.
+    """A plan built by list scheduling, the cheapest of the passes run, or None.
 
-    `passes` are (rule name, strict) pairs (runtime.greedy_rank.RULES). The
-    plan is validated (runtime.validate) unless `check` is False, for a caller
-    that validates every plan itself. None means no pass finished within
-    `timeout` seconds, or the cheap "no plan" checks (runtime.feasibility)
-    fired: it proves nothing about solvability.
+    `passes` are (rule name, strict) pairs (runtime.greedy_rank.RULES), run in
+    turn until one finds a plan; further passes run only while less than
+    `budget` seconds have gone by. The plan is validated (runtime.validate)
+    unless `check` is False, for a caller that validates every plan itself.
+    None means no pass finished within `timeout` seconds, or the cheap "no
+    plan" checks (runtime.feasibility) fired: it proves nothing about solvability.
     """
     t0 = time.monotonic()
     if no_plan_reason(model, goal):
@@ -170,16 +173,20 @@ def construct(model: m.ProcessModel, goal: m.Goal, timeout: float = 10.0,
     known = know(model)
     found: list[Plan] = []
     for name, strict in passes:
+        if found and time.monotonic() - t0 >= budget:
+            break
         search = Search(model, goal, RULES[name], strict, t0 + timeout, known)
         done = search.run()
         if done is not None:
             found.append(_plan(done, model))
-        log.info("greedy %s%s: %s, %d nodes, %.2f s", name, " (strict)" if strict else "",
-                 f"makespan {found[-1].makespan} ticks" if done is not None else "no plan",
-                 search.nodes, time.monotonic() - t0)
+        log.debug("greedy %s%s: %s, %d nodes, %.2f s", name, " (strict)" if strict else "",
+                  f"makespan {found[-1].makespan} ticks" if done is not None else "no plan",
+                  search.nodes, time.monotonic() - t0)
     found.sort(key=objective)
     best = next((p for p in found if not check or _valid(p, model, goal)), None)
-    log.info("greedy: %s in %.2f s", "a plan" if best else "no plan", time.monotonic() - t0)
+    log.info("greedy: %s in %.2f s (%d of %d passes)",
+             f"makespan {best.makespan} ticks" if best else "no plan",
+             time.monotonic() - t0, len(found), len(passes))
     return best
 
 

@@ -23,7 +23,8 @@ from dataclasses import dataclass, field
 from compiler import model as m
 from compiler.world import AT
 from runtime import program as pg
-from runtime.baseline_prune import Pruner, must_performs
+from runtime.baseline_prune import Pruner
+from runtime.greedy_musts import Musts
 from runtime.greedy_steps import THING, Grounder, positive_conjuncts
 from runtime.timeline import State
 
@@ -60,12 +61,14 @@ class DeadEnds:
     model: m.ProcessModel
     grounder: Grounder
     pruner: Pruner = field(init=False)
+    musts: Musts = field(init=False)
     adds: dict[tuple[str, int], list[tuple[m.Term, ...]]] = field(default_factory=dict)
     overlap: dict[tuple[str, str], bool] = field(default_factory=dict)
     uses: dict[str, set[tuple[str, int]]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.pruner = Pruner(self.model)
+        self.musts = Musts(self.model)
         for pred, args in _effect_patterns(self.model):
             self.adds.setdefault((pred, len(args)), []).append(args)
 
@@ -103,7 +106,7 @@ class DeadEnds:
     def dead(self, node: pg.Node, env: Env, states: list[State]) -> bool:
         """Whether a must-run step of the configuration needs a fact that can never hold."""
         needs: list[tuple[m.AtomicProcess, list[m.Atom]]] = []
-        for p in must_performs(node, self.model):
+        for p in self.musts.of(node, env):
             if self.pruner.dead(p, env):
                 return True
             proc = self.model.processes[p.process]
@@ -202,10 +205,10 @@ def _target(proc: m.AtomicProcess, env: Env) -> m.Const | None:
     return env.get(proc.parameter(proc.duration.travel_to).var) if proc.duration.travel_to else None
 
 
-def needed_now(model: m.ProcessModel, node: pg.Node, env: Env, now: State) -> list[tuple[m.Perform, m.Atom]]:
+def needed_now(musts: Musts, node: pg.Node, env: Env, now: State) -> list[tuple[m.Perform, m.Atom]]:
     """The ground facts that hold now and that a must-run step of the configuration needs."""
-    out = []
-    for p in must_performs(node, model):
+    model, out = musts.model, []
+    for p in musts.of(node, env):
         proc = model.processes[p.process]
         if isinstance(proc, m.AtomicProcess):
             out += [(p, a) for a in perform_atoms(proc, p, env)

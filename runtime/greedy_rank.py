@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 from compiler import model as m
 from runtime.greedy_deadends import clobbers, needed_now
+from runtime.greedy_musts import Musts
 from runtime.greedy_static import Statics
 from runtime.greedy_steps import Option
 from runtime.timeline import Timeline, step_env
@@ -39,6 +40,7 @@ class Look:
     timeline: Timeline
     found: list[Option]
     statics: Statics
+    musts: Musts
     robot_rank: dict[str, int] = field(init=False)
     by_perform: dict[tuple[int, m.Perform], list[Option]] = field(default_factory=dict)
     _bound: dict[int, set[m.Var]] = field(default_factory=dict)
@@ -93,7 +95,7 @@ class Look:
             return False
         key = (id(o.config), o.step.start)
         if key not in self._needed:
-            self._needed[key] = needed_now(self.model, o.config[0], dict(o.config[1]),
+            self._needed[key] = needed_now(self.musts, o.config[0], dict(o.config[1]),
                                            self.timeline.state_at(o.step.start))
         return clobbers(proc, step_env(proc, o.step), o.step.robot, o.waiting.perform, self._needed[key])
 
@@ -128,10 +130,10 @@ class Ranked:
     clobbers: bool
 
 
-def rank(found: list[Option], timeline: Timeline, rule: tuple[str, ...], model: m.ProcessModel,
-         statics: Statics) -> list[Ranked]:
+def rank(found: list[Option], timeline: Timeline, rule: tuple[str, ...], statics: Statics,
+         musts: Musts) -> list[Ranked]:
     """The options best first under `rule`, clobbering ones last."""
-    look = Look(model, timeline, found, statics)
+    look = Look(musts.model, timeline, found, statics, musts)
     features = [FEATURES[name] for name in rule]
 
     def key(r: Ranked) -> tuple:
