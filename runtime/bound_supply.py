@@ -1,8 +1,8 @@
-"""Used-up facts that only one robot can make true: each use needs its own producer step.
+"""Used-up facts: each use needs its own producer step, whichever branches the program takes.
 
-HandOver, PlaceOnTray and Dispose use up holding(robot, drink); only PickUp,
-by the one arm robot, adds it; none holds at the start. So a party needs one
-PickUp per use, whichever branches it takes.
+HandOver, PlaceOnTray and Dispose use up holding(robot, drink); only PickUp
+adds it; none holds at the start. So a party needs one PickUp per use, each
+holding an arm robot whole (and, with one arm robot, that robot).
 """
 
 from __future__ import annotations
@@ -47,36 +47,44 @@ def _add_count(proc: m.AtomicProcess, pred: str) -> int:
 
 @dataclass(frozen=True)
 class Supply:
-    """A used-up predicate whose every producer is a whole-robot step of one robot.
+    """A used-up predicate and what each of its producer steps surely occupies.
 
     Each step that uses up an atom of it needs a distinct making-true: the
     start state or one of the `per_step` atoms a producer step adds. So
-    producers >= (consumers - initial atoms) / per_step, and all of them
-    occupy `robot` for at least `ticks` each.
+    producers >= (consumers - initial atoms) / per_step, and each of them
+    holds for at least `ticks`: one item of every class in `classes`, a whole
+    robot when `whole`, and `robot` itself when only that robot can produce.
     """
 
     predicate: str
-    robot: str
     ticks: int
     initial: int
     per_step: int = 1
+    classes: tuple[str, ...] = ()
+    whole: bool = False
+    robot: str | None = None
 
     def producers(self, consumers: int) -> int:
         """Producer steps that `consumers` uses of the predicate need at least."""
         return max(0, math.ceil((consumers - self.initial) / self.per_step))
 
 
+def _supply(world: m.World, pred: str, adders: list[m.AtomicProcess], initial: int) -> Supply:
+    """What every producer of `pred` needs: common hardware classes, all of a robot, which robot."""
+    robots = {r.uri for a in adders for r in capable_robots(world, a)}
+    whole = all(a.duration.travel_to or not a.requires for a in adders)
+    classes = set.intersection(*(set(a.requires) for a in adders))
+    per_step = max(_add_count(a, pred) for a in adders)
+    return Supply(pred, min(a.duration.ticks for a in adders), initial, per_step, tuple(sorted(classes)),
+                  whole, robots.pop() if whole and len(robots) == 1 else None)
+
+
 def supplies(model: m.ProcessModel) -> dict[str, Supply]:
-    """The used-up predicates whose producers can be charged to one robot (one predicate per producer)."""
+    """The used-up predicates whose producers are robot steps (one such predicate per producer)."""
     world, used = model.world, {p for proc in model.atomic for p in consumes(proc)} - {AT, m.FINISHED}
+    used = {p for p in used if not world.instances(p)}  # a class atom holds by type: never used up
     adders = {p: [a for a in model.atomic if p in adds(a)] for p in used}
     shared = {p for p in used for a in adders[p] if len(adds(a) & used) > 1}
     initial = Counter(a.predicate for a in initial_atoms(world))
-    out = {}
-    for p in sorted(used - shared):
-        robots = {r.uri for a in adders[p] for r in capable_robots(world, a)}
-        whole = all(a.agent and (a.duration.travel_to or not a.requires) for a in adders[p])
-        if adders[p] and whole and len(robots) == 1:
-            out[p] = Supply(p, robots.pop(), min(a.duration.ticks for a in adders[p]), initial[p],
-                            max(_add_count(a, p) for a in adders[p]))
-    return out
+    return {p: _supply(world, p, adders[p], initial[p]) for p in sorted(used - shared)
+            if adders[p] and all(a.agent for a in adders[p])}

@@ -126,7 +126,8 @@ class _Bounder:
     def _step_work(self, proc: m.AtomicProcess, robots: list[m.Robot], places: list[str], start: int) -> Work:
         """One step's fixed ticks on every resource it is sure to occupy."""
         ticks, work = proc.duration.ticks, Counter()
-        if proc.agent:  # agent-less web services hold no robot
+        produces = adds(proc) & set(self.supplies)
+        if proc.agent and not produces:  # agent-less web services hold no robot; producers: _supplied
             for cls in proc.requires:
                 work["hw", cls] += ticks
         if len(places) == 1:  # one location serves one step at a time
@@ -135,7 +136,6 @@ class _Bounder:
             self.arrival[places[0]] = min(self.arrival.get(places[0], reach), reach)
         for pred in consumes(proc) & set(self.supplies):
             work["consume", pred] += 1
-        produces = adds(proc) & set(self.supplies)
         for pred in produces:
             work["produce", pred] += 1
         whole = bool(proc.agent) and (bool(proc.duration.travel_to) or not proc.requires)
@@ -206,9 +206,13 @@ class _Judge:
         """Robot time of the producer steps every supply needs."""
         out: Work = Counter()
         for pred, sup in self.b.supplies.items():
-            need = max(work["produce", pred], sup.producers(work["consume", pred]))
-            out["robot", sup.robot] += need * sup.ticks
-            out["bodies",] += need * sup.ticks
+            need = max(work["produce", pred], sup.producers(work["consume", pred])) * sup.ticks
+            for cls in sup.classes:
+                out["hw", cls] += need
+            if sup.whole:
+                out["bodies",] += need
+            if sup.robot:
+                out["robot", sup.robot] += need
         return out
 
     def cheap(self, work: Work) -> int:

@@ -1,6 +1,7 @@
 """Makespan lower bound and cheap no-plan checks, on models built in Python and the catalogue."""
 
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -159,17 +160,17 @@ def test_a_precondition_pins_the_travel_target_to_where_the_object_can_be() -> N
     assert lower_bound(model, goal).ticks == 40 + 10  # at `far`, not at the robot's start
 
 
-def _supply_model(uses: int) -> tuple[m.ProcessModel, m.Goal]:
+def _supply_model(uses: int, fill_needs: tuple[str, ...] = ()) -> tuple[m.ProcessModel, m.Goal]:
     """`uses` Use steps each use up full(robot); only Fill (10 s, the whole robot) makes it true."""
     use = action("Use", 1, requires=("Arm",))
     full = m.Atom(EX + "full", (use.parameter(EX + "Use_robot").var,))
     used_up = (m.Result(effects=(m.Effect(full, False),)),)
     use = m.AtomicProcess(use.uri, use.name, use.parameters, full, used_up, agent=use.agent,
                           requires=use.requires, duration=use.duration)
-    fill = action("Fill", 10)
+    fill = action("Fill", 10, requires=fill_needs)
     filled = m.Atom(EX + "full", (fill.parameter(EX + "Fill_robot").var,))
     fill = m.AtomicProcess(fill.uri, fill.name, fill.parameters, agent=fill.agent, duration=fill.duration,
-                           results=(m.Result(effects=(m.Effect(filled),)),))
+                           requires=fill.requires, results=(m.Result(effects=(m.Effect(filled),)),))
     wave = action("Wave", 1)
 
     def body(a):
@@ -185,6 +186,17 @@ def test_every_use_of_a_used_up_fact_needs_a_producer_step(uses: int) -> None:
     # a Choice lets each Fill be skipped, but each Use needs a fresh full(AMIGO): Fill, Use, Fill, Use, ...
     # plus each Use's 1 s on one of AMIGO's two arms, never while a Fill holds all of it
     assert lower_bound(model, goal).work == uses * (100 + 5)
+
+
+@pytest.mark.parametrize("uses", [2, 4])
+def test_producers_are_counted_when_several_robots_can_make_the_fact(uses: int) -> None:
+    from builders import AMIGO_KIT, robot
+
+    model, goal = _supply_model(uses, fill_needs=("Arm",))
+    twin = robot("AMIGO2", AMIGO_KIT)
+    model.world.robots = {r.uri: r for r in [next(iter(model.world.robots.values())), twin]}
+    # a Fill (10 s) per Use (1 s), all on the four arms of two arm robots
+    assert lower_bound(model, goal).work == math.ceil(uses * (100 + 10) / 4)
 
 
 @pytest.mark.parametrize(
