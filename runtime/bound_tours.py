@@ -74,3 +74,25 @@ def tour_ticks(world: m.World, robot: m.Robot, groups: Iterable[frozenset[str]],
         return _held_karp(world, robot.uri, start, todo)
     single = {next(iter(g)) for g in todo if len(g) == 1}
     return spanning_tree_ticks(world, robot.uri, single | ({start} if start else set()))
+
+
+def fleet_travel_ticks(world: m.World, places: Iterable[str]) -> int:
+    """Least total travel of all robots together to reach every place (each from its own start).
+
+    The legs of all robots' walks form a graph joining every place to some
+    start, so their total is at least a minimum spanning tree over the places
+    with all starts joined for free, timed at the fastest robot's speed.
+    """
+    robots = list(world.robots.values())
+    if not robots or any(r.location not in world.locations for r in robots):
+        return 0  # a robot placed nowhere may begin anywhere
+    fast = max(robots, key=lambda r: r.speed).uri
+    starts = {r.location for r in robots}
+    best = {p: min(world.travel_ticks(fast, s, p) for s in starts) for p in set(places) - starts}
+    total = 0
+    while best:
+        nxt = min(best, key=lambda p: (best[p], p))
+        total += best.pop(nxt)
+        for p in best:
+            best[p] = min(best[p], world.travel_ticks(fast, nxt, p))
+    return total

@@ -39,7 +39,7 @@ from runtime.bound_guards import Guards, bind, occurrences
 from runtime.bound_options import Ways, Work
 from runtime.bound_places import Places, initial_atoms
 from runtime.bound_supply import adds, agents, consumes, supplies
-from runtime.bound_tours import tour_ticks
+from runtime.bound_tours import fleet_travel_ticks, tour_ticks
 
 # Work keys: ("hw", class) ticks; ("loc", location) ticks; ("robot", robot) whole-robot ticks;
 # ("part", robot, class) ticks over the robot's items of the class; ("visit", robot, places) 1;
@@ -201,6 +201,7 @@ class _Judge:
     def __init__(self, b: _Bounder):
         self.b, self.world = b, b.model.world
         self.tours: dict[tuple[str, frozenset, bool], int] = {}
+        self.fleet: dict[frozenset[str], int] = {}
 
     def supplied(self, work: Work) -> Work:
         """Robot time of the producer steps every supply needs."""
@@ -240,8 +241,14 @@ class _Judge:
             if load and first < math.inf:
                 best = max(best, math.ceil(first + load + self._tour(robot, groups, True)))
         if self.world.robots:
+            travel = max(travel, self._fleet(frozenset(k[1] for k in work if k[0] == "loc")))
             best = max(best, math.ceil((work["bodies",] + travel) / len(self.world.robots)))
         return best
+
+    def _fleet(self, places: frozenset[str]) -> int:
+        if places not in self.fleet:
+            self.fleet[places] = fleet_travel_ticks(self.world, places)
+        return self.fleet[places]
 
     def _load(self, work: Work, robot: str) -> Fraction:
         """Time the robot is surely busy: whole-robot ticks plus its busiest class of items."""

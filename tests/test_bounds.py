@@ -143,6 +143,21 @@ def test_a_robot_placed_nowhere_starts_where_it_first_drives_to() -> None:
     assert (bound.chain, bound.work) == (20, 40 + 50)  # no drive from `start`; near to far is 5 m
 
 
+def test_all_robots_together_must_travel_to_every_target() -> None:
+    from builders import location
+
+    go = action("Go", 1, requires=("Base",), travel=True)  # both robots can
+    places = ("near", "far", "corner")
+    body = lambda a: m.SplitJoin(EX + "sj", tuple(perform(a[0], p, to=m.Const(EX + p)) for p in places))  # noqa: E731
+    model, goal = single_model(body, [go])
+    corner = location("corner", 3, 4)
+    model.world.locations[corner.uri] = corner
+    # 3 s of work and legs start-near, start-far and far-corner (10 m) shared by two robots;
+    # the chain (to the corner, 5 m, then 1 s) and the best plan (near then corner: 9 s) agree it is sound
+    bound = lower_bound(model, goal)
+    assert (bound.chain, bound.work) == (60, (30 + 100) // 2)
+
+
 def _fetch_world() -> tuple[m.AtomicProcess, m.Thing]:
     """Fetch(robot, can, to): drive to where the can is; the can stands at `far`."""
     base = action("Fetch", 1, requires=("Arm",), travel=True)
