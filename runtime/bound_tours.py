@@ -43,24 +43,22 @@ def _held_karp(world: m.World, robot: str, start: str | None, groups: list[froze
     """Shortest walk from `start` (anywhere when None) meeting every group (exact DP)."""
     places = sorted(set().union(*groups))
     covers = {p: sum(1 << i for i, g in enumerate(groups) if p in g) for p in places}
+    legs = {(p, q): world.travel_ticks(robot, p, q) for p in places for q in places}
     full = (1 << len(groups)) - 1
-    best: dict[tuple[int, str], int] = {}
+    best: dict[int, dict[str, int]] = {}  # groups met -> place the walk stands at -> least travel
     for p in places:
         leg = 0 if start is None else world.travel_ticks(robot, start, p)
-        key = (covers[p], p)
-        best[key] = min(best.get(key, leg), leg)
-    for mask in range(1, full + 1):  # masks only grow, so increasing order is topological
-        for p in places:
-            here = best.get((mask, p))
-            if here is None or mask == full:
-                continue
+        row = best.setdefault(covers[p], {})
+        row[p] = min(row.get(p, leg), leg)
+    for mask in range(1, full):  # masks only grow, so increasing order is topological
+        for p, here in best.get(mask, {}).items():
             for q in places:
                 if covers[q] & ~mask:
-                    key = (mask | covers[q], q)
-                    cost = here + world.travel_ticks(robot, p, q)
-                    if cost < best.get(key, cost + 1):
-                        best[key] = cost
-    return min(best[(full, p)] for p in places if (full, p) in best)
+                    row = best.setdefault(mask | covers[q], {})
+                    cost = here + legs[p, q]
+                    if cost < row.get(q, cost + 1):
+                        row[q] = cost
+    return min(best[full].values())
 
 
 def tour_ticks(world: m.World, robot: m.Robot, groups: Iterable[frozenset[str]],

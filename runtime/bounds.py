@@ -18,8 +18,9 @@ Two bounds, the larger wins:
     load two drinks at once, never while it drives), plus the least travel
     through the places they must take it to (runtime.bound_tours); or the
     same from the earliest start of any of them, with travel from anywhere;
-  * all robot bodies: the ticks of all whole-robot steps plus every robot's
-    travel, over the number of robots.
+  * all robot bodies: the ticks of all whole-robot steps plus the travel of
+    all robots (their own walks, or the least total travel that reaches
+    every target), over the number of robots.
   Producers of used-up facts are counted per use (runtime.bound_supply).
 A branch whose guard no earlier step can make true is left out, and a
 Repeat-While whose exit needs its own body's effect runs once
