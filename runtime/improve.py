@@ -23,14 +23,15 @@ from dataclasses import dataclass, field, replace
 from compiler import model as m
 from runtime.baseline import objective
 from runtime.improve_estimate import Estimator, objective_of
-from runtime.improve_moves import WEIGHTS, Draft, create_move
+from runtime.improve_moves import WEIGHTS, Context, Draft, create_move
 from runtime.improve_replay import Decoded, Replayer, specs_of
 from runtime.plan import Plan, PlanStep
 
 log = logging.getLogger(__name__)
 KEEP_BEST = 4  # improving plans remembered for the final validation (best first)
-WALK = 40  # estimated moves per round before the round's list is replayed or dropped
-EXPLORE = 0.05  # share of rounds replayed although the estimate did not improve (learning)
+WALK = 300  # estimated moves per round (about 1 ms each on the party) before its best list is replayed
+EXPLORE = 0.05  # share of rounds that move the draft on although the estimate did not improve
+BATCH = 2  # improving rounds between replays: the estimate is rarely wrong, replays are costly
 
 
 def _key(step: PlanStep) -> tuple:
@@ -59,8 +60,10 @@ class Search:
     rounds: int = 0
     fresh: int = 0
     disappointed: int = 0
+    pending: int = 0  # improving rounds since the draft was last replayed
 
     def __post_init__(self) -> None:
+        self.context = Context(self.replayer.model, self.estimator.preds)
         self.ids = list(range(len(self.current.steps)))
         self.fresh = len(self.ids)
         self.adopt(self.current, self.ids)
@@ -70,45 +73,57 @@ class Search:
         d = self.replayer.relink(d)
         self.current, self.ids = d, ids
         self.estimator.learn(d, ids, current=True)
-        timed = self.estimator.schedule(d.steps, ids) or d.steps
-        self.draft = Draft.of(d, ids).with_specs(timed)
-        self.estimate = objective_of(timed)
+        draft = Draft.of(d, ids)
+        slots = self.estimator.schedule(draft.specs, draft.ids)
+        self.draft = draft.with_slots(slots) if slots is not None else draft
+        self.estimate = objective_of(draft.specs, slots) if slots is not None else objective(d.plan)
         log.debug("improve: adopted %s, estimated %s", objective(d.plan), self.estimate)
         self.offer(d.plan)
 
     def round(self) -> None:
-        """A walk of estimated moves from the current list; replay it if the estimate improved."""
+        """A walk of estimated moves from the draft (sideways steps allowed); keep its best draft.
+
+        The draft is replayed once it has improved in BATCH rounds, or when the search ends.
+        """
         self.rounds += 1
         draft, value = self.draft, self.estimate
+        best, best_value = draft, value
         names = sorted(WEIGHTS)
         for _ in range(WALK):
             name = self.rng.choices(names, weights=[WEIGHTS[n] for n in names])[0]
-            candidate = create_move(name)(draft, self.replayer.model, self.rng)
+            candidate = create_move(name)(draft, self.context, self.rng)
             self.moves += 1
-            timed = self.estimator.schedule(candidate.specs, candidate.ids) if candidate else None
-            if timed is None or objective_of(timed) > value:
+            slots = self.estimator.schedule(candidate.specs, candidate.ids) if candidate else None
+            if slots is None or objective_of(candidate.specs, slots) > value:  # type: ignore[union-attr]
                 continue
-            draft, value = candidate.with_specs(timed), objective_of(timed)  # type: ignore[union-attr]
-            if value < self.estimate:
-                break
-        if value < self.estimate or (draft is not self.draft and self.rng.random() < EXPLORE):
-            self.replay(draft)
+            draft = candidate.with_slots(slots)  # type: ignore[union-attr]
+            value = objective_of(draft.specs, slots)
+            if value < best_value:
+                best, best_value = draft, value
+        if best_value < self.estimate:
+            self.draft, self.estimate, self.pending = best, best_value, self.pending + 1
+        elif self.rng.random() < EXPLORE and draft is not self.draft:
+            self.draft, self.pending = draft, self.pending + 1
+        if self.pending >= BATCH:
+            self.confirm()
 
-    def replay(self, draft: Draft) -> None:
-        """Decode a draft exactly; adopt it when no worse, else learn why it disappointed."""
+    def confirm(self) -> None:
+        """Replay the draft exactly; adopt it when no worse than the current list, else go back."""
+        if not self.pending:
+            return
+        self.pending = 0
+        draft = self.draft
         keep = common_prefix(draft.specs, self.current.steps)
         new = self.replayer.decode(list(draft.specs), self.current, keep, draft.spec_pins())
-        if new is None:
-            log.debug("improve: a replay got stuck (estimated %s)", objective_of(list(draft.specs)))
-            return
-        ids = [draft.ids[o] if o >= 0 else self._fresh() for o in new.origin]
-        if objective(new.plan) <= objective(self.current.plan):
+        ids = [draft.ids[o] if o >= 0 else self._fresh() for o in new.origin] if new else []
+        if new is not None and objective(new.plan) <= objective(self.current.plan):
             self.adopt(new, ids)
-        else:
-            self.disappointed += 1
-            log.debug("improve: estimated %s, replayed %s", objective_of(list(draft.specs)),
-                      objective(new.plan))
+            return
+        self.disappointed += 1
+        log.debug("improve: estimated %s, replayed %s", self.estimate, objective(new.plan) if new else None)
+        if new is not None:
             self.estimator.learn(new, ids, current=False)
+        self.adopt(self.current, self.ids)  # back to the last exact list
 
     def _fresh(self) -> int:
         self.fresh += 1
@@ -125,6 +140,9 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
                  max_rounds: int | None = None) -> Plan:
     """A plan at least as good as `plan` and valid, found within about `seconds` (plus one validation).
 
+    One replay of the plan comes first whatever `seconds` says (it is what
+    removes needless waits).
+
     Reproducible for a seed when `max_rounds` rather than the time ends the search.
     """
     from runtime.validate import validate
@@ -135,8 +153,10 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
     if first is None:
         return plan
     search = Search(replayer, Estimator(model), random.Random(seed), first, [plan])
-    while time.monotonic() - t0 < seconds and (max_rounds is None or search.rounds < max_rounds):
+    deadline = t0 + seconds - (time.monotonic() - t0)  # the final replay must fit in the budget too
+    while time.monotonic() < deadline and (max_rounds is None or search.rounds < max_rounds):
         search.round()
+    search.confirm()
     for candidate in reversed(search.best):
         if candidate is plan or validate(candidate, model, goal).ok:
             log.info("improve: makespan %d -> %d ticks (%d rounds, %d moves, %d replays, %d worse than "

@@ -26,7 +26,23 @@ from runtime.program import local
 from runtime.timeline import step_env
 from runtime.validate import Demand, demands
 
-Busy = dict[str, list[tuple[int, int]]]  # resource id -> intervals held
+Busy = dict[str, int]  # resource id -> when its last holder ends
+Slot = tuple[int, int]  # start, duration
+INFO_CACHE = 50000  # specs remembered before the cache starts again
+
+
+@dataclass(frozen=True)
+class Info:
+    """A spec as the estimate sees it: fixed ticks, travel target, robot, resource options, placements."""
+
+    ticks: int
+    target: str | None  # the location it drives to
+    robot: str | None
+    needs: tuple[tuple[str, ...], ...]  # per demand: the resource ids that can serve it
+    placed: tuple[tuple[str, str], ...]  # (robot, location) its preconditions need
+    needed: frozenset[m.Atom] = frozenset()  # precondition facts that steps add or delete
+    dels: frozenset[m.Atom] = frozenset()  # facts it deletes unconditionally
+    adds: frozenset[m.Atom] = frozenset()  # facts it adds unconditionally
 
 
 @dataclass
@@ -38,10 +54,15 @@ class Estimator:
     extra: dict[int, set[int]] = field(default_factory=dict)  # from replays that disappointed
     _demands: dict[tuple, list[Demand]] = field(default_factory=dict)
     _ground: dict[tuple, frozenset[m.Atom]] = field(default_factory=dict)
+    _merged: dict[int, frozenset[int]] = field(default_factory=dict)  # preds, rebuilt after learning
+    _infos: dict[int, tuple[PlanStep, Info]] = field(default_factory=dict)  # by spec identity
+    _changes: frozenset[str] | None = None
 
-    def preds(self, sid: int) -> set[int]:
+    def preds(self, sid: int) -> frozenset[int]:
         """The learnt predecessors of step id `sid`."""
-        return self.base.get(sid, set()) | self.extra.get(sid, set())
+        if sid not in self._merged:
+            self._merged[sid] = frozenset(self.base.get(sid, set()) | self.extra.get(sid, set()))
+        return self._merged[sid]
 
     def learn(self, d: Decoded, ids: list[int], current: bool) -> None:
         """Take the predecessors an exact replay shows (ids: one per decoded step).
@@ -52,6 +73,7 @@ class Estimator:
         """
         if current:
             self.base = {}
+        self._merged = {}
         table = self.base if current else self.extra
         floor = 0
         for k, step in enumerate(d.steps):
@@ -96,65 +118,87 @@ class Estimator:
             self._demands[key] = demands(replace(step, start=0, duration=0), self.model)
         return self._demands[key]
 
-    def schedule(self, specs: list[PlanStep], ids: list[int]) -> list[PlanStep] | None:
-        """The specs re-timed in list order; None when a step comes before a learnt predecessor."""
+    def info(self, spec: PlanStep) -> Info:
+        """What scheduling needs of a spec (cached by identity: moves reuse unchanged specs)."""
+        hit = self._infos.get(id(spec))
+        if hit is None or hit[0] is not spec:
+            if len(self._infos) > INFO_CACHE:
+                self._infos.clear()
+            hit = self._infos[id(spec)] = (spec, self._info(spec))
+        return hit[1]
+
+    def _info(self, spec: PlanStep) -> Info:
+        proc = self.model.processes[spec.process]
+        d = proc.duration if isinstance(proc, m.AtomicProcess) else None
+        target = dict(spec.args).get(d.travel_to) if d is not None and d.travel_to else None
+        robots = self.model.world.robots
+        atoms = self._atoms(spec, preconditions=True)
+        placed = tuple((str(a.args[0].value), str(a.args[1].value)) for a in atoms
+                       if a.predicate == AT and len(a.args) == 2 and str(a.args[0].value) in robots)
+        needed = frozenset(a for a in atoms if a.predicate in self._changing() and len(a.args) > 1
+                           and str(a.args[0].value) not in robots)
+        effects = _effects(proc, spec) if isinstance(proc, m.AtomicProcess) else (frozenset(), frozenset())
+        return Info(d.ticks if d else spec.duration, str(target.value) if target is not None else None,
+                    spec.robot, tuple(need.options for need in self.demands(spec)), placed, needed, *effects)
+
+    def _changing(self) -> frozenset[str]:
+        """Predicates some process adds or deletes unconditionally (their facts follow the list)."""
+        if self._changes is None:
+            self._changes = frozenset(e.atom.predicate for p in self.model.atomic for r in p.results
+                                      if r.condition == m.TRUE for e in r.effects)
+        return self._changes
+
+    def schedule(self, specs: tuple[PlanStep, ...], ids: tuple[int, ...]) -> list[Slot] | None:
+        """(start, duration) per spec in list order; None when a step comes before a learnt predecessor."""
         ends: dict[int, int] = {}
         busy: Busy = {}
         where = {uri: r.location for uri, r in self.model.world.robots.items()}
         out, floor = [], 0
         present = set(ids)
+        facts = set(self.model.world.facts)  # in list order: a can picked up twice shows here
         for spec, sid in zip(specs, ids, strict=True):
-            preds = self.preds(sid) & present  # a dropped step constrains nothing
-            if any(p not in ends for p in preds):
+            t0 = floor
+            for p in self.preds(sid):
+                if p in present:  # a dropped step constrains nothing
+                    if p not in ends:
+                        return None
+                    t0 = max(t0, ends[p])
+            info = self.info(spec)
+            if any(where.get(robot) != loc for robot, loc in info.placed) or not info.needed <= facts:
                 return None
-            t0 = max([floor] + [ends[p] for p in preds])
-            if not self._positioned(spec, where):
-                return None
-            step = self._place(spec, t0, busy, where)
-            ends[sid] = step.end
-            floor = step.start
-            out.append(step)
+            facts -= info.dels
+            facts |= info.adds
+            slot = self._place(info, t0, busy, where)
+            ends[sid] = slot[0] + slot[1]
+            floor = slot[0]
+            out.append(slot)
         return out
 
-    def _positioned(self, spec: PlanStep, where: dict[str, str | None]) -> bool:
-        """Whether the robots the step's preconditions place somewhere were last driven there."""
-        robots = self.model.world.robots
-        return all(where.get(str(a.args[0].value)) == str(a.args[1].value)
-                   for a in self._atoms(spec, preconditions=True)
-                   if a.predicate == AT and len(a.args) == 2 and str(a.args[0].value) in robots)
+    def _ticks(self, info: Info, where: dict[str, str | None]) -> int:
+        """Ticks the step lasts from where its robot stands."""
+        origin, world = where.get(info.robot) if info.robot else None, self.model.world
+        if info.target is None or origin is None or origin not in world.locations \
+                or info.target not in world.locations:
+            return info.ticks
+        return info.ticks + world.travel_ticks(info.robot, origin, info.target)  # type: ignore[arg-type]
 
-    def _duration(self, spec: PlanStep, where: dict[str, str | None]) -> tuple[int, str | None]:
-        """Ticks the step lasts from where its robot stands, and where the robot ends up."""
-        proc = self.model.processes[spec.process]
-        d = proc.duration if isinstance(proc, m.AtomicProcess) else None
-        if d is None or d.travel_to is None or spec.robot is None:
-            return (d.ticks if d else spec.duration), None
-        target = dict(spec.args).get(d.travel_to)
-        origin, world = where.get(spec.robot), self.model.world
-        if target is None:
-            return d.ticks, None
-        goal = str(target.value)
-        if origin is None or origin not in world.locations or goal not in world.locations:
-            return d.ticks, goal
-        return d.ticks + world.travel_ticks(spec.robot, origin, goal), goal
+    def _place(self, info: Info, t0: int, busy: Busy, where: dict[str, str | None]) -> Slot:
+        """The step at the first moment from t0 its resources are free; books them.
 
-    def _place(self, spec: PlanStep, t0: int, busy: Busy, where: dict[str, str | None]) -> PlanStep:
-        """The step at the first moment from t0 its resources are free; books them."""
-        ticks, arrives = self._duration(spec, where)
-        needs = self.demands(spec)
-        ends = {e for need in needs for r in need.options for _, e in busy.get(r, ()) if e > t0}
-        times = sorted({t0} | ends)
-        for t in times:
-            chosen = _free(needs, busy, t, t + ticks)
-            if chosen is not None:
-                break
-        else:  # unreachable: after the last end everything is free
-            t, chosen = times[-1], []
+        Every step placed so far starts by t0 (starts never decrease), so a
+        resource is free from t0 on exactly once its last holder has ended.
+        """
+        ticks = self._ticks(info, where)
+        t, chosen = t0, []
+        for options in info.needs:
+            pick = min(options, key=lambda r: (r not in chosen, busy.get(r, 0)))
+            chosen.append(pick)
+            t = max(t, busy.get(pick, 0))
         for r in chosen:
-            busy.setdefault(r, []).append((t, t + ticks))
-        if arrives is not None:
-            where[spec.robot] = arrives  # type: ignore[index]
-        return replace(spec, start=t, duration=ticks)
+            busy[r] = max(busy.get(r, 0), t + ticks)
+        if info.target is not None and info.robot is not None:
+            where[info.robot] = info.target
+        return t, ticks
 
 
 def _ground_atoms(proc: m.AtomicProcess, step: PlanStep, preconditions: bool) -> frozenset[m.Atom]:
@@ -168,23 +212,22 @@ def _ground_atoms(proc: m.AtomicProcess, step: PlanStep, preconditions: bool) ->
     return frozenset(a for a in grounded if all(x is not None for x in a.args))
 
 
+def _effects(proc: m.AtomicProcess, step: PlanStep) -> tuple[frozenset[m.Atom], frozenset[m.Atom]]:
+    """The ground facts a step deletes and adds unconditionally."""
+    env = step_env(proc, step)
+    out: tuple[set[m.Atom], set[m.Atom]] = (set(), set())
+    for e in (e for r in proc.results if r.condition == m.TRUE for e in r.effects):
+        atom = m.Atom(e.atom.predicate, tuple(env.get(t) if isinstance(t, m.Var) else t for t in e.atom.args))
+        if all(x is not None for x in atom.args):
+            out[e.positive].add(atom)
+    return frozenset(out[0]), frozenset(out[1])
+
+
 def _conjuncts(c: m.Condition) -> list[m.Condition]:
     return [x for a in c.args for x in _conjuncts(a)] if isinstance(c, m.And) else [c]
 
 
-def _free(needs: list[Demand], busy: Busy, start: int, end: int) -> list[str] | None:
-    """An option per demand free over [start, end) (one item may serve several), or None."""
-    chosen: list[str] = []
-    for need in needs:
-        pick = next((r for r in need.options if r in chosen or
-                     all(e <= start or end <= s for s, e in busy.get(r, ()))), None)
-        if pick is None:
-            return None
-        chosen.append(pick)
-    return chosen
-
-
-def objective_of(steps: list[PlanStep]) -> tuple[int, int, int]:
-    """The ranked objective of re-timed steps (runtime.baseline.objective without a Plan)."""
-    return (max((s.end for s in steps), default=0), len({s.robot for s in steps if s.robot}),
-            sum(s.duration for s in steps))
+def objective_of(specs: tuple[PlanStep, ...], slots: list[Slot]) -> tuple[int, int, int]:
+    """The ranked objective of re-timed specs (runtime.baseline.objective without a Plan)."""
+    return (max((t + d for t, d in slots), default=0), len({s.robot for s in specs if s.robot}),
+            sum(d for _, d in slots))

@@ -23,8 +23,7 @@ from compiler import model as m
 from compiler.world import AT
 from runtime.improve_replay import Decoded
 from runtime.plan import PlanStep
-from runtime.program import type_ok
-from runtime.timeline import State, Timeline, solutions
+from runtime.timeline import State, Timeline, same_value, solutions, step_env
 
 CRITICAL_SHARE = 0.7  # how often a move starts from a step the makespan waits on
 REBIND_TRIES = 4  # new values tried for a variable before the move gives up
@@ -34,21 +33,35 @@ Terms = tuple[tuple[str, m.Term], ...]
 
 
 @dataclass(frozen=True)
+class Context:
+    """What moves consult besides the draft: the model and the learnt predecessors of a step id."""
+
+    model: m.ProcessModel
+    preds: Callable[[int], set[int]]
+
+
+@dataclass(frozen=True)
 class Draft:
-    """A step list to try: specs (times are estimates), matched terms, ids, pinned (id, parameter)."""
+    """A step list to try: specs, matched terms, ids, pinned (id, parameter), estimated (start, duration)s.
+
+    The specs keep the times of the replay they came from (the estimate's
+    are in `slots`), so unchanged specs stay the same objects from draft to draft.
+    """
 
     specs: tuple[PlanStep, ...]
     links: tuple[Terms, ...]
     ids: tuple[int, ...]
     pins: frozenset[tuple[int, str]] = frozenset()
+    slots: tuple[tuple[int, int], ...] = ()
 
     @classmethod
     def of(cls, d: Decoded, ids: list[int]) -> Draft:
         """The draft of an exact replay."""
-        return cls(tuple(d.steps), tuple(d.links), tuple(ids))
+        slots = tuple((s.start, s.duration) for s in d.steps)
+        return cls(tuple(d.steps), tuple(d.links), tuple(ids), slots=slots)
 
-    def with_specs(self, specs: list[PlanStep]) -> Draft:
-        return replace(self, specs=tuple(specs))
+    def with_slots(self, slots: list[tuple[int, int]]) -> Draft:
+        return replace(self, slots=tuple(slots))
 
     def spec_pins(self) -> frozenset[tuple[int, str]]:
         """The pins by list position, as the replay takes them."""
@@ -56,24 +69,24 @@ class Draft:
         return frozenset((where[sid], uri) for sid, uri in self.pins if sid in where)
 
 
-def critical_chain(steps: tuple[PlanStep, ...]) -> list[int]:
+def critical_chain(slots: tuple[tuple[int, int], ...]) -> list[int]:
     """Indices of a chain of steps, each starting when the one before ends, up to the last end."""
-    if not steps:
+    if not slots:
         return []
-    i = max(range(len(steps)), key=lambda k: (steps[k].end, -k))
+    ending: dict[int, list[int]] = {}
+    for k, (t, d) in enumerate(slots):
+        ending.setdefault(t + d, []).append(k)
+    i = max(range(len(slots)), key=lambda k: (sum(slots[k]), -k))
     chain = [i]
-    while steps[i].start > 0:
-        before = [k for k in range(len(steps)) if steps[k].end == steps[i].start]
-        if not before:
-            break
-        i = max(before, key=lambda k: steps[k].duration)
+    while slots[i][0] > 0 and slots[i][0] in ending and len(chain) <= len(slots):
+        i = max(ending[slots[i][0]], key=lambda k: slots[k][1])
         chain.append(i)
     return chain
 
 
 def pick_step(d: Draft, rng: random.Random) -> int:
     """A step index: from the critical chain most of the time, else any."""
-    chain = critical_chain(d.specs)
+    chain = critical_chain(d.slots)
     if chain and rng.random() < CRITICAL_SHARE:
         return rng.choice(chain)
     return rng.randrange(len(d.specs))
@@ -85,14 +98,33 @@ def _moved(items: tuple, i: int, j: int) -> tuple:
     return tuple(out)
 
 
-def relocate(d: Draft, model: m.ProcessModel, rng: random.Random) -> Draft | None:
-    """Move one step to another position in the list."""
+def relocate(d: Draft, ctx: Context, rng: random.Random) -> Draft | None:
+    """Move one step to another position in the list, after its predecessors and before its successors."""
     if len(d.specs) < 2:
         return None
     i = pick_step(d, rng)
-    j = rng.randrange(len(d.specs) - 1)
-    j = j + 1 if j >= i else j
-    return replace(d, specs=_moved(d.specs, i, j), links=_moved(d.links, i, j), ids=_moved(d.ids, i, j))
+    lo, hi = window(d, i, ctx)
+    places = [j for j in range(lo, hi + 1) if j != i]
+    if not places:
+        return None
+    j = rng.choice(places)
+    return replace(d, specs=_moved(d.specs, i, j), links=_moved(d.links, i, j), ids=_moved(d.ids, i, j),
+                   slots=_moved(d.slots, i, j))
+
+
+def window(d: Draft, i: int, ctx: Context) -> tuple[int, int]:
+    """Where step i may go: the first and last index in the list without it (learnt order kept)."""
+    sid, before = d.ids[i], ctx.preds(d.ids[i])
+    lo, hi = 0, len(d.ids) - 1
+    for k, other in enumerate(d.ids):
+        if k == i:
+            continue
+        pos = k if k < i else k - 1
+        if other in before:
+            lo = max(lo, pos + 1)
+        elif sid in ctx.preds(other):
+            hi = min(hi, pos)
+    return lo, hi
 
 
 def var_uses(d: Draft) -> dict[m.Var, list[tuple[int, str]]]:
@@ -105,21 +137,31 @@ def var_uses(d: Draft) -> dict[m.Var, list[tuple[int, str]]]:
     return uses
 
 
-def _fits_everywhere(value: m.Const, var: m.Var, uses: list[tuple[int, str]], d: Draft,
-                     model: m.ProcessModel) -> bool:
-    """Whether `value` may fill every use of `var` (types, and capabilities where it acts)."""
-    world = model.world
-    if not type_ok(var.type, value, world):
-        return False
+def _fits_everywhere(value: str, uses: list[tuple[int, str]], d: Draft, model: m.ProcessModel) -> bool:
+    """Whether individual `value` may fill every use (parameter types, capabilities where it acts)."""
+    types = _types(model)[value]
     for k, uri in uses:
         proc = model.processes[d.specs[k].process]
-        if not type_ok(proc.parameter(uri).type, value, world):
+        cls = proc.parameter(uri).type
+        if cls != OWL_THING and cls not in types:
             return False
         if isinstance(proc, m.AtomicProcess) and uri == proc.agent:
-            robot = world.robots.get(str(value.value))
+            robot = model.world.robots.get(value)
             if robot is None or not all(robot.has_capability(c) for c in proc.requires):
                 return False
     return True
+
+
+OWL_THING = "http://www.w3.org/2002/07/owl#Thing"
+_TYPES: dict[int, tuple[m.ProcessModel, dict[str, frozenset[str]]]] = {}
+
+
+def _types(model: m.ProcessModel) -> dict[str, frozenset[str]]:
+    """Each individual's types (cached per model: the world's lookup is a linear scan)."""
+    hit = _TYPES.get(id(model))
+    if hit is None or hit[0] is not model:
+        hit = _TYPES[id(model)] = (model, {i.uri: i.types for i in model.world.individuals()})
+    return hit[1]
 
 
 def _inputs(d: Draft, i: int, model: m.ProcessModel) -> list[m.Var]:
@@ -129,83 +171,141 @@ def _inputs(d: Draft, i: int, model: m.ProcessModel) -> list[m.Var]:
     return [t for _, t in d.links[i] if isinstance(t, m.Var) and t not in outputs]
 
 
-def rebind(d: Draft, model: m.ProcessModel, rng: random.Random) -> Draft | None:
+def rebind(d: Draft, ctx: Context, rng: random.Random) -> Draft | None:
     """Give one variable of a step a new value in every step that uses it."""
+    model = ctx.model
     i = pick_step(d, rng)
     variables = _inputs(d, i, model)
     if not variables:
         return None
     var = rng.choice(variables)
-    uses = var_uses(d)[var]
-    current = dict(d.specs[i].args)[dict((t, u) for u, t in d.links[i])[var]]
-    pool = [m.Const(x.uri) for x in model.world.individuals() if x.uri != current.value]
-    options = [v for v in pool if _fits_everywhere(v, var, uses, d, model)]
-    if not options:
-        return None
-    first = min(k for k, _ in uses)
-    rng.shuffle(options)
-    for value in options[:REBIND_TRIES]:
-        fits = _static_ok(d, var, value, uses, model)
-        extra = _first_fit(d, first, var, value, uses, model) if fits else None
-        if extra is not None:
-            break
-    else:
-        return None
-    specs = list(d.specs)
-    for k, uri in uses:
-        specs[k] = _set_args(specs[k], {uri: value}, model)
-    specs[first] = _set_args(specs[first], extra, model)
-    pins = {(d.ids[k], uri) for k, uri in uses} | {(d.ids[first], uri) for uri in extra}
-    return replace(d, specs=tuple(specs), pins=d.pins | pins)
-
-
-def _static_ok(d: Draft, var: m.Var, value: m.Const, uses: list[tuple[int, str]],
-               model: m.ProcessModel) -> bool:
-    """Whether every user's preconditions on facts no process changes (a can's kind) hold with `value`."""
-    changed = {e.atom.predicate for p in model.atomic for r in p.results for e in r.effects}
-    changed |= {AT, m.FINISHED}
-    state = State(frozenset(model.world.facts), model.world)
     counts = var_uses(d)
-    for k in sorted({k for k, _ in uses}):
-        proc = model.processes[d.specs[k].process]
-        fixed = [c for c in _conjuncts(proc.preconditions)
-                 if isinstance(c, m.Atom) and c.predicate not in changed]
-        if not fixed:
-            continue
-        step = _set_args(d.specs[k], {u: value for kk, u in uses if kk == k}, model)
-        open_ = {u for u, t in d.links[k] if isinstance(t, m.Var) and t != var and len(counts[t]) == 1}
-        env = {p.var: v for p in proc.parameters for u, v in step.args if u == p.uri and u not in open_}
-        if not state.holds(m.And(tuple(fixed)), env):
-            return False
-    return True
+    uses = counts[var]
+    current = dict(d.specs[i].args)[dict((t, u) for u, t in d.links[i])[var]]
+    if var.type.startswith(m.XSD):
+        return None  # data values are the program's to give
+    options = [m.Const(uri) for uri, types in _types(model).items() if uri != current.value
+               and (var.type == OWL_THING or var.type in types) and _fits_everywhere(uri, uses, d, model)]
+    rng.shuffle(options)
+    change = _Rebinding(d, model, var, uses, counts)
+    for value in options[:REBIND_TRIES]:
+        extra = change.first_fit(value) if change.static_ok(value) else None
+        if extra is not None:
+            return change.swapped(value, current, change.apply(value, extra))
+    return None
+
+
+@dataclass
+class _Rebinding:
+    """One variable of a draft about to get a new value: the checks, and the new draft."""
+
+    d: Draft
+    model: m.ProcessModel
+    var: m.Var
+    uses: list[tuple[int, str]]
+    counts: dict[m.Var, list[tuple[int, str]]]
+
+    @property
+    def first(self) -> int:
+        return min(k for k, _ in self.uses)
+
+    def step(self, k: int, value: m.Const) -> PlanStep:
+        return _set_args(self.d.specs[k], {u: value for kk, u in self.uses if kk == k}, self.model)
+
+    def env(self, k: int, step: PlanStep) -> dict[m.Var, m.Const]:
+        """The step's bindings, its one-off arguments left open (used by no other step)."""
+        open_ = self.one_off(k)
+        proc = self.model.processes[step.process]
+        return {p.var: v for p in proc.parameters for u, v in step.args if u == p.uri and u not in open_}
+
+    def one_off(self, k: int) -> set[str]:
+        return {u for u, t in self.d.links[k]
+                if isinstance(t, m.Var) and t != self.var and len(self.counts[t]) == 1}
+
+    def static_ok(self, value: m.Const) -> bool:
+        """Whether every user's preconditions on facts no process changes (a can's kind) hold."""
+        fixed_preds, state = _statics(self.model)
+        for k in sorted({k for k, _ in self.uses}):
+            proc = self.model.processes[self.d.specs[k].process]
+            fixed = [c for c in _conjuncts(proc.preconditions)
+                     if isinstance(c, m.Atom) and c.predicate in fixed_preds]
+            if fixed and not state.holds(m.And(tuple(fixed)), self.env(k, self.step(k, value))):
+                return False
+        return True
+
+    def first_fit(self, value: m.Const) -> dict[str, m.Const] | None:
+        """Values for the first user's one-off arguments that make its preconditions hold, or None.
+
+        They keep their value if it still fits (where a can is picked up).
+        """
+        k = self.first
+        step, proc = self.step(k, value), self.model.processes[self.d.specs[k].process]
+        if not isinstance(proc, m.AtomicProcess) or proc.preconditions == m.TRUE:
+            return {}
+        state = _timeline(self.model, self.d.specs).state_at(step.start)
+        if state.holds(proc.preconditions, step_env(proc, step)):
+            return {}
+        found = next(solutions(proc.preconditions, state, self.env(k, step)), None)
+        if found is None:
+            return None
+        return {p.uri: found[p.var] for p in proc.parameters if p.uri in self.one_off(k) and p.var in found}
+
+    def apply(self, value: m.Const, extra: dict[str, m.Const]) -> Draft:
+        """The draft with the new value everywhere (and the first user's repaired one-offs), pinned."""
+        d, k = self.d, self.first
+        specs = list(d.specs)
+        for kk, uri in self.uses:
+            specs[kk] = _set_args(specs[kk], {uri: value}, self.model)
+        specs[k] = _set_args(specs[k], extra, self.model)
+        pins = {(d.ids[kk], uri) for kk, uri in self.uses} | {(d.ids[k], uri) for uri in extra}
+        return replace(d, specs=tuple(specs), pins=d.pins | pins)
+
+
+    def swapped(self, value: m.Const, old: m.Const, d: Draft) -> Draft:
+        """A thing (not a robot or place) another variable holds in the same role gets `old` back.
+
+        Two serve groups cannot use one can: taking another group's can is a swap.
+        """
+        world = self.model.world
+        if str(value.value) in world.robots or str(value.value) in world.locations:
+            return d
+        roles = {u for _, u in self.uses}
+        others = [v for v, uses in self.counts.items() if v != self.var and
+                  any(u in roles and same_value(dict(d.specs[k].args)[u], value) for k, u in uses)]
+        specs = list(d.specs)
+        pins = set(d.pins)
+        for other in others:
+            for k, u in self.counts[other]:
+                specs[k] = _set_args(specs[k], {u: old}, self.model)
+                pins.add((d.ids[k], u))
+        return replace(d, specs=tuple(specs), pins=frozenset(pins))
+
+
+_STATICS: dict[int, tuple[m.ProcessModel, frozenset[str], State]] = {}
+_TIMELINES: dict[int, tuple[tuple[PlanStep, ...], Timeline]] = {}
+
+
+def _statics(model: m.ProcessModel) -> tuple[frozenset[str], State]:
+    """Predicates no process changes, and the initial state (cached per model)."""
+    hit = _STATICS.get(id(model))
+    if hit is None or hit[0] is not model:
+        changed = {e.atom.predicate for p in model.atomic for r in p.results for e in r.effects}
+        used = {a.predicate for p in model.atomic for a in m.atoms(p.preconditions)}
+        fixed = frozenset(used - changed - {AT, m.FINISHED})
+        hit = _STATICS[id(model)] = (model, fixed, State(frozenset(model.world.facts), model.world))
+    return hit[1], hit[2]
+
+
+def _timeline(model: m.ProcessModel, specs: tuple[PlanStep, ...]) -> Timeline:
+    """The timeline of a draft's specs (the last one is cached: a walk rebinds one draft often)."""
+    hit = _TIMELINES.get(id(model))
+    if hit is None or hit[0] is not specs:
+        hit = _TIMELINES[id(model)] = (specs, Timeline(model, specs))
+    return hit[1]
 
 
 def _conjuncts(c: m.Condition) -> list[m.Condition]:
     return [x for a in c.args for x in _conjuncts(a)] if isinstance(c, m.And) else [c]
-
-
-def _first_fit(d: Draft, k: int, var: m.Var, value: m.Const, uses: list[tuple[int, str]],
-               model: m.ProcessModel) -> dict[str, m.Const] | None:
-    """Values for the first user of `var` that make its preconditions hold with `value`, or None.
-
-    Its one-off arguments (used by no other step, e.g. where a can is picked
-    up) keep their value if it still fits, else take one that does.
-    """
-    proc, step = model.processes[d.specs[k].process], d.specs[k]
-    if not isinstance(proc, m.AtomicProcess) or proc.preconditions == m.TRUE:
-        return {}
-    step = _set_args(step, {u: value for kk, u in uses if kk == k}, model)
-    counts = var_uses(d)
-    open_ = {u for u, t in d.links[k] if isinstance(t, m.Var) and t != var and len(counts[t]) == 1}
-    env = {p.var: v for p in proc.parameters for u, v in step.args if u == p.uri and u not in open_}
-    state = Timeline(model, d.specs).state_at(step.start)
-    now = {p.var: v for p in proc.parameters for u, v in step.args if u == p.uri}
-    if state.holds(proc.preconditions, now):
-        return {}
-    found = next(solutions(proc.preconditions, state, env), None)
-    if found is None:
-        return None
-    return {p.uri: found[p.var] for p in proc.parameters if p.uri in open_ and p.var in found}
 
 
 def _set_args(step: PlanStep, values: dict[str, m.Const], model: m.ProcessModel) -> PlanStep:
@@ -219,7 +319,7 @@ def _set_args(step: PlanStep, values: dict[str, m.Const], model: m.ProcessModel)
     return replace(step, args=args, robot=robot)
 
 
-MoveFn = Callable[[Draft, m.ProcessModel, random.Random], "Draft | None"]
+MoveFn = Callable[[Draft, Context, random.Random], "Draft | None"]
 MOVES: dict[str, MoveFn] = {"relocate": relocate, "rebind": rebind}
 WEIGHTS: dict[str, float] = {"relocate": 0.6, "rebind": 0.4}
 

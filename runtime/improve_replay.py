@@ -23,6 +23,7 @@ from dataclasses import dataclass, field, replace
 
 from compiler import model as m
 from runtime.baseline import step_limit
+from runtime.baseline_prune import Pruner
 from runtime.baseline_steps import Held, Placed, Scheduler, bindings, frontier, is_done
 from runtime.plan import Plan, PlanStep
 from runtime.program import Mark, Program, ProgressError, Waiting, initial_program, progress, type_ok
@@ -90,8 +91,10 @@ class Replayer:
     template: Plan
     limit: int = 0
     replays: int = field(default=0, init=False)
+    pruner: Pruner = field(init=False)
 
     def __post_init__(self) -> None:
+        self.pruner = Pruner(self.model)
         self.limit = self.limit or max(step_limit(self.model, self.goal), 2 * len(self.template.steps) + 10)
 
     def decode(self, specs: list[PlanStep], base: Decoded | None = None, keep: int = 0,
@@ -150,8 +153,10 @@ class Replayer:
         for (step, items), w in placed:
             step = replace(step, path=spec.path if spec.path[-1:] == (w.perform.uri,) else step.path)
             try:
-                program = progress(at.program, [step])
+                program = self.pruner.live(progress(at.program, [step]))
             except ProgressError:
+                continue
+            if not program.configs:  # e.g. a tray run given to a robot without a tray
                 continue
             held = at.held + tuple((r, step.start, step.end) for r in items)
             return Hit(step, w, Point(program, held), (w,))

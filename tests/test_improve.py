@@ -117,8 +117,9 @@ def test_replay_left_shifts_the_party_plan() -> None:
     ids = list(range(len(decoded.steps)))
     estimator = Estimator(model)
     estimator.learn(decoded, ids, current=True)
-    timed = estimator.schedule(decoded.steps, ids)
-    assert timed is not None and objective_of(timed) == objective(decoded.plan)
+    slots = estimator.schedule(tuple(decoded.steps), tuple(ids))
+    assert slots == [(s.start, s.duration) for s in decoded.steps]
+    assert objective_of(tuple(decoded.steps), slots) == objective(decoded.plan)
 
 
 def test_estimate_refuses_a_step_before_its_predecessor() -> None:
@@ -131,7 +132,7 @@ def test_estimate_refuses_a_step_before_its_predecessor() -> None:
     j = min(estimator.preds(k))
     order = list(ids)
     order.insert(j, order.pop(k))  # k now comes before its predecessor j
-    assert estimator.schedule([decoded.steps[i] for i in order], order) is None
+    assert estimator.schedule(tuple(decoded.steps[i] for i in order), tuple(order)) is None
 
 
 def test_same_seed_same_plan() -> None:
