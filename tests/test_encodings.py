@@ -385,9 +385,9 @@ CATALOGUE = Path(__file__).parent.parent / "domains" / "catalogue"
 
 @pytest.mark.parametrize(("build", "depth"), [
     (lambda: eb.list_construct("sequence", 2), 2),  # goal method -> actions
-    (lambda: eb.list_construct("choice", 3), 3),  # goal method -> choice task -> action
-    (lambda: eb.repeat_while(False), 2),  # the loop task's exit method is empty
-    (lambda: eb.repeat_until(), 3),  # the body runs once, then the test task exits
+    (lambda: eb.list_construct("choice", 3), 2),  # the goal takes the choice's methods -> action
+    (lambda: eb.repeat_while(False), 1),  # the goal is the loop: its exit method is empty
+    (lambda: eb.repeat_until(), 2),  # the body runs once, then the test task exits
 ])
 def test_min_depth_is_the_shortest_derivation(build, depth: int) -> None:
     assert create_encoding("htn").compile(*build()).min_depth == depth

@@ -3,14 +3,18 @@
 Each composite is a task with one method for its body. Sequence, Split,
 Split-Join, Any-Order and Performs are inlined into the enclosing method as a
 partial order; Choice, If-Then-Else and the loops get a task of their own
-(one method per alternative/case). Method names carry the construct and
-`CompiledProblem.subtask_paths` maps every subtask back to its constructs.
+(one method per alternative/case). A composite whose body is such a node
+takes the node's methods itself, and composites with static preconditions
+are inlined where they are performed (htn_inline.py): fewer levels for
+aries. Method names carry the construct and `CompiledProblem.subtask_paths`
+maps every subtask back to its constructs.
 """
 
 from __future__ import annotations
 
 import logging
 from collections import Counter
+from collections.abc import Callable
 from typing import Any
 
 import unified_planning.shortcuts as ups
@@ -23,6 +27,7 @@ from compiler.encodings.common import Builder
 from compiler.encodings.conditions import dnf
 from compiler.encodings.depth import min_depth
 from compiler.encodings.fastnames import index_names
+from compiler.encodings.htn_inline import InlinePolicy
 from compiler.encodings.htn_methods import MethodBuilder, VarNames
 from compiler.encodings.scan import (
     any_order_owners,
@@ -73,8 +78,9 @@ class _HtnCompiler:
         for p in procs:
             if isinstance(p, m.AtomicProcess):
                 self._add_action(p, finished_any)
+        self.policy = InlinePolicy(self.model, self.b, root.uri, self.problem)
         for p in procs:
-            if isinstance(p, m.CompositeProcess):
+            if isinstance(p, m.CompositeProcess) and not self.policy.inlines(p):
                 self.composite_task(p)
         self._goal_network(root)
         self.b.finalize()
@@ -131,21 +137,42 @@ class _HtnCompiler:
         return MethodBuilder(self, self.names.fresh(base, "method", uri), task, args)
 
     def composite_task(self, proc: m.CompositeProcess) -> Task:
-        """The task of a composite, with one method for its body (made once)."""
+        """The task of a composite, with one method for its body (made once).
+
+        A merged composite instead gets its body node's methods, each with
+        the composite's own preconditions (paths then start at the node).
+        """
         if proc.uri in self.tasks:
             return self.tasks[proc.uri]
         params = [self.vars.param(self.b, p.var) for p in proc.parameters]
         task = self.new_task(proc.name, proc.uri, params)
-        mb = self.method("m_" + proc.name, proc.uri, task, [p.var for p in proc.parameters])
+        fixed = {p.uri for p in proc.parameters} | {
+            t.id for _, t in output_bindings(proc) if isinstance(t, m.Var)}
+        ctx = _Context(occurrences(proc.body) if proc.body is not None else Counter(), fixed)
+        node = proc.body
+        if node is not None and self.policy.merges(proc):
+            def make(tag: str) -> MethodBuilder:
+                return self.composite_method(proc, task, f"m_{sanitize(node.uri)}_{tag}", node.uri)
+
+            iface = [p.var for p in proc.parameters]
+            _NODE_BUILDERS[type(node)](self, node, task, iface, ctx, make, (node.uri,))
+            return task
+        mb = self.composite_method(proc, task, "m_" + proc.name, proc.uri)
+        if node is not None:
+            mb.emit(node, set(), (), ctx)
+        mb.commit()
+        return task
+
+    def composite_method(self, proc: m.CompositeProcess, task: Task, name: str,
+                         uri: str) -> MethodBuilder:
+        """A method for a composite's task: its class checks, preconditions and output aliases."""
+        mb = self.method(name, uri, task, [p.var for p in proc.parameters])
         for p in proc.parameters:
             if self.b.is_narrow(p.type):
                 mb.precondition(self.b.class_fluent(p.type)(mb.param_for(p.var)))
         mb.precondition_of(proc.preconditions)
-        fixed = {p.uri for p in proc.parameters} | self._bind_outputs(proc, mb)
-        if proc.body is not None:
-            mb.emit(proc.body, set(), (), _Context(occurrences(proc.body), fixed))
-        mb.commit()
-        return task
+        self._bind_outputs(proc, mb)
+        return mb
 
     def _bind_outputs(self, proc: m.CompositeProcess, mb: MethodBuilder) -> set[str]:
         """withOutput: the inner variable is the output parameter; a constant fixes it."""
@@ -187,7 +214,11 @@ class _HtnCompiler:
         base = sanitize(node.uri)
         task = self.new_task("t_" + base, node.uri,
                              [self.vars.param(self.b, v) for v in iface])
-        _NODE_BUILDERS[type(node)](self, node, task, iface, ctx)
+
+        def make(tag: str) -> MethodBuilder:
+            return self.method(f"m_{base}_{tag}", node.uri, task, iface)
+
+        _NODE_BUILDERS[type(node)](self, node, task, iface, ctx, make, ())
         return task, iface
 
     def lock_actions(self, node: m.AnyOrder) -> tuple[Any, Any, Any]:
@@ -227,56 +258,65 @@ class _Context:
         self.total, self.fixed = total, fixed
 
 
-def _case_methods(hc: _HtnCompiler, node: m.Construct, task: Task, iface: list[m.Var],
-                  cond: m.Condition, tag: str, ctx: _Context) -> list[MethodBuilder]:
+MakeMethod = Callable[[str], MethodBuilder]  # method-name tag -> a new method of the node's task
+
+
+def _case_methods(make: MakeMethod, cond: m.Condition, tag: str) -> list[MethodBuilder]:
     """One method per DNF case of `cond` (an empty case list means no method)."""
     out = []
     for i, case in enumerate(dnf(cond)):
-        mb = hc.method(f"m_{sanitize(node.uri)}_{tag}{i}", node.uri, task, iface)
+        mb = make(f"{tag}{i}")
         for lit in case:
             mb.precondition_of(lit)
         out.append(mb)
     return out
 
 
-def _build_choice(hc: _HtnCompiler, node: m.Choice, task: Task, iface: list, ctx: _Context) -> None:
+def _build_choice(hc: _HtnCompiler, node: m.Choice, task: Task, iface: list, ctx: _Context,
+                  make: MakeMethod, prefix: tuple[str, ...]) -> None:
     for i, child in enumerate(node.children):
-        mb = hc.method(f"m_{sanitize(node.uri)}_c{i}", node.uri, task, iface)
-        mb.emit(child, set(), (), ctx)
+        mb = make(f"c{i}")
+        mb.emit(child, set(), prefix, ctx)
         mb.commit()
 
 
-def _build_if(hc: _HtnCompiler, node: m.IfThenElse, task: Task, iface: list, ctx: _Context) -> None:
+def _build_if(hc: _HtnCompiler, node: m.IfThenElse, task: Task, iface: list, ctx: _Context,
+              make: MakeMethod, prefix: tuple[str, ...]) -> None:
     for cond, branch, tag in ((node.condition, node.then, "then"),
                               (m.Not(node.condition), node.orelse, "else")):
-        for mb in _case_methods(hc, node, task, iface, cond, tag, ctx):
+        for mb in _case_methods(make, cond, tag):
             if branch is not None:
-                mb.emit(branch, set(), (), ctx)
+                mb.emit(branch, set(), prefix, ctx)
             mb.commit()
 
 
-def _build_while(hc: _HtnCompiler, node: m.RepeatWhile, task: Task, iface: list,
-                 ctx: _Context) -> None:
-    for mb in _case_methods(hc, node, task, iface, node.condition, "loop", ctx):
-        lasts = mb.emit(node.body, set(), (), ctx) if node.body is not None else set()
+def _build_while(hc: _HtnCompiler, node: m.RepeatWhile, task: Task, iface: list, ctx: _Context,
+                 make: MakeMethod, prefix: tuple[str, ...]) -> None:
+    """[cond] body + the task again (its methods add `prefix` themselves), [not cond] done."""
+    for mb in _case_methods(make, node.condition, "loop"):
+        lasts = mb.emit(node.body, set(), prefix, ctx) if node.body is not None else set()
         mb.subtask(task, [mb.param_for(v) for v in iface], lasts, ())
         mb.commit()
-    for mb in _case_methods(hc, node, task, iface, m.Not(node.condition), "exit", ctx):
+    for mb in _case_methods(make, m.Not(node.condition), "exit"):
         mb.commit()
 
 
-def _build_until(hc: _HtnCompiler, node: m.RepeatUntil, task: Task, iface: list,
-                 ctx: _Context) -> None:
+def _build_until(hc: _HtnCompiler, node: m.RepeatUntil, task: Task, iface: list, ctx: _Context,
+                 make: MakeMethod, prefix: tuple[str, ...]) -> None:
     """Body, then a test task: [cond] done, [not cond] body + test again."""
     test = hc.new_task("t_" + sanitize(node.uri) + "_test", node.uri + "#test",
                        [hc.vars.param(hc.b, v) for v in iface])
-    first = hc.method(f"m_{sanitize(node.uri)}_first", node.uri, task, iface)
-    lasts = first.emit(node.body, set(), (), ctx) if node.body is not None else set()
-    first.subtask(test, [first.param_for(v) for v in iface], lasts, ())
+
+    def make_test(tag: str) -> MethodBuilder:
+        return hc.method(f"m_{sanitize(node.uri)}_{tag}", node.uri, test, iface)
+
+    first = make("first")
+    lasts = first.emit(node.body, set(), prefix, ctx) if node.body is not None else set()
+    first.subtask(test, [first.param_for(v) for v in iface], lasts, prefix)
     first.commit()
-    for mb in _case_methods(hc, node, test, iface, node.condition, "exit", ctx):
+    for mb in _case_methods(make_test, node.condition, "exit"):
         mb.commit()
-    for mb in _case_methods(hc, node, test, iface, m.Not(node.condition), "again", ctx):
+    for mb in _case_methods(make_test, m.Not(node.condition), "again"):
         lasts = mb.emit(node.body, set(), (), ctx) if node.body is not None else set()
         mb.subtask(test, [mb.param_for(v) for v in iface], lasts, ())
         mb.commit()

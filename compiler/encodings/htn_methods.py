@@ -14,6 +14,8 @@ from unified_planning.model.htn import Method
 
 from compiler import model as m
 from compiler.encodings.conditions import condition_expr, condition_vars
+from compiler.encodings.htn_inline import rename_construct
+from compiler.encodings.scan import occurrences
 from compiler.names import sanitize
 
 if TYPE_CHECKING:
@@ -103,7 +105,7 @@ class MethodBuilder:
         """Inline `c` after `preds`; return what successors wait for."""
         here = path + (c.uri,)
         if isinstance(c, m.Perform):
-            return {self._perform(c, preds, here)}
+            return self._perform(c, preds, here)
         if isinstance(c, m.Sequence):
             for child in c.children:
                 preds = self.emit(child, preds, here, ctx)
@@ -120,8 +122,10 @@ class MethodBuilder:
         task, iface = self.hc.node_task(c, ctx)
         return {self.subtask(task, [self.param_for(v) for v in iface], preds, here)}
 
-    def _perform(self, c: m.Perform, preds: Idents, path: tuple[str, ...]) -> str:
+    def _perform(self, c: m.Perform, preds: Idents, path: tuple[str, ...]) -> Idents:
         proc = self.hc.model.process(c.process)
+        if isinstance(proc, m.CompositeProcess) and self.hc.policy.inlines(proc):
+            return self._inline(c, proc, preds, path)
         if isinstance(proc, m.CompositeProcess):
             target = self.hc.composite_task(proc)
             uris: list[str | None] = [p.uri for p in proc.parameters]
@@ -131,7 +135,27 @@ class MethodBuilder:
         bound = dict(c.args)
         pairs = zip(uris, target.parameters, strict=True)
         args = [self._arg(bound.get(u) if u else None, p) for u, p in pairs]
-        return self.subtask(target, args, preds, path)
+        return {self.subtask(target, args, preds, path)}
+
+    def _inline(self, c: m.Perform, proc: m.CompositeProcess, preds: Idents,
+                path: tuple[str, ...]) -> Idents:
+        """The composite's body in this method, over a fresh copy of its variables.
+
+        Its (static) class checks and preconditions become this method's.
+        """
+        from compiler.encodings.htn import _Context
+
+        rename, fixed = self.hc.policy.renaming(c, proc)
+        for p in proc.parameters:
+            if self.b.is_narrow(p.type):
+                self.precondition(self.b.class_fluent(p.type)(self._term(rename(p.var))))
+        self.precondition_of(m.map_terms(proc.preconditions,
+                                         lambda t: rename(t) if isinstance(t, m.Var) else t))
+        body = rename_construct(proc.body, rename)  # type: ignore[arg-type]
+        return self.emit(body, preds, path, _Context(occurrences(body), fixed))
+
+    def _term(self, term: m.Term) -> Any:
+        return self.param_for(term) if isinstance(term, m.Var) else self.b.obj(term)
 
     def _arg(self, term: m.Term | None, param: Any) -> Any:
         if isinstance(term, m.Var):
