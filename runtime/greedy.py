@@ -75,7 +75,7 @@ def know(model: m.ProcessModel) -> Known:
 
 # (rule, strict) in the order tried; the permissive pass catches programs that must undo a need
 PASSES: tuple[tuple[str, bool], ...] = (("end-follow", True), ("start-follow", True), ("end", True),
-                                        ("start", True), ("start-follow", False))
+                                        ("start", True), ("end-any", True), ("start-follow", False))
 
 
 @dataclass
@@ -130,6 +130,10 @@ class Search:
 
         `timeline` holds the program's steps and the option's step.
         """
+        node, env = option.config
+        now = [timeline.state_at(option.step.start)]
+        if self.known.deadends.doomed(node, dict(env), option.waiting.perform, _values(option), now):
+            return None
         nxt = advance(replace(program, configs=(option.config,)), option.step, timeline)
         if nxt is None:
             return None
@@ -137,6 +141,12 @@ class Search:
         states = _future_states(timeline, option.step.start)
         live = tuple(c for c in mine or nxt.configs if not self.known.deadends.dead(c[0], dict(c[1]), states))
         return replace(nxt, configs=live[:MAX_CONFIGS]) if live else None
+
+
+def _values(option: Option) -> dict[m.Var, m.Const]:
+    """The values the option's step gives its Perform's variables."""
+    args = dict(option.step.args)
+    return {t: args[u] for u, t in option.waiting.perform.args if isinstance(t, m.Var) and u in args}
 
 
 def _binds(env: frozenset, option: Option) -> bool:

@@ -118,6 +118,32 @@ class DeadEnds:
             needs.append((proc, atoms))
         return not self._matched(needs, states)
 
+    def doomed(self, node: pg.Node, env: Env, own: m.Perform, new: Env, states: list[State]) -> bool:
+        """Whether running Perform `own` with values `new` kills a must-run step that uses one of them.
+
+        The cheap test before the interpreter reads the option: only Performs naming
+        a newly bound variable are checked (a carrier without a tray, a drink of the
+        wrong kind), with the facts of now; for the first step of a part, its
+        body's other steps too (the PickUp that starts ServeByTray binds the drink
+        its Deliver must match).
+        """
+        fresh = {v: c for v, c in new.items() if v not in env}
+        if not fresh:
+            return False
+        both = {**env, **fresh}
+        starts = len(fresh) == len([t for _, t in own.args if isinstance(t, m.Var)])
+        extra = self.musts.partners(own, both) if starts else []
+        for p in [*self.musts.of(node, both), *extra]:
+            if not any(t in fresh for _, t in p.args):
+                continue
+            if self.pruner.dead(p, both):
+                return True
+            proc = self.model.processes[p.process]
+            atoms = perform_atoms(proc, p, both) if isinstance(proc, m.AtomicProcess) else []
+            if any(not self.producible(a) and not self.available(a, states) for a in atoms):
+                return True
+        return False
+
     def _matched(self, needs: list[tuple[m.AtomicProcess, list[m.Atom]]], states: list[State]) -> bool:
         """Whether every must-run step can get its own instance of the facts it uses up.
 

@@ -9,6 +9,9 @@ option and at a `Look` over the plan so far:
   robot picks there would stand idle and must not leave);
 - fresh: the step begins a part nothing of which has run yet (continuing a
   begun part first keeps robots from waiting on each other);
+- leads: the step would begin its part by positioning a robot for a partner
+  (a tray robot choosing the storage place before any arm robot has picked
+  there commits it to a place and a wait); the partner should lead;
 - follow: the work the step's own robot owes the same body afterwards (a
   PickUp read as ServeByTray leaves the arm robot less than as ServeByArm).
 Steps that destroy a fact a waiting step needs now (runtime.greedy_deadends)
@@ -28,10 +31,6 @@ from runtime.greedy_steps import Option
 from runtime.timeline import Timeline, step_env
 
 
-def _agree(a: dict[m.Var, m.Const], b: dict[m.Var, m.Const]) -> bool:
-    return all(b[v] == value for v, value in a.items() if v in b)
-
-
 @dataclass
 class Look:
     """What features see besides the option: the plan so far and all options of this step."""
@@ -46,11 +45,18 @@ class Look:
     _bound: dict[int, set[m.Var]] = field(default_factory=dict)
     _values: dict[int, dict[m.Var, m.Const]] = field(default_factory=dict)
     _needed: dict[tuple[int, int], list[tuple[m.Perform, m.Atom]]] = field(default_factory=dict)
+    by_join: dict[tuple[int, str], list[m.Perform]] = field(default_factory=dict)
+    _partners: dict[tuple, tuple[tuple[m.Var, ...], dict[tuple, int], int]] = field(default_factory=dict)
+    _wait: dict[int, int] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.robot_rank = {uri: i for i, uri in enumerate(self.model.world.robots)}
         for o in self.found:
             self.by_perform.setdefault((id(o.config), o.waiting.perform), []).append(o)
+        for cfg, p in self.by_perform:
+            join = self.statics.join_of(p.uri)
+            if join is not None:
+                self.by_join.setdefault((cfg, join), []).append(p)
 
     def values(self, o: Option) -> dict[m.Var, m.Const]:
         """The values the option gives its Perform's variables (computed once per option)."""
@@ -63,22 +69,35 @@ class Look:
     def partners_end(self, o: Option) -> int:
         """When the option's Split-Join partners (same instance) can end at the earliest, given its values."""
         join = self.statics.join_of(o.waiting.perform.uri)
-        mine = self.values(o)
-        latest = 0
-        for (cfg, p), group in self.by_perform.items():
-            if cfg != id(o.config) or p == o.waiting.perform or self.statics.join_of(p.uri) != join:
+        mine, latest = self.values(o), 0
+        for p in self.by_join.get((id(o.config), join), ()):
+            if p == o.waiting.perform:
                 continue
-            if not set(mine) & set(self.values(group[0])):
-                continue  # a partner of another instance
-            fits = [x.step.end for x in group if _agree(mine, self.values(x))]
-            latest = max(latest, min(fits) if fits else max(x.step.end for x in group))
+            shared, ends, worst = self.partner_ends(o, p)
+            if shared:  # else a partner of another instance
+                latest = max(latest, ends.get(tuple(mine.get(v) for v in shared), worst))
         return latest
 
+    def partner_ends(self, o: Option, p: m.Perform) -> tuple[tuple[m.Var, ...], dict[tuple, int], int]:
+        """The variables shared with partner `p`, p's earliest end per their values, and p's latest end."""
+        key = (id(o.config), o.waiting.perform, p)
+        if key not in self._partners:
+            group = self.by_perform[(id(o.config), p)]
+            shared = tuple(sorted(set(self.values(o)) & set(self.values(group[0])), key=lambda v: v.id))
+            ends: dict[tuple, int] = {}
+            for x in group:
+                k = tuple(self.values(x).get(v) for v in shared)
+                ends[k] = min(ends.get(k, x.step.end), x.step.end)
+            self._partners[key] = (shared, ends, max(x.step.end for x in group))
+        return self._partners[key]
+
     def wait(self, o: Option) -> int:
-        """Ticks the option's robot would stand waiting for its Split-Join partners."""
+        """Ticks the option's robot would stand waiting for its Split-Join partners (computed once)."""
         if o.waiting.perform.uri not in self.statics.positioning:
             return 0
-        return max(0, self.partners_end(o) - o.step.end)
+        if id(o) not in self._wait:
+            self._wait[id(o)] = max(0, self.partners_end(o) - o.step.end)
+        return self._wait[id(o)]
 
     def fresh(self, o: Option) -> bool:
         """Whether nothing of the option's part has run yet (no variable of its Perform is bound)."""
@@ -103,6 +122,7 @@ class Look:
 Feature = Callable[[Option, Look], int | bool]
 
 FEATURES: dict[str, Feature] = {
+    "leads": lambda o, look: o.waiting.perform.uri in look.statics.positioning and look.fresh(o),
     "start": lambda o, look: o.step.start + look.wait(o),
     "end": lambda o, look: o.step.end + look.wait(o),
     "fresh": lambda o, look: look.fresh(o),
@@ -110,10 +130,11 @@ FEATURES: dict[str, Feature] = {
 }
 
 RULES: dict[str, tuple[str, ...]] = {
-    "start-follow": ("start", "fresh", "end", "follow"),
-    "start": ("start", "fresh", "end"),
-    "end-follow": ("end", "fresh", "follow", "start"),
-    "end": ("end", "fresh", "start"),
+    "start-follow": ("leads", "start", "fresh", "end", "follow"),
+    "start": ("leads", "start", "fresh", "end"),
+    "end-follow": ("leads", "end", "fresh", "follow", "start"),
+    "end": ("leads", "end", "fresh", "start"),
+    "end-any": ("end", "fresh", "start"),
 }
 
 

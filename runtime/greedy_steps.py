@@ -16,9 +16,10 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 
 from compiler import model as m
-from runtime.baseline_steps import Held, Scheduler, frontier
+from runtime.baseline_steps import Held, Placed, Scheduler, frontier
+from runtime.greedy_needs import robot_needs
 from runtime.plan import PlanStep
-from runtime.program import Config, Program, Waiting
+from runtime.program import INSTANCE, Config, Program, Waiting
 from runtime.timeline import Timeline, solutions
 from runtime.validate import Demand, demands
 
@@ -42,6 +43,18 @@ class QuickScheduler(Scheduler):
     """The baseline's Scheduler with each step's resource demands computed once per search."""
 
     known: dict[tuple, list[Demand]] = field(default_factory=dict)
+    memo: dict[tuple, Placed | None] = field(default_factory=dict)  # (time, process, args) -> placed
+
+    def at(self, t: int, proc: m.AtomicProcess, args: dict[str, m.Const], robot: str | None,
+           perform: str) -> Placed | None:
+        """Scheduler._at once per time, process and arguments (twin Performs ask alike); "" robot: None."""
+        if robot == "":
+            return None
+        key = (t, proc.uri, tuple(args.items()))
+        if key not in self.memo:
+            self.memo[key] = self._at(t, proc, args, robot, ())
+        hit = self.memo[key]
+        return (replace(hit[0], path=(perform,)), hit[1]) if hit is not None else None
 
     def assign(self, step: PlanStep) -> tuple[str, ...] | None:
         """Free resources for each of the step's demands (as Scheduler.assign)."""
@@ -85,11 +98,13 @@ class Grounder:
     model: m.ProcessModel
     types: dict[str, frozenset[str]] = field(init=False)
     pools: dict[tuple[str, str, str], list[m.Const] | None] = field(default_factory=dict)
+    robot_needs: dict[str, frozenset[str]] = field(init=False)  # composite parameter -> hardware
     needs: dict[str, m.Condition] = field(default_factory=dict)  # process URI -> positive conjuncts
     demands: dict[tuple, list[Demand]] = field(default_factory=dict)  # (process, args) -> demands
 
     def __post_init__(self) -> None:
         self.types = {i.uri: i.types for i in self.model.world.individuals()}
+        self.robot_needs = robot_needs(self.model)
 
     def is_a(self, cls: str, value: m.Const) -> bool:
         """runtime.program.type_ok with the world's individuals indexed."""
@@ -107,7 +122,7 @@ class Grounder:
 
     def pool(self, proc: m.AtomicProcess, param: m.Parameter, term: m.Term) -> list[m.Const] | None:
         """Values for an input no precondition fixed; None for an output the step leaves open."""
-        key = (proc.uri, param.uri, term.type if isinstance(term, m.Var) else "")
+        key = (proc.uri, param.uri, term.id.split(INSTANCE, 1)[0] if isinstance(term, m.Var) else "")
         if key not in self.pools:
             self.pools[key] = self._pool(proc, param, term)
         return self.pools[key]
@@ -124,7 +139,14 @@ class Grounder:
                     if all(r.has_capability(c) for c in proc.requires)]
         else:
             pool = [m.Const(uri) for uri in self.types]
-        return [v for v in pool if self.is_a(param.type, v) and self.is_a(term.type, v)]  # type: ignore
+        pool = [v for v in pool if self.is_a(param.type, v) and self.is_a(term.type, v)]  # type: ignore
+        needs = self.robot_needs.get(term.id.split(INSTANCE, 1)[0], ()) if isinstance(term, m.Var) else ()
+        return [v for v in pool if not needs or self.capable(str(v.value), needs)]
+
+    def capable(self, uri: str, needs: frozenset[str] | tuple) -> bool:
+        """Whether `uri` is a robot with hardware of every class in `needs`."""
+        robot = self.model.world.robots.get(uri)
+        return robot is not None and all(robot.has_capability(c) for c in needs)
 
     def fits(self, proc: m.AtomicProcess, w: Waiting, values: Env) -> bool:
         """Whether solved values fit the parameters' and the Perform's terms' types."""
@@ -153,19 +175,36 @@ class Grounder:
         for combo in itertools.product(*pools):
             yield dict(zip(names, combo, strict=True))
 
-    def bindings(self, w: Waiting, env: Env, sched: Scheduler, times: list[int]) -> list[dict[str, m.Const]]:
-        """Argument assignments whose positive preconditions hold at one of `times` (deduplicated)."""
+    def actor(self, proc: m.AtomicProcess, args: dict[str, m.Const]) -> str | None:
+        """The acting robot's URI; None for agent-less steps, "" when it is not a capable robot."""
+        agent = args.get(proc.agent) if proc.agent else None
+        if agent is None:
+            return None
+        robot = self.model.world.robots.get(str(agent.value))
+        if robot is None or not all(robot.has_capability(c) for c in proc.requires):
+            return ""
+        return robot.uri
+
+    def placed(self, w: Waiting, env: Env, sched: QuickScheduler, times: list[int]) -> list[Placed]:
+        """Each argument assignment at the first of `times` where its preconditions and resources fit.
+
+        The same as the baseline's earliest() over every assignment, but only
+        assignments whose positive preconditions hold at a time are tried then.
+        """
         proc = self.model.processes[w.perform.process]
         if not isinstance(proc, m.AtomicProcess):
             return []
         fixed, need = _param_env(proc, w, env), self.need(proc)
-        seen: dict[tuple, dict[str, m.Const]] = {}
+        done: dict[tuple, Placed | None] = {}
         for t in times:
             for values in solutions(need, sched.state(t), dict(fixed)):
-                if self.fits(proc, w, values):
-                    for args in self.complete(proc, w, values):
-                        seen.setdefault(tuple((k, v.value) for k, v in args.items()), args)
-        return list(seen.values())
+                if not self.fits(proc, w, values):
+                    continue
+                for args in self.complete(proc, w, values):
+                    key = tuple((k, v.value) for k, v in args.items())
+                    if done.get(key) is None:
+                        done[key] = sched.at(t, proc, args, self.actor(proc, args), w.perform.uri)
+        return [hit for hit in done.values() if hit is not None]
 
 
 def options(program: Program, held: Held, timeline: Timeline, grounder: Grounder) -> list[Option]:
@@ -178,10 +217,6 @@ def options(program: Program, held: Held, timeline: Timeline, grounder: Grounder
     for cfg in program.configs:
         for w, env in frontier(replace(program, configs=(cfg,)), timeline):
             t0 = max(floor, w.ready.t)
-            times = [t0] + [e for e in ends if e > t0]
-            for args in grounder.bindings(w, env, sched, times):
-                hit = sched.earliest(w, args)
-                if hit is not None:
-                    key = (w, hit[0].start, repr(hit[0].args), id(cfg))
-                    out.setdefault(key, Option(hit[0], hit[1], cfg, w, env))
+            for step, items in grounder.placed(w, env, sched, [t0] + [e for e in ends if e > t0]):
+                out.setdefault((w, step.start, repr(step.args), id(cfg)), Option(step, items, cfg, w, env))
     return list(out.values())

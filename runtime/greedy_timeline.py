@@ -12,16 +12,60 @@ such a timeline; the validator still checks the finished plan the plain way.
 from __future__ import annotations
 
 from bisect import bisect_left
-from collections.abc import Iterable
-from dataclasses import replace
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field, replace
 from itertools import groupby
 
 from compiler import model as m
+from compiler.world import AT
 from runtime.plan import PlanStep
 
 # progress's own loop, for one step on a given timeline: the interpreter keeps these private
 from runtime.program import Ctx, Program, _trans
 from runtime.timeline import State, Timeline, apply_step, consumed
+
+
+@dataclass(frozen=True)
+class IndexedState(State):
+    """A State whose facts are looked up by predicate and first argument, not scanned."""
+
+    classes: dict[str, tuple[m.Atom, ...]] = field(default_factory=dict, compare=False, hash=False)
+    index: dict[tuple, list[m.Atom]] = field(default_factory=dict, compare=False, hash=False)
+
+    def candidates(self, atom: m.Atom) -> Iterator[m.Atom]:
+        """As State.candidates: facts of the predicate, robot positions, class instances."""
+        first = atom.args[0] if atom.args else None
+        individual = isinstance(first, m.Const) and first.is_individual
+        for fact in self.index.get((atom.predicate, first) if individual else (atom.predicate,), ()):
+            if not self._moved(fact):
+                yield fact
+        if atom.predicate == AT:
+            yield from self.positions or ()
+        if len(atom.args) == 1:
+            yield from self.classes.get(atom.predicate, ())
+
+
+def fact_index(facts: frozenset[m.Atom]) -> dict[tuple, list[m.Atom]]:
+    """Facts by predicate, and by predicate and first argument when that is an individual."""
+    index: dict[tuple, list[m.Atom]] = {}
+    for fact in facts:
+        index.setdefault((fact.predicate,), []).append(fact)
+        first = fact.args[0] if fact.args else None
+        if isinstance(first, m.Const) and first.is_individual:
+            index.setdefault((fact.predicate, first), []).append(fact)
+    return index
+
+
+def class_atoms(world: m.World) -> dict[str, tuple[m.Atom, ...]]:
+    """Class -> the unary atoms its instances make true (what State.candidates derives each time)."""
+    out: dict[str, list[m.Atom]] = {}
+    for ind in world.individuals():
+        for cls in ind.types:
+            out.setdefault(cls, []).append(m.Atom(cls, (m.Const(ind.uri),)))
+    return {cls: tuple(atoms) for cls, atoms in out.items()}
+
+
+MAX_INDEXES = 256  # fact sets indexed per search before the index cache starts afresh
 
 
 class GrowingTimeline(Timeline):
@@ -30,12 +74,18 @@ class GrowingTimeline(Timeline):
     def __init__(self, model: m.ProcessModel, steps: Iterable[PlanStep]):
         super().__init__(model, steps)
         self.model = model
+        self.classes = class_atoms(model.world)
+        self.indexes: dict[frozenset[m.Atom], dict[tuple, list[m.Atom]]] = {}  # shared by extensions
         self._seen_states: dict[float, State] = {}
         self._seen_where: dict[tuple[str, float], str | None] = {}
 
     def state_at(self, t: float) -> State:
         if t not in self._seen_states:
-            self._seen_states[t] = super().state_at(t)
+            plain = super().state_at(t)
+            if plain.facts not in self.indexes:
+                self.indexes[plain.facts] = fact_index(plain.facts)
+            self._seen_states[t] = IndexedState(plain.facts, plain.world, plain.positions, self.classes,
+                                                self.indexes[plain.facts])
         return self._seen_states[t]
 
     def location_at(self, robot: str, t: float) -> str | None:
@@ -47,7 +97,8 @@ class GrowingTimeline(Timeline):
     def extend(self, step: PlanStep) -> GrowingTimeline:
         """This timeline plus `step`, which starts no earlier than any step here."""
         new = object.__new__(GrowingTimeline)
-        new.model, new.world, new._initial = self.model, self.world, self._initial
+        new.model, new.world, new._initial, new.classes = self.model, self.world, self._initial, self.classes
+        new.indexes = self.indexes if len(self.indexes) < MAX_INDEXES else {}
         new.steps = sorted([*self.steps, step], key=lambda s: (s.end, s.start, s.process))
         new._travel = {**self._travel, step: self.model.processes.get(step.process)}
         new._seen_states, new._seen_where = {}, {}
