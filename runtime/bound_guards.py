@@ -35,6 +35,21 @@ def bind(t: m.Term, env: dict[str, m.Term]) -> m.Term:
     return env.get(t.id, t) if isinstance(t, m.Var) else t
 
 
+SCOPE = "\u241f"  # joins a variable's URI and the composite run it belongs to
+
+
+def scoped(t: m.Term, env: dict[str, m.Term], scope: str) -> m.Term:
+    """`bind`, and a variable of this composite run (not an argument) named apart from other runs'."""
+    if isinstance(t, m.Var) and t.id not in env:
+        return m.Var(t.id + SCOPE + scope, t.type)
+    return bind(t, env)
+
+
+def plain(t: m.Term) -> m.Term:
+    """A term without the run it belongs to (for caches that only look at types)."""
+    return m.Var(t.id.split(SCOPE, 1)[0], t.type) if isinstance(t, m.Var) else t
+
+
 def occurrences(model: m.ProcessModel, c: m.Construct | None, env: dict[str, m.Term],
                 path: Path = (), stack: tuple[str, ...] = ()) -> Iterator[Occurrence]:
     """Every atomic perform under `c`, composites unfolded once (recursion cut as the bound does)."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from compiler import model as m
 from compiler.world import AT
-from runtime.bound_guards import bind
+from runtime.bound_guards import bind, plain
 
 
 def conjuncts(c: m.Condition) -> list[m.Atom]:
@@ -48,7 +48,7 @@ class Places:
 
     def of(self, proc: m.AtomicProcess, args: dict[str, m.Term]) -> list[str]:
         """Locations the step's target may be (cached per process and arguments)."""
-        key = (proc.uri, frozenset(args.items()))
+        key = (proc.uri, frozenset((uri, plain(t)) for uri, t in args.items()))
         if key not in self._of:
             self._of[key] = self._find(proc, args)
         return self._of[key]

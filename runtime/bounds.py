@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from compiler import model as m
-from runtime.bound_guards import Guards, bind, occurrences
+from runtime.bound_guards import Guards, occurrences, scoped
 from runtime.bound_options import Ways, Work
 from runtime.bound_places import Places, initial_atoms
 from runtime.bound_supply import adds, agents, consumes, supplies
@@ -44,8 +44,11 @@ from runtime.bound_tours import fleet_travel_ticks, tour_ticks
 
 # Work keys: ("hw", class) ticks; ("loc", location) ticks; ("robot", robot) whole-robot ticks;
 # ("part", robot, class) ticks over the robot's items of the class; ("visit", robot, places) 1;
-# ("bodies",) whole-robot ticks of any robot; ("consume" | "produce", predicate) step counts.
+# ("bodies",) whole-robot ticks of any robot; ("consume" | "produce", predicate) step counts;
+# ("var" | "var part" | "var visit", variable, ...) as for a robot, for the robot filling a variable.
 Path = tuple[str, ...]
+Who = str | m.Var  # a robot URI, or a robot variable of one composite run
+KINDS = {False: ("robot", "part", "visit"), True: ("var", "var part", "var visit")}
 
 
 @dataclass(frozen=True)
@@ -71,9 +74,11 @@ class _Bounder:
         self.places = Places(model)
         self.supplies = supplies(model)
         self.arrival: dict[str, int] = {}  # location -> earliest arrival of any capable robot
-        self.first: dict[str, int] = {}  # robot -> earliest start of a step only it can do
+        self.first: dict[tuple, int] = {}  # robot load key -> earliest start of a step adding to it
         self.cut = math.inf  # earliest start of a recursive perform (not walked)
         self.stack: list[str] = []
+        self.scopes = [""]  # the composite run being walked: its own variables are named apart
+        self.shared: dict[m.Var, set[str]] = {}  # robot variable -> robots that may fill it
 
     def end(self, c: m.Construct | None, start: int, env: dict[str, m.Term], path: Path) -> Walked:
         """Earliest end of construct `c` started at `start`, and the work it surely needs."""
@@ -105,13 +110,13 @@ class _Bounder:
 
     def perform(self, p: m.Perform, start: int, env: dict[str, m.Term], path: Path) -> Walked:
         proc = self.model.process(p.process)
-        args = {uri: bind(t, env) for uri, t in p.args}
+        args = {uri: scoped(t, env, self.scopes[-1]) for uri, t in p.args}
         if isinstance(proc, m.CompositeProcess):
             return self._composite(proc, start, args, path)
         world = self.model.world
         robots = agents(world, proc, args)
         places = self.places.of(proc, args) if proc.duration.travel_to else []
-        work = self._step_work(proc, robots, places, start)
+        work = self._step_work(proc, args, robots, places, start)
         return max(start, self.places.reach(robots, places)) + proc.duration.ticks, Ways(work)
 
     def _composite(self, proc: m.CompositeProcess, start: int, args: dict[str, m.Term], path: Path) -> Walked:
@@ -119,12 +124,15 @@ class _Bounder:
             self.cut = min(self.cut, start)  # its steps may run from here on: no robot is idle for sure
             return start, Ways()
         self.stack.append(proc.uri)
+        self.scopes.append("/".join(path))
         try:
             return self.end(proc.body, start, args, path)
         finally:
             self.stack.pop()
+            self.scopes.pop()
 
-    def _step_work(self, proc: m.AtomicProcess, robots: list[m.Robot], places: list[str], start: int) -> Work:
+    def _step_work(self, proc: m.AtomicProcess, args: dict[str, m.Term], robots: list[m.Robot],
+                   places: list[str], start: int) -> Work:
         """One step's fixed ticks on every resource it is sure to occupy."""
         ticks, work = proc.duration.ticks, Counter()
         produces = adds(proc) & set(self.supplies)
@@ -142,24 +150,32 @@ class _Bounder:
         whole = bool(proc.agent) and (bool(proc.duration.travel_to) or not proc.requires)
         if whole and not produces:  # producers are charged once, in _supplied
             work["bodies",] += ticks
-        if proc.agent and len(robots) == 1:
-            self._charge(work, proc, robots[0], places, start, bool(produces))
+        if proc.agent and len(robots) == 1:  # producers are charged once, in _supplied
+            self._charge(work, proc, robots[0].uri, robots, places, start, counted=not produces)
+        elif proc.agent and robots and isinstance(args.get(proc.agent), m.Var):
+            self.shared.setdefault(args[proc.agent], set()).update(r.uri for r in robots)
+            self._charge(work, proc, args[proc.agent], robots, places, start)
         return work
 
-    def _charge(self, work: Work, proc: m.AtomicProcess, robot: m.Robot, places: list[str], start: int,
-                produced: bool) -> None:
-        """Charge a step only `robot` can do: to all of it, or to its items of each class it needs."""
+    def _charge(self, work: Work, proc: m.AtomicProcess, who: Who, robots: list[m.Robot], places: list[str],
+                start: int, counted: bool = True) -> None:
+        """Charge a step to the one robot (or robot variable) running it: all of it, or its items' share."""
+        whole, part, visit = KINDS[isinstance(who, m.Var)]
         ticks = proc.duration.ticks
-        self.first[robot.uri] = min(self.first.get(robot.uri, start), start)
         if proc.duration.travel_to or not proc.requires:
-            if not produced:
-                work["robot", robot.uri] += ticks
+            self._starts((whole, who), start)
+            if counted:
+                work[whole, who] += ticks
             if proc.duration.travel_to and places:
-                work["visit", robot.uri, frozenset(places)] = 1
+                work[visit, who, frozenset(places)] = 1
             return
         for cls in dict.fromkeys(proc.requires):
-            units = sum(1 for h in robot.hardware if cls in h.types)
-            work["part", robot.uri, cls] += Fraction(ticks, max(units, 1))
+            self._starts((part, who, cls), start)
+            units = max(sum(1 for h in r.hardware if cls in h.types) for r in robots)
+            work[part, who, cls] += Fraction(ticks, max(units, 1))
+
+    def _starts(self, key: tuple, start: int) -> None:
+        self.first[key] = min(self.first.get(key, start), start)
 
 
 def _if(b: _Bounder, c: m.IfThenElse, start: int, env, path: Path) -> Walked:
@@ -226,35 +242,48 @@ class _Judge:
             elif key[0] == "hw":
                 units = sum(1 for r in self.world.robots.values() for h in r.hardware if key[1] in h.types)
                 best = max(best, math.ceil(ticks / units) if units else 0)
-        loads = [self._load(work, r) for r in self.world.robots]
-        return max([best, *(math.ceil(x) for x in loads)])
+        everyone = [*self.world.robots, *self.b.shared]
+        return max([best, *(math.ceil(self._load(work, who)[0]) for who in everyone)])
 
     def full(self, work: Work) -> int:
         """The bound of one way: `cheap`, then every robot's load with its travel, then all bodies."""
         best, travel = self.cheap(work), 0
         for uri, robot in self.world.robots.items():
-            groups = frozenset(k[2] for k in work if k[0] == "visit" and k[1] == uri)
-            tour = self._tour(robot, groups, False)
-            travel += tour
-            load = self._load(work, uri)
-            best = max(best, math.ceil(load + tour))
-            first = min(self.b.first.get(uri, math.inf), self.b.cut)
-            if load and first < math.inf:
-                best = max(best, math.ceil(first + load + self._tour(robot, groups, True)))
+            busy, tour = self._busy(work, uri, [robot])
+            best, travel = max(best, busy), travel + tour
+        for var, uris in self.b.shared.items():
+            best = max(best, self._busy(work, var, [self.world.robots[u] for u in uris])[0])
         if self.world.robots:
             travel = max(travel, self._fleet(frozenset(k[1] for k in work if k[0] == "loc")))
             best = max(best, math.ceil((work["bodies",] + travel) / len(self.world.robots)))
         return best
+
+    def _busy(self, work: Work, who: Who, robots: list[m.Robot]) -> tuple[int, int]:
+        """One robot's (or variable's) load and walk, from the start or from its first step; and the walk."""
+        whole, part, visit = KINDS[isinstance(who, m.Var)]
+        groups = frozenset(k[2] for k in work if k[0] == visit and k[1] == who)
+        tour = min(self._tour(r, groups, False) for r in robots)
+        total, parts = self._load(work, who)
+        best = math.ceil(total + tour)
+        first = min(self.b.first.get((whole, who), math.inf), self.b.cut)
+        for cls, ticks in [(None, 0), *parts.items()]:  # the whole-robot steps and one class's steps
+            start = min(first, self.b.first.get((part, who, cls), math.inf))
+            if start < math.inf and work[whole, who] + ticks:
+                free = min(self._tour(r, groups, True) for r in robots)
+                best = max(best, math.ceil(start + work[whole, who] + ticks + free))
+        return best, tour
 
     def _fleet(self, places: frozenset[str]) -> int:
         if places not in self.fleet:
             self.fleet[places] = fleet_travel_ticks(self.world, places)
         return self.fleet[places]
 
-    def _load(self, work: Work, robot: str) -> Fraction:
-        """Time the robot is surely busy: whole-robot ticks plus its busiest class of items."""
-        parts = [v for k, v in work.items() if k[0] == "part" and k[1] == robot]
-        return work["robot", robot] + max(parts, default=0)
+    @staticmethod
+    def _load(work: Work, who: Who) -> tuple[Fraction, dict[str, Fraction]]:
+        """Time a robot (or a variable's robot) is surely busy, and its share of each class of items."""
+        whole, part, _ = KINDS[isinstance(who, m.Var)]
+        parts = {k[2]: v for k, v in work.items() if k[0] == part and k[1] == who}
+        return work[whole, who] + max(parts.values(), default=0), parts
 
     def _tour(self, robot: m.Robot, groups: frozenset, free: bool) -> int:
         key = (robot.uri, groups, free)

@@ -5,7 +5,7 @@ import math
 from pathlib import Path
 
 import pytest
-from builders import EX, action, default_world, perform, sequence_of_two, single_model
+from builders import EX, OP, action, default_world, perform, sequence_of_two, single_model
 
 from compiler import model as m
 from compiler.world import AT
@@ -17,7 +17,7 @@ from runtime.feasibility import no_plan_reason
 def test_sequence_bound_is_the_sum_of_fixed_durations() -> None:
     model, goal = sequence_of_two()
     bound = lower_bound(model, goal)
-    assert (bound.ticks, bound.chain, bound.work) == (200, 200, 100)
+    assert (bound.ticks, bound.chain, bound.work) == (200, 200, 200)  # the second starts at 10 s or later
 
 
 def test_work_bound_shares_work_among_robots() -> None:
@@ -158,6 +158,15 @@ def test_all_robots_together_must_travel_to_every_target() -> None:
     assert (bound.chain, bound.work) == (60, (30 + 100) // 2)
 
 
+@pytest.mark.parametrize("shared, ticks", [(True, 200), (False, 100)])
+def test_steps_naming_one_robot_variable_run_on_one_robot(shared: bool, ticks: int) -> None:
+    who = m.Var(EX + "test_robot", OP + "Robot")  # an input of the goal nobody binds
+    body = lambda a: m.SplitJoin(EX + "sj", (perform(a[0], "p1", **({"robot": who} if shared else {})),  # noqa: E731
+                                             perform(a[1], "p2", **({"robot": who} if shared else {}))))
+    model, goal = single_model(body, [action(n, 10, requires=("Laser",)) for n in ("Look", "Scan")])
+    assert lower_bound(model, goal).ticks == ticks  # each robot has one laser
+
+
 def _fetch_world() -> tuple[m.AtomicProcess, m.Thing]:
     """Fetch(robot, can, to): drive to where the can is; the can stands at `far`."""
     base = action("Fetch", 1, requires=("Arm",), travel=True)
@@ -259,8 +268,11 @@ KNOWN_OPTIMA = {p.name: json.loads((p / "expected.json").read_text()) for p in s
                 and json.loads((p / "expected.json").read_text()).get("makespan_s") is not None}
 
 
+LOOSE = {"C3": 13.0}  # two robots, two order locations: who goes where is a real search
+
+
 @pytest.mark.parametrize("folder", sorted(KNOWN_OPTIMA))
-def test_bound_never_exceeds_the_seed_optimum(folder: str) -> None:
+def test_bound_meets_the_seed_optimum_and_never_exceeds_it(folder: str) -> None:
     from compiler.load import load
     from compiler.pipeline import resolve_goal
 
@@ -268,6 +280,7 @@ def test_bound_never_exceeds_the_seed_optimum(folder: str) -> None:
     model = load([CATALOGUE / folder])
     bound = lower_bound(model, resolve_goal(model, expected["goal"]))
     assert bound.ticks * model.world.tick <= expected["makespan_s"] + 1e-9
+    assert bound.ticks * model.world.tick == pytest.approx(LOOSE.get(folder, expected["makespan_s"]))
 
 
 VALID_PLANS = sorted(CATALOGUE.glob("*/plans/valid-*.plan"))
