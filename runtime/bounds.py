@@ -17,7 +17,9 @@ Two bounds, the larger wins:
     those needing class C over R's items of class C (AMIGO's two arms may
     load two drinks at once, never while it drives), plus the least travel
     through the places they must take it to (runtime.bound_tours); or the
-    same from the earliest start of any of them, with travel from anywhere;
+    same from the earliest start of any of those steps, with travel from
+    anywhere. The same for the steps naming one robot variable of one
+    composite run (they all run on the robot that fills it);
   * all robot bodies: the ticks of all whole-robot steps plus the travel of
     all robots (their own walks, or the least total travel that reaches
     every target), over the number of robots.
