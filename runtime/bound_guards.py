@@ -118,6 +118,7 @@ class Guards:
         return False
 
     def _holds(self, literal: m.Atom | m.Not) -> bool:
+        """Whether a ground literal holds at the start (cached)."""
         if literal not in self._initially:
             self._initially[literal] = self.state.holds(literal, {})
         return self._initially[literal]
@@ -153,6 +154,7 @@ class Guards:
         return False
 
     def _same(self, effect: m.Atom, atom: m.Atom, args: dict[str, m.Term]) -> bool:
+        """Whether a perform's effect may make the literal's atom (related predicate, arguments fit)."""
         world = self.model.world
         related = effect.predicate == atom.predicate or world.is_subclass(effect.predicate, atom.predicate) \
             or world.is_subclass(atom.predicate, effect.predicate)

@@ -22,6 +22,7 @@ def conjuncts(c: m.Condition) -> list[m.Atom]:
 
 
 def initial_atoms(world: m.World) -> set[m.Atom]:
+    """Facts true at the start: the world's, plus where every robot and thing stands."""
     located = [*world.robots.values(), *world.things.values()]
     where = {m.Atom(AT, (m.Const(x.uri), m.Const(x.location))) for x in located if x.location}
     return set(world.facts) | where
@@ -100,6 +101,7 @@ class Places:
         return set(self.members(t.type)) or None
 
     def _maybe_robot(self, t: m.Term) -> bool:
+        """Whether a term may stand for a robot (robots move by travel, not by effects)."""
         if isinstance(t, m.Const):
             return t.value in self.world.robots
         return any(t.type in r.types for r in self.world.robots.values()) or not self.members(t.type)

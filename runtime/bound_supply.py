@@ -17,6 +17,7 @@ from runtime.bound_places import conjuncts, initial_atoms
 
 
 def capable_robots(world: m.World, proc: m.AtomicProcess) -> list[m.Robot]:
+    """Robots with hardware of every class the process requires."""
     return [r for r in world.robots.values() if all(r.has_capability(c) for c in proc.requires)]
 
 
@@ -37,6 +38,7 @@ def consumes(proc: m.AtomicProcess) -> set[str]:
 
 
 def adds(proc: m.AtomicProcess) -> set[str]:
+    """Predicates the process may make true."""
     return {e.atom.predicate for r in proc.results for e in r.effects if e.positive}
 
 

@@ -89,6 +89,7 @@ class _Bounder:
         return WALKERS[type(c)](self, c, start, env, path + (c.uri,))
 
     def sequence(self, items: tuple[m.Construct, ...], start: int, env, path: Path) -> Walked:
+        """Children one after another; what follows a Split starts with it."""
         t, ways = start, Ways()
         for i, child in enumerate(items):
             if isinstance(child, m.Split):  # successors do not wait for a Split's children
@@ -99,6 +100,7 @@ class _Bounder:
         return t, ways
 
     def together(self, items: tuple[m.Construct, ...], start: int, env, path: Path) -> Walked:
+        """Children all from `start` (Split-Join, Split): the latest end, all their work."""
         t, ways = start, Ways()
         for child in items:
             end, more = self.end(child, start, env, path)
@@ -111,6 +113,7 @@ class _Bounder:
         return min((e for e, _ in walked), default=start), Ways.of([w for _, w in walked])
 
     def perform(self, p: m.Perform, start: int, env: dict[str, m.Term], path: Path) -> Walked:
+        """A composite's body, or one atomic step: its end and the work it surely occupies."""
         proc = self.model.process(p.process)
         args = {uri: scoped(t, env, self.scopes[-1]) for uri, t in p.args}
         if isinstance(proc, m.CompositeProcess):
@@ -122,6 +125,7 @@ class _Bounder:
         return max(start, self.places.reach(robots, places)) + proc.duration.ticks, Ways(work)
 
     def _composite(self, proc: m.CompositeProcess, start: int, args: dict[str, m.Term], path: Path) -> Walked:
+        """Walk a composite's body as one run of it (a recursive perform is cut off)."""
         if proc.uri in self.stack:
             self.cut = min(self.cut, start)  # its steps may run from here on: no robot is idle for sure
             return start, Ways()
@@ -177,6 +181,7 @@ class _Bounder:
             work[part, who, cls] += Fraction(ticks, max(units, 1))
 
     def _starts(self, key: tuple, start: int) -> None:
+        """Note the earliest start of a step adding to a load key."""
         self.first[key] = min(self.first.get(key, start), start)
 
 
@@ -276,6 +281,7 @@ class _Judge:
         return best, tour
 
     def _fleet(self, places: frozenset[str]) -> int:
+        """`fleet_travel_ticks`, cached per set of targets."""
         if places not in self.fleet:
             self.fleet[places] = fleet_travel_ticks(self.world, places)
         return self.fleet[places]
@@ -288,6 +294,7 @@ class _Judge:
         return work[whole, who] + max(parts.values(), default=0), parts
 
     def _tour(self, robot: m.Robot, groups: frozenset, free: bool) -> int:
+        """`tour_ticks`, cached per robot, set of groups and start."""
         key = (robot.uri, groups, free)
         if key not in self.tours:
             self.tours[key] = tour_ticks(self.world, robot, groups, free)
