@@ -73,9 +73,10 @@ def know(model: m.ProcessModel) -> Known:
     return Known(grounder, DeadEnds(model, grounder), statics(model))
 
 
-# (rule, strict) in the order tried; the permissive pass catches programs that must undo a need
-PASSES: tuple[tuple[str, bool], ...] = (("end-follow", True), ("start-follow", True), ("end", True),
-                                        ("start", True), ("end-any", True), ("start-follow", False))
+# (rule, strict) in the order tried (measured on parties, hospital, fleet and nested instances);
+# the permissive pass last catches programs that must undo what a waiting step needs
+PASSES: tuple[tuple[str, bool], ...] = (("end-any", True), ("start-follow-any", True), ("end-follow", True),
+                                        ("start-follow", True), ("start-follow-any", False))
 
 
 @dataclass

@@ -135,6 +135,8 @@ RULES: dict[str, tuple[str, ...]] = {
     "end-follow": ("leads", "end", "fresh", "follow", "start"),
     "end": ("leads", "end", "fresh", "start"),
     "end-any": ("end", "fresh", "start"),
+    "end-follow-any": ("end", "fresh", "follow", "start"),
+    "start-follow-any": ("start", "fresh", "end", "follow"),
 }
 
 
