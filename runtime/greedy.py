@@ -47,6 +47,7 @@ PLANNER_NAME = "greedy"
 WIDTH = 3  # live alternatives tried per step before backtracking further up
 NODE_FACTOR = 4  # node budget of one rule: this many times the depth bound
 MAX_CONFIGS = 8  # readings kept per node (twins and all-constant Performs stay ambiguous)
+TWINS = 2  # options kept per Perform, robot, start and end
 
 
 @dataclass
@@ -122,19 +123,38 @@ class Search:
         self.nodes += 1
         if is_done(program, timeline):
             return _Frame(program, held, timeline, None)
-        found = options(program, held, timeline, self.known.grounder)
+        found = self.sift(options(program, held, timeline, self.known.grounder), timeline)
         ranked = rank(found, timeline, self.rule, self.known.statics, self.known.deadends.musts)
         return _Frame(program, held, timeline, iter(ranked))
+
+    def sift(self, found: list[Option], timeline: GrowingTimeline) -> list[Option]:
+        """The options not doomed at once (runtime.greedy_deadends), at most TWINS per timing.
+
+        Options of one Perform with the same robot, start and end (another can of the
+        same kind, say) rank alike; a few of them are enough to backtrack over.
+        """
+        outlooks: dict[int, dict] = {}
+        kept: dict[tuple, int] = {}
+        out = []
+        for o in found:
+            node, env = o.config
+            if id(o.config) not in outlooks:
+                outlooks[id(o.config)] = self.known.deadends.outlook(node, dict(env))
+            key = (id(o.config), o.waiting, o.step.robot, o.step.start, o.step.end)
+            if kept.get(key, 0) >= TWINS:
+                continue
+            now = [timeline.state_at(o.step.start)]
+            if not self.known.deadends.doomed(outlooks[id(o.config)], dict(env), o.waiting.perform,
+                                              _values(o), now):
+                kept[key] = kept.get(key, 0) + 1
+                out.append(o)
+        return out
 
     def commit(self, program: Program, option: Option, timeline: GrowingTimeline) -> Program | None:
         """The program after the option's step, read as the option's Perform; None if dead.
 
         `timeline` holds the program's steps and the option's step.
         """
-        node, env = option.config
-        now = [timeline.state_at(option.step.start)]
-        if self.known.deadends.doomed(node, dict(env), option.waiting.perform, _values(option), now):
-            return None
         nxt = advance(replace(program, configs=(option.config,)), option.step, timeline)
         if nxt is None:
             return None

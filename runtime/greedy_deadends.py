@@ -29,6 +29,7 @@ from runtime.greedy_steps import THING, Grounder, positive_conjuncts
 from runtime.timeline import State
 
 Env = dict[m.Var, m.Const]
+MAX_REMEMBERED = 100_000  # answers kept before a cache starts afresh
 Pattern = tuple[str, tuple[m.Term, ...]]  # a predicate and the terms an effect gives it
 
 
@@ -65,6 +66,8 @@ class DeadEnds:
     adds: dict[tuple[str, int], list[tuple[m.Term, ...]]] = field(default_factory=dict)
     overlap: dict[tuple[str, str], bool] = field(default_factory=dict)
     uses: dict[str, set[tuple[str, int]]] = field(default_factory=dict)
+    made: dict[m.Atom, bool] = field(default_factory=dict)
+    seen: dict[tuple, bool] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.pruner = Pruner(self.model)
@@ -92,16 +95,28 @@ class DeadEnds:
         return self._types_meet(need.type, gives.type)
 
     def producible(self, atom: m.Atom) -> bool:
-        """Whether some step's effect could make (an instance of) `atom` true."""
+        """Whether some step's effect could make (an instance of) `atom` true (remembered)."""
+        if atom not in self.made:
+            if len(self.made) > MAX_REMEMBERED:
+                self.made.clear()
+            self.made[atom] = self._producible(atom)
+        return self.made[atom]
+
+    def _producible(self, atom: m.Atom) -> bool:
         return any(all(self._term_meets(n, g) for n, g in zip(atom.args, gives, strict=True))
                    for gives in self.adds.get((atom.predicate, len(atom.args)), ()))
 
     def available(self, atom: m.Atom, states: list[State]) -> bool:
-        """Whether an instance of `atom` (its variables typed) holds in one of `states`."""
-        typed = [m.Atom(a.type, (a,)) for a in atom.args
-                 if isinstance(a, m.Var) and not a.type.startswith(m.XSD) and a.type != THING]
-        cond = m.And((atom, *typed))
-        return any(s.holds(cond, {}) for s in states)
+        """Whether an instance of `atom` (its variables typed) holds in one of `states` (remembered)."""
+        key = (atom, tuple(id(s.facts) for s in states))
+        if key not in self.seen:
+            if len(self.seen) > MAX_REMEMBERED:
+                self.seen.clear()
+            typed = [m.Atom(a.type, (a,)) for a in atom.args
+                     if isinstance(a, m.Var) and not a.type.startswith(m.XSD) and a.type != THING]
+            cond = m.And((atom, *typed))
+            self.seen[key] = any(s.holds(cond, {}) for s in states)
+        return self.seen[key]
 
     def dead(self, node: pg.Node, env: Env, states: list[State]) -> bool:
         """Whether a must-run step of the configuration needs a fact that can never hold."""
@@ -118,24 +133,33 @@ class DeadEnds:
             needs.append((proc, atoms))
         return not self._matched(needs, states)
 
-    def doomed(self, node: pg.Node, env: Env, own: m.Perform, new: Env, states: list[State]) -> bool:
+    def outlook(self, node: pg.Node, env: Env) -> dict[m.Var, list[m.Perform]]:
+        """The configuration's must-run Performs by the variables they name (for `doomed`)."""
+        index: dict[m.Var, list[m.Perform]] = {}
+        for p in self.musts.of(node, env):
+            for _, t in p.args:
+                if isinstance(t, m.Var) and t not in env:
+                    index.setdefault(t, []).append(p)
+        return index
+
+    def doomed(self, outlook: dict[m.Var, list[m.Perform]], env: Env, own: m.Perform, new: Env,
+               states: list[State]) -> bool:
         """Whether running Perform `own` with values `new` kills a must-run step that uses one of them.
 
-        The cheap test before the interpreter reads the option: only Performs naming
+        The cheap test before the interpreter reads an option: only Performs naming
         a newly bound variable are checked (a carrier without a tray, a drink of the
         wrong kind), with the facts of now; for the first step of a part, its
         body's other steps too (the PickUp that starts ServeByTray binds the drink
-        its Deliver must match).
+        its Deliver must match). `outlook` is the configuration's, from `outlook`.
         """
         fresh = {v: c for v, c in new.items() if v not in env}
         if not fresh:
             return False
         both = {**env, **fresh}
         starts = len(fresh) == len([t for _, t in own.args if isinstance(t, m.Var)])
-        extra = self.musts.partners(own, both) if starts else []
-        for p in [*self.musts.of(node, both), *extra]:
-            if not any(t in fresh for _, t in p.args):
-                continue
+        touched = {id(p): p for v in fresh for p in outlook.get(v, ())}
+        touched.update({id(p): p for p in (self.musts.partners(own, both) if starts else [])})
+        for p in touched.values():
             if self.pruner.dead(p, both):
                 return True
             proc = self.model.processes[p.process]
