@@ -22,7 +22,7 @@ from dataclasses import dataclass, field, replace
 
 from compiler import model as m
 from runtime.baseline import objective
-from runtime.improve_estimate import Estimator, objective_of
+from runtime.improve_estimate import Estimator, score
 from runtime.improve_moves import WEIGHTS, Context, Draft, create_move
 from runtime.improve_replay import Decoded, Replayer, specs_of
 from runtime.plan import Plan, PlanStep
@@ -30,7 +30,7 @@ from runtime.plan import Plan, PlanStep
 log = logging.getLogger(__name__)
 KEEP_BEST = 4  # improving plans remembered for the final validation (best first)
 WALK = 300  # estimated moves per round (about 1 ms each on the party) before its best list is replayed
-EXPLORE = 0.05  # share of rounds that move the draft on although the estimate did not improve
+UPHILL, UPHILL_RATE = 0.05, 0.02  # walks take a move up to 5 % longer one time in 50
 BATCH = 2  # improving rounds between replays: the estimate is rarely wrong, replays are costly
 
 
@@ -76,7 +76,8 @@ class Search:
         draft = Draft.of(d, ids)
         slots = self.estimator.schedule(draft.specs, draft.ids)
         self.draft = draft.with_slots(slots) if slots is not None else draft
-        self.estimate = objective_of(draft.specs, slots) if slots is not None else objective(d.plan)
+        self.score = score(draft.specs, slots) if slots is not None else objective(d.plan) + (0,)
+        self.estimate = self.score[:3]
         log.debug("improve: adopted %s, estimated %s", objective(d.plan), self.estimate)
         self.offer(d.plan)
 
@@ -86,7 +87,7 @@ class Search:
         The draft is replayed once it has improved in BATCH rounds, or when the search ends.
         """
         self.rounds += 1
-        draft, value = self.draft, self.estimate
+        draft, value = self.draft, self.score
         best, best_value = draft, value
         names = sorted(WEIGHTS)
         for _ in range(WALK):
@@ -94,18 +95,24 @@ class Search:
             candidate = create_move(name)(draft, self.context, self.rng)
             self.moves += 1
             slots = self.estimator.schedule(candidate.specs, candidate.ids) if candidate else None
-            if slots is None or objective_of(candidate.specs, slots) > value:  # type: ignore[union-attr]
+            if slots is None or not self.accept(score(candidate.specs, slots), value):  # type: ignore
                 continue
             draft = candidate.with_slots(slots)  # type: ignore[union-attr]
-            value = objective_of(draft.specs, slots)
-            if value < best_value:
+            value = score(draft.specs, slots)
+            if value <= best_value:
                 best, best_value = draft, value
-        if best_value < self.estimate:
-            self.draft, self.estimate, self.pending = best, best_value, self.pending + 1
-        elif self.rng.random() < EXPLORE and draft is not self.draft:
-            self.draft, self.pending = draft, self.pending + 1
+        improved = best_value[:3] < self.estimate
+        self.draft, self.score = best, best_value  # the walk's best: on a plateau, the last of them
+        if improved:
+            self.estimate, self.pending = best_value[:3], self.pending + 1
         if self.pending >= BATCH:
             self.confirm()
+
+    def accept(self, new: tuple, old: tuple) -> bool:
+        """No worse, or now and then a little longer (a walk may climb out of a dip)."""
+        if new <= old:
+            return True
+        return new[0] <= old[0] * (1 + UPHILL) and self.rng.random() < UPHILL_RATE
 
     def confirm(self) -> None:
         """Replay the draft exactly; adopt it when no worse than the current list, else go back."""
@@ -138,19 +145,19 @@ class Search:
 
 def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float, seed: int = 0,
                  max_rounds: int | None = None) -> Plan:
-    """A plan at least as good as `plan` and valid, found within about `seconds` (plus one validation).
+    """A plan at least as good as `plan` and valid, found within `seconds` (plus one validation).
 
-    One replay of the plan comes first whatever `seconds` says (it is what
-    removes needless waits).
+    The first replay of the plan (what removes needless waits) and the last
+    must fit in `seconds`, else `plan` comes back as it was.
 
     Reproducible for a seed when `max_rounds` rather than the time ends the search.
     """
     from runtime.validate import validate
 
     t0 = time.monotonic()
-    replayer = Replayer(model, goal, plan)
+    replayer = Replayer(model, goal, plan, deadline=t0 + seconds)
     first = replayer.decode(specs_of(plan)) if plan.steps else None
-    if first is None:
+    if first is None:  # not replayable, or the budget is too small for one replay
         return plan
     search = Search(replayer, Estimator(model), random.Random(seed), first, [plan])
     deadline = t0 + seconds - (time.monotonic() - t0)  # the final replay must fit in the budget too

@@ -38,11 +38,12 @@ class Info:
     ticks: int
     target: str | None  # the location it drives to
     robot: str | None
-    needs: tuple[tuple[str, ...], ...]  # per demand: the resource ids that can serve it
+    needs: tuple[tuple[str, ...], ...]  # per demand with a choice: the resource ids that can serve it
     placed: tuple[tuple[str, str], ...]  # (robot, location) its preconditions need
     needed: frozenset[m.Atom] = frozenset()  # precondition facts that steps add or delete
     dels: frozenset[m.Atom] = frozenset()  # facts it deletes unconditionally
     adds: frozenset[m.Atom] = frozenset()  # facts it adds unconditionally
+    fixed: tuple[str, ...] = ()  # resources of the demands without a choice
 
 
 @dataclass
@@ -57,6 +58,7 @@ class Estimator:
     _merged: dict[int, frozenset[int]] = field(default_factory=dict)  # preds, rebuilt after learning
     _infos: dict[int, tuple[PlanStep, Info]] = field(default_factory=dict)  # by spec identity
     _changes: frozenset[str] | None = None
+    _travel: dict[tuple[str, str, str], int] = field(default_factory=dict)
 
     def preds(self, sid: int) -> frozenset[int]:
         """The learnt predecessors of step id `sid`."""
@@ -138,8 +140,10 @@ class Estimator:
         needed = frozenset(a for a in atoms if a.predicate in self._changing() and len(a.args) > 1
                            and str(a.args[0].value) not in robots)
         effects = _effects(proc, spec) if isinstance(proc, m.AtomicProcess) else (frozenset(), frozenset())
+        options = [need.options for need in self.demands(spec)]
         return Info(d.ticks if d else spec.duration, str(target.value) if target is not None else None,
-                    spec.robot, tuple(need.options for need in self.demands(spec)), placed, needed, *effects)
+                    spec.robot, tuple(o for o in options if len(o) > 1), placed, needed, *effects,
+                    fixed=tuple(dict.fromkeys(o[0] for o in options if len(o) == 1)))
 
     def _changing(self) -> frozenset[str]:
         """Predicates some process adds or deletes unconditionally (their facts follow the list)."""
@@ -176,11 +180,15 @@ class Estimator:
 
     def _ticks(self, info: Info, where: dict[str, str | None]) -> int:
         """Ticks the step lasts from where its robot stands."""
-        origin, world = where.get(info.robot) if info.robot else None, self.model.world
-        if info.target is None or origin is None or origin not in world.locations \
-                or info.target not in world.locations:
+        origin = where.get(info.robot) if info.robot else None
+        if info.target is None or origin is None:
             return info.ticks
-        return info.ticks + world.travel_ticks(info.robot, origin, info.target)  # type: ignore[arg-type]
+        key = (info.robot, origin, info.target)
+        if key not in self._travel:
+            world = self.model.world
+            known = origin in world.locations and info.target in world.locations
+            self._travel[key] = world.travel_ticks(*key) if known else 0  # type: ignore[arg-type]
+        return info.ticks + self._travel[key]
 
     def _place(self, info: Info, t0: int, busy: Busy, where: dict[str, str | None]) -> Slot:
         """The step at the first moment from t0 its resources are free; books them.
@@ -189,7 +197,9 @@ class Estimator:
         resource is free from t0 on exactly once its last holder has ended.
         """
         ticks = self._ticks(info, where)
-        t, chosen = t0, []
+        t, chosen = t0, list(info.fixed)
+        for r in chosen:
+            t = max(t, busy.get(r, 0))
         for options in info.needs:
             pick = min(options, key=lambda r: (r not in chosen, busy.get(r, 0)))
             chosen.append(pick)
@@ -231,3 +241,8 @@ def objective_of(specs: tuple[PlanStep, ...], slots: list[Slot]) -> tuple[int, i
     """The ranked objective of re-timed specs (runtime.baseline.objective without a Plan)."""
     return (max((t + d for t, d in slots), default=0), len({s.robot for s in specs if s.robot}),
             sum(d for _, d in slots))
+
+
+def score(specs: tuple[PlanStep, ...], slots: list[Slot]) -> tuple[int, int, int, int]:
+    """The objective, then the sum of ends: on a plateau the search prefers compact lists."""
+    return objective_of(specs, slots) + (sum(t + d for t, d in slots),)

@@ -23,7 +23,7 @@ from compiler import model as m
 from compiler.world import AT
 from runtime.improve_replay import Decoded
 from runtime.plan import PlanStep
-from runtime.timeline import State, Timeline, same_value, solutions, step_env
+from runtime.timeline import State, same_value, solutions, step_env
 
 CRITICAL_SHARE = 0.7  # how often a move starts from a step the makespan waits on
 REBIND_TRIES = 4  # new values tried for a variable before the move gives up
@@ -242,7 +242,7 @@ class _Rebinding:
         step, proc = self.step(k, value), self.model.processes[self.d.specs[k].process]
         if not isinstance(proc, m.AtomicProcess) or proc.preconditions == m.TRUE:
             return {}
-        state = _timeline(self.model, self.d.specs).state_at(step.start)
+        state = _statics(self.model)[1]  # the world as it starts: where each can stands
         if state.holds(proc.preconditions, step_env(proc, step)):
             return {}
         found = next(solutions(proc.preconditions, state, self.env(k, step)), None)
@@ -282,7 +282,6 @@ class _Rebinding:
 
 
 _STATICS: dict[int, tuple[m.ProcessModel, frozenset[str], State]] = {}
-_TIMELINES: dict[int, tuple[tuple[PlanStep, ...], Timeline]] = {}
 
 
 def _statics(model: m.ProcessModel) -> tuple[frozenset[str], State]:
@@ -294,14 +293,6 @@ def _statics(model: m.ProcessModel) -> tuple[frozenset[str], State]:
         fixed = frozenset(used - changed - {AT, m.FINISHED})
         hit = _STATICS[id(model)] = (model, fixed, State(frozenset(model.world.facts), model.world))
     return hit[1], hit[2]
-
-
-def _timeline(model: m.ProcessModel, specs: tuple[PlanStep, ...]) -> Timeline:
-    """The timeline of a draft's specs (the last one is cached: a walk rebinds one draft often)."""
-    hit = _TIMELINES.get(id(model))
-    if hit is None or hit[0] is not specs:
-        hit = _TIMELINES[id(model)] = (specs, Timeline(model, specs))
-    return hit[1]
 
 
 def _conjuncts(c: m.Condition) -> list[m.Condition]:

@@ -19,6 +19,7 @@ nowhere is dropped, and steps the program still needs are appended greedily
 from __future__ import annotations
 
 import logging
+import time
 from dataclasses import dataclass, field, replace
 
 from compiler import model as m
@@ -90,6 +91,7 @@ class Replayer:
     goal: m.Goal
     template: Plan
     limit: int = 0
+    deadline: float = float("inf")  # time.monotonic() after which a decode gives up (returns None)
     replays: int = field(default=0, init=False)
     pruner: Pruner = field(init=False)
 
@@ -106,6 +108,8 @@ class Replayer:
         out.origin = list(range(keep))
         taken = {(u, v) for spec in specs for u, v in spec.args}
         for i in range(keep, len(specs)):
+            if time.monotonic() > self.deadline:
+                return None
             hit = self._place(out.points[-1], specs[i], {u for j, u in pins if j == i}, taken)
             if hit is not None:
                 out.append(hit, i)
@@ -198,7 +202,7 @@ class Replayer:
     def _complete(self, out: Decoded) -> bool:
         """Append the steps the program still needs, earliest first; False when stuck."""
         while not is_done(out.points[-1].program, out.points[-1].program.timeline()):
-            if len(out.steps) >= self.limit:
+            if len(out.steps) >= self.limit or time.monotonic() > self.deadline:
                 return False
             hit = self._greedy(out.points[-1])
             if hit is None:
