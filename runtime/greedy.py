@@ -1,7 +1,8 @@
 """A fast constructive planner: list scheduling over the interpreter's frontier.
 
-`construct(model, goal, timeout)` builds a first plan in a fraction of a
-second where the baseline's enumeration (runtime.baseline) needs minutes. Like
+`construct(model, goal, timeout)` builds a first plan in about a second on
+the default party, where the baseline's enumeration (runtime.baseline) finds
+none in a minute and aries needs about three. Like
 the baseline it walks the interpreter (runtime.program, the validator's
 semantics) and places every step at the earliest time the plan so far allows,
 in nondecreasing start order; unlike it, it
@@ -18,6 +19,8 @@ in nondecreasing start order; unlike it, it
   only a little: a few alternatives per step within a node budget, then the
   next rule. Every rule that finishes gives a plan; the cheapest by the ranked
   objective (makespan, robots, busy time) that the validator accepts is returned.
+Validating the party's plan costs about as much again (the validator keeps
+every reading of every PickUp); a caller that validates itself passes check=False.
 """
 
 from __future__ import annotations
@@ -213,12 +216,16 @@ def construct(model: m.ProcessModel, goal: m.Goal, timeout: float = 10.0, budget
         log.debug("greedy %s%s: %s, %d nodes, %.2f s", name, " (strict)" if strict else "",
                   f"makespan {found[-1].makespan} ticks" if done is not None else "no plan",
                   search.nodes, time.monotonic() - t0)
-    found.sort(key=objective)
-    best = next((p for p in found if not check or _valid(p, model, goal)), None)
+    best = _cheapest(found, model, goal, check)
     log.info("greedy: %s in %.2f s (%d of %d passes)",
              f"makespan {best.makespan} ticks" if best else "no plan",
              time.monotonic() - t0, len(found), len(passes))
     return best
+
+
+def _cheapest(found: list[Plan], model: m.ProcessModel, goal: m.Goal, check: bool) -> Plan | None:
+    """The cheapest plan by the ranked objective (that the validator accepts, when `check`)."""
+    return next((p for p in sorted(found, key=objective) if not check or _valid(p, model, goal)), None)
 
 
 def _valid(plan: Plan, model: m.ProcessModel, goal: m.Goal) -> bool:

@@ -28,6 +28,7 @@ class Statics:
     follow: dict[str, int]  # Perform URI -> ticks its robot still owes the same body afterwards
 
     def join_of(self, uri: str) -> str | None:
+        """The Split-Join the construct is a direct child of, if any."""
         return self.parent.get(uri)
 
 
