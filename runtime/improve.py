@@ -1,11 +1,15 @@
 """Improve a valid plan: local search for a shorter makespan, and fewer robots at equal times.
 
-`improve_plan` is an anytime local search over step lists (runtime.improve_replay
-decodes a list into a left-shifted plan through the interpreter,
-runtime.improve_moves changes lists). A candidate is kept when it is no worse
-by the ranked objective (makespan, robots used, busy time), so the search
-can cross plateaus; the best lists are validated once at the end, best
-first, and the input plan is returned when nothing better validates.
+`improve_plan` is an anytime local search over step lists. The interpreter
+replay (runtime.improve_replay) turns a list into a left-shifted plan, exactly
+but slowly; an estimate (runtime.improve_estimate) times a list a thousand
+times faster with predecessors learnt from replays. Each round walks a few
+hundred moves (runtime.improve_moves) on estimates, keeping moves no worse by
+the ranked objective (makespan, robots used, busy time; then compactness),
+so it crosses plateaus; improving walks are replayed, and a replay that
+disagrees teaches the estimate and sends the search back. The best replayed
+plans are validated at the end, best first, and the input plan comes back
+when nothing better validates.
 
 `consolidate_robots` serves the objective's second criterion: planners
 optimise makespan only, so it hands all steps of one robot to another robot
@@ -82,17 +86,23 @@ class Search:
         self.offer(d.plan)
 
     def round(self) -> None:
-        """A walk of estimated moves from the draft (sideways steps allowed); keep its best draft.
-
-        The draft is replayed once it has improved in BATCH rounds, or when the search ends.
-        """
+        """One walk from the draft; the draft is replayed once it has improved in BATCH rounds."""
         self.rounds += 1
+        self.draft, self.score = self.walk()
+        if self.score[:3] < self.estimate:
+            self.estimate, self.pending = self.score[:3], self.pending + 1
+        if self.pending >= BATCH:
+            self.confirm()
+
+    def walk(self) -> tuple[Draft, tuple]:
+        """WALK estimated moves (no worse, rarely a little worse); the best draft met, the last on ties."""
         draft, value = self.draft, self.score
         best, best_value = draft, value
         names = sorted(WEIGHTS)
+        moves = [create_move(n) for n in names]
+        weights = [WEIGHTS[n] for n in names]
         for _ in range(WALK):
-            name = self.rng.choices(names, weights=[WEIGHTS[n] for n in names])[0]
-            candidate = create_move(name)(draft, self.context, self.rng)
+            candidate = self.rng.choices(moves, weights=weights)[0](draft, self.context, self.rng)
             self.moves += 1
             slots = self.estimator.schedule(candidate.specs, candidate.ids) if candidate else None
             if slots is None or not self.accept(score(candidate.specs, slots), value):  # type: ignore
@@ -101,12 +111,7 @@ class Search:
             value = score(draft.specs, slots)
             if value <= best_value:
                 best, best_value = draft, value
-        improved = best_value[:3] < self.estimate
-        self.draft, self.score = best, best_value  # the walk's best: on a plateau, the last of them
-        if improved:
-            self.estimate, self.pending = best_value[:3], self.pending + 1
-        if self.pending >= BATCH:
-            self.confirm()
+        return best, best_value
 
     def accept(self, new: tuple, old: tuple) -> bool:
         """No worse, or now and then a little longer (a walk may climb out of a dip)."""

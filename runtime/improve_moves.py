@@ -9,8 +9,11 @@ need no knowledge of the domain:
 - rebind: give one variable of the program a new value in every step that
   uses it: hand a TakeOrder (FindGuest and AskOrder share its robot) to
   another capable robot, serve another can of the same kind, meet at another
-  storage location; values that depended on the old one are repaired.
+  storage location; one-off values of the first step that uses it (where the
+  can stands) follow, and a can another group held is swapped with it.
 Steps are drawn mostly from the critical chain (what the makespan waits on).
+Moves check only what is cheap (types, capabilities, facts no process
+changes, the world as it starts); the estimate and the replay judge the rest.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ class Context:
     """What moves consult besides the draft: the model and the learnt predecessors of a step id."""
 
     model: m.ProcessModel
-    preds: Callable[[int], set[int]]
+    preds: Callable[[int], frozenset[int]]
 
 
 @dataclass(frozen=True)

@@ -49,6 +49,18 @@ def party_plan() -> Plan:
     return Plan([step_from(s) for s in doc["steps"]], doc["tick"], doc["encoding"], doc["planner"])
 
 
+@functools.cache
+def party_replayed():
+    """The party plan replayed once, with an estimator that learnt from it (ids = positions)."""
+    model, goal = party()
+    decoded = Replayer(model, goal, party_plan()).decode(specs_of(party_plan()))
+    assert decoded is not None
+    ids = list(range(len(decoded.steps)))
+    estimator = Estimator(model)
+    estimator.learn(decoded, ids, current=True)
+    return decoded, ids, estimator
+
+
 def padded(plan: Plan, factor: int = 3, gap: int = 10) -> Plan:
     """The plan with gaps: starts multiplied, plus a gap per rank (same order; ends before starts stay so)."""
     steps = [replace(s, start=s.start * factor + gap * k) for k, s in enumerate(specs_of(plan))]
@@ -97,10 +109,9 @@ def test_party_plan_gets_shorter_and_stays_valid() -> None:
     model, goal = party()
     plan = party_plan()
     assert validate(plan, model, goal).ok
-    better = improve_plan(plan, model, goal, SECONDS, max_rounds=ROUNDS)
+    better = improve_plan(plan, model, goal, SECONDS, max_rounds=2)
     assert validate(better, model, goal).ok
-    assert better.makespan < plan.makespan
-    assert objective(better) < objective(plan)
+    assert better.makespan < party_replayed()[0].plan.makespan < plan.makespan  # moves beat re-timing
 
 
 def test_replay_left_shifts_the_party_plan() -> None:
@@ -110,24 +121,17 @@ def test_replay_left_shifts_the_party_plan() -> None:
     """
     model, goal = party()
     plan = party_plan()
-    decoded = Replayer(model, goal, plan).decode(specs_of(plan))
-    assert decoded is not None and len(decoded.steps) == len(plan.steps)
+    decoded, ids, estimator = party_replayed()
+    assert len(decoded.steps) == len(plan.steps)
     assert decoded.plan.makespan < plan.makespan
     assert validate(decoded.plan, model, goal).ok
-    ids = list(range(len(decoded.steps)))
-    estimator = Estimator(model)
-    estimator.learn(decoded, ids, current=True)
     slots = estimator.schedule(tuple(decoded.steps), tuple(ids))
     assert slots == [(s.start, s.duration) for s in decoded.steps]
     assert objective_of(tuple(decoded.steps), slots) == objective(decoded.plan)
 
 
 def test_estimate_refuses_a_step_before_its_predecessor() -> None:
-    model, goal = party()
-    decoded = Replayer(model, goal, party_plan()).decode(specs_of(party_plan()))
-    ids = list(range(len(decoded.steps)))
-    estimator = Estimator(model)
-    estimator.learn(decoded, ids, current=True)
+    decoded, ids, estimator = party_replayed()
     k = next(k for k in ids if estimator.preds(k))
     j = min(estimator.preds(k))
     order = list(ids)
@@ -147,6 +151,12 @@ def test_an_unreplayable_plan_is_returned_unchanged() -> None:
     model, goal, best = folder("A1.1")
     empty = Plan([], best.tick, best.encoding, best.planner)
     assert improve_plan(empty, model, goal, SECONDS, max_rounds=ROUNDS) is empty
+
+
+def test_no_time_no_change() -> None:
+    """A budget too small for one replay returns the input plan itself."""
+    model, goal = party()
+    assert improve_plan(party_plan(), model, goal, 0.0) is party_plan()
 
 
 def test_consolidate_robots_still_merges() -> None:
