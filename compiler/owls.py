@@ -594,6 +594,7 @@ LANGUAGE_PREFIXES = (str(RDF), str(RDFS), "http://www.w3.org/2002/07/owl#")  # o
 
 # ------------------------------------------------------------ type clashes -
 WORLD_KINDS = {m.ROBOT_CLASS: "robot", m.LOCATION_CLASS: "location", m.HARDWARE_CLASS: "hardware"}
+OWL_THING = "http://www.w3.org/2002/07/owl#Thing"
 
 
 def _check_type(world: m.World, cid: str, param: m.Parameter, term: m.Term) -> None:
@@ -604,6 +605,21 @@ def _check_type(world: m.World, cid: str, param: m.Parameter, term: m.Term) -> N
     if want is not None and got is not None and want != got:
         raise ModelError(cid, f"type clash: binds {term} (a {got}) to {local_name(param.uri)}, "
                               f"which takes a {want}", hint="bind a value of the input's parameterType")
+    # a typo such as vocabRobot for op:Robot on either side: no individual could ever fill both
+    if want in WORLD_KINDS.values() and isinstance(term, m.Var) and _undefined(world, term.type):
+        raise ModelError(cid, f"type clash: binds {term} of class {term.type}, which no loaded ontology "
+                              f"defines, to {local_name(param.uri)}, which takes a {want}",
+                         hint=f"fix the class URI or declare it rdfs:subClassOf {param.type}")
+    if got in WORLD_KINDS.values() and want is None and _undefined(world, param.type):
+        raise ModelError(cid, f"type clash: binds {term} (a {got}) to {local_name(param.uri)} of class "
+                              f"{param.type}, which no loaded ontology defines",
+                         hint="fix the class URI or declare it under op:Robot, op:Location or op:Hardware")
+
+
+def _undefined(world: m.World, cls: str) -> bool:
+    """Whether nothing loaded says anything about class `cls` (no superclass, no instance)."""
+    return not cls.startswith(m.XSD) and cls not in WORLD_KINDS and cls != OWL_THING \
+        and not world.superclasses.get(cls) and not world.instances(cls)
 
 
 def _class_kind(world: m.World, cls: str) -> str | None:

@@ -109,11 +109,8 @@ def test_kept_mutant(folder: Path) -> None:
     assert fragment in run.err
 
 
-@pytest.mark.xfail(strict=True, reason="loader lets a composite's ?robot (op:Robot) bind an input of an "
-                                       "unrelated undefined class (vocabRobot); the flat encoding then "
-                                       "raises UPTypeError. Refusing it breaks test_load's valueType case: "
-                                       "needs a decision on bindings to undefined classes")
 def test_open_var_bound_to_an_unrelated_class() -> None:
     """fuzz seed 11 mutant 967 (RDF/XML of B1.2.8, a byte deleted: op:Robot became vocabRobot)."""
     run = fuzz.run_cli(["compile", "--encoding", "flat", str(KEPT / "open" / "unrelated-class-binding")])
     assert fuzz.failure(run) == "", run.err
+    assert run.code == 2 and "vocabRobot, which no loaded ontology defines" in run.err

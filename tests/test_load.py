@@ -178,11 +178,18 @@ def test_bindings_this_perform_other_perform_and_value_type(tmp_path: Path) -> N
     {binding(":B_x", value_of(":C_out", ":P1"))} ,
     {binding(":B_y", value_of(":B_x", "process:ThisPerform"))} ,
     {binding(":B_robot", "process:valueType :Mobile")}"""
-    p2 = top(model_of(tmp_path, body)).children[1]
+    p2 = top(model_of(tmp_path, body, ":Mobile rdfs:subClassOf op:Robot .\n")).children[1]
     out = m.Var(EX + "P1/C_out", m.XSD + "string")
     assert p2.arg(EX + "B_x") == out and p2.arg(EX + "B_y") == out
     assert p2.arg(EX + "B_robot") == m.Var(EX + "P2/B_robot", EX + "Mobile")
     assert [uri for uri, _ in p2.args] == [EX + "B_robot", EX + "B_x", EX + "B_y"]
+
+
+def test_value_type_of_an_undefined_class_for_a_robot_is_a_type_clash(tmp_path: Path) -> None:
+    body = f"""[ a process:Perform ; process:process :B ; process:hasDataFrom
+    {binding(":B_robot", "process:valueType :Mobil")} ]"""
+    with pytest.raises(ModelError, match="t#Mobil, which no loaded ontology defines"):
+        model_of(tmp_path, body)
 
 
 def test_simple_process_is_performed_as_its_realisation(tmp_path: Path) -> None:
