@@ -131,7 +131,11 @@ class Replayer:
         scheduler = self._scheduler(at, timeline)
         options = [(w, env) for w, env in frontier(at.program, timeline) if w.perform.process == spec.process]
         wanted = dict(spec.args)
-        exact = [(w, env, wanted) for w, env in options if _fits(w, env, wanted, self.model.world)]
+        once: dict[tuple, tuple] = {}  # the same Perform in several configurations is placed alike
+        for w, env in options:
+            if _fits(w, env, wanted, self.model.world):
+                once.setdefault((w.perform, w.ready.t), (w, env, wanted))
+        exact = list(once.values())
         hit = self._first(at, scheduler, exact, spec)
         if hit is None:
             hit = self._first(at, scheduler, self._repairs(options, wanted, pinned, taken), spec)
