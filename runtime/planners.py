@@ -210,25 +210,36 @@ def _tighten(conn, compiled, spec: PlannerSpec, timeout: float, best: PlanningOu
 
 
 def _anytime(conn, compiled, spec: PlannerSpec, timeout: float, stream) -> None:
-    """A plain solve first (robust and fast), then the engine's own optimiser, else deadlines.
+    """The engine's optimiser from the start: its first plan is the first plan, then improvements.
 
-    aries 0.5's optimiser sometimes panics or hangs; the plain plan is already
-    with the parent by then, which stops waiting at its improvement deadline.
+    (A plain solve first, then the optimiser, would find the first plan twice.)
+    aries 0.5's optimiser sometimes panics or hangs: after a panic the plain
+    solve (no plan yet) or deadline tightening (from the best plan) takes
+    over; on a hang the parent keeps the best plan it has at its deadline.
     """
     from unified_planning.shortcuts import AnytimePlanner
 
-    t0 = time.perf_counter()
-    best = _oneshot(compiled, spec, timeout, stream)
-    conn.send(best)
-    if not best.status.solved:
-        return
+    t0, best = time.perf_counter(), None
     try:
         with AnytimePlanner(**engine_kwargs(compiled, spec)) as engine:
             for result in engine.get_solutions(compiled.problem, timeout=timeout, output_stream=stream):
-                conn.send(_outcome(compiled, spec, result, time.perf_counter() - t0))
+                outcome = _outcome(compiled, spec, result, time.perf_counter() - t0, _tail(stream))
+                conn.send(outcome)
+                best = outcome if _better(outcome, best) else best
     except Exception as err:  # noqa: BLE001 - e.g. a server panic while improving a plan
-        log.info("%s crashed while optimising (%s); tightening deadlines instead", spec.name, err)
-        _tighten(conn, compiled, spec, timeout, best, t0)
+        log.info("%s crashed in its optimiser (%s)", spec.name, err)
+        left = max(0.1, timeout - (time.perf_counter() - t0))
+        if best is None or not best.status.solved:
+            conn.send(_oneshot(compiled, spec, left, stream))
+        else:
+            _tighten(conn, compiled, spec, left, best, time.perf_counter())
+
+
+def _tail(stream, size: int = 2000) -> str:
+    """The end of the engine's log so far, read without moving the offset the server writes at."""
+    fd = stream.fileno()
+    end = os.fstat(fd).st_size
+    return os.pread(fd, size, max(0, end - size)).decode("utf-8", "replace")
 
 
 def _better(new: PlanningOutcome, old: PlanningOutcome | None) -> bool:
@@ -249,8 +260,7 @@ def _oneshot(compiled, spec: PlannerSpec, timeout: float, stream) -> PlanningOut
     t0 = time.perf_counter()
     with OneshotPlanner(**engine_kwargs(compiled, spec)) as engine:
         result = engine.solve(compiled.problem, timeout=timeout, output_stream=stream)
-    stream.seek(0)
-    return _outcome(compiled, spec, result, time.perf_counter() - t0, stream.read()[-2000:])
+    return _outcome(compiled, spec, result, time.perf_counter() - t0, _tail(stream))
 
 
 def _solve_here(conn, compiled, spec: PlannerSpec, timeout: float) -> None:

@@ -98,3 +98,40 @@ def test_aries_with_a_min_depth_plans_a_loop() -> None:
     cp = compile_files([A1_1.parent / "A1.7"], encoding="htn").compiled
     outcome = solve(cp, "aries", timeout=30.0)
     assert outcome.status.solved and len(outcome.plan.steps) == 1
+
+
+class _PanickingAnytime:
+    """aries' optimiser as it sometimes behaves: `plans` real results, then a server panic."""
+
+    plans = 0
+    marker = ""  # a file written when the panic happens (the child's proof for the parent)
+
+    def __init__(self, **kwargs) -> None:
+        from unified_planning.shortcuts import OneshotPlanner
+
+        self._inner = OneshotPlanner(**kwargs)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._inner.destroy()
+
+    def get_solutions(self, problem, timeout=None, output_stream=None):
+        for _ in range(self.plans):
+            yield self._inner.solve(problem, timeout=timeout, output_stream=output_stream)
+        Path(self.marker).write_text("panicked", encoding="utf-8")
+        raise RuntimeError("thread panicked (simulated)")
+
+
+@pytest.mark.parametrize("plans", [0, 1])
+def test_a_panicking_optimiser_still_yields_a_plan(compiled, monkeypatch, tmp_path, plans: int) -> None:
+    import unified_planning.shortcuts as ups
+
+    monkeypatch.setattr(_PanickingAnytime, "plans", plans)
+    monkeypatch.setattr(_PanickingAnytime, "marker", str(tmp_path / "panicked"))
+    monkeypatch.setattr(ups, "AnytimePlanner", _PanickingAnytime)  # the forked child inherits it
+    outcome = solve(compiled.compiled, "aries", timeout=30.0)
+    assert (tmp_path / "panicked").exists()
+    assert outcome.status.solved
+    assert [s.process.rsplit("_", 1)[-1] for s in outcome.plan.steps] == ["1", "2"]
