@@ -329,11 +329,16 @@ def _stamped(best: PlanningOutcome | None, first: float | None) -> PlanningOutco
     return best
 
 
-def solve(compiled, planner: str, timeout: float = DEFAULT_TIMEOUT, improve: float = 3.0) -> PlanningOutcome:
+def solve(compiled, planner: str, timeout: float = DEFAULT_TIMEOUT, improve: float = 3.0,
+          warm_start: Plan | None = None) -> PlanningOutcome:
     """Solve `compiled` with one planner in a contained child process.
 
     An anytime planner may improve its first plan for `improve` times as long
-    as that plan took (the executive replans with less).
+    as that plan took (the executive replans with less). `warm_start`, a
+    validated plan from elsewhere (e.g. the constructive planner), is a floor:
+    the outcome is never worse. aries takes no warm start of ours: for htn it
+    rejects any (its warm-up instantiates free actions, which a hierarchical
+    problem forbids), for flat it needs every control action re-timed.
     """
     spec = create_planner(planner)
     if compiled.encoding not in spec.encodings:
@@ -349,16 +354,33 @@ def solve(compiled, planner: str, timeout: float = DEFAULT_TIMEOUT, improve: flo
     outcome, finished = _collect(parent, t0, timeout, improve)
     _kill_group(proc.pid)
     proc.join(5)
-    elapsed = time.perf_counter() - t0
+    result = _final(outcome, finished, spec, timeout, proc.exitcode, time.perf_counter() - t0)
+    return _floored(result, warm_start) if warm_start is not None else result
+
+
+def _final(outcome: PlanningOutcome | None, finished: bool, spec: PlannerSpec, timeout: float,
+           exitcode: int | None, elapsed: float) -> PlanningOutcome:
+    """The child's best outcome with the wall time, or why there is none."""
     if outcome is None:
-        status = PlanStatus.ERROR if finished or proc.exitcode not in (None, -9) else PlanStatus.TIMEOUT
+        status = PlanStatus.ERROR if finished or exitcode not in (None, -9) else PlanStatus.TIMEOUT
         why = f"no answer within {timeout:g} s" if status is PlanStatus.TIMEOUT else \
-            f"crashed (exit code {proc.exitcode})"
+            f"crashed (exit code {exitcode})"
         return PlanningOutcome(status, spec.name, seconds=elapsed, message=f"{spec.name} {why}")
     if outcome.status.solved and not finished:
         outcome.message = f"stopped improving after {elapsed:.1f} s"
     outcome.seconds = elapsed
     return outcome
+
+
+def _floored(outcome: PlanningOutcome, warm: Plan) -> PlanningOutcome:
+    """The outcome, or the warm-start plan when the planner found nothing shorter."""
+    if outcome.status.solved and outcome.plan is not None and outcome.plan.makespan <= warm.makespan:
+        outcome.extra["warm_start"] = "beaten" if outcome.plan.makespan < warm.makespan else "equalled"
+        return outcome
+    found = f"{outcome.plan.makespan} ticks" if outcome.plan is not None else outcome.status.value
+    return PlanningOutcome(PlanStatus.SOLVED_SATISFICING, outcome.planner, warm, outcome.seconds,
+                           f"kept the warm start ({warm.makespan} ticks; {outcome.planner}: {found})",
+                           outcome.log_tail, {**outcome.extra, "warm_start": "kept"})
 
 
 def _receive(conn) -> PlanningOutcome | None:

@@ -135,3 +135,28 @@ def test_a_panicking_optimiser_still_yields_a_plan(compiled, monkeypatch, tmp_pa
     assert (tmp_path / "panicked").exists()
     assert outcome.status.solved
     assert [s.process.rsplit("_", 1)[-1] for s in outcome.plan.steps] == ["1", "2"]
+
+
+def _later(plan, ticks: int):
+    """The same plan started `ticks` later (still valid, longer)."""
+    from dataclasses import replace
+
+    from runtime.plan import Plan
+
+    steps = [replace(s, start=s.start + ticks) for s in plan.steps]
+    return Plan(steps, plan.tick, plan.encoding, "elsewhere")
+
+
+def test_a_longer_warm_start_is_beaten(compiled) -> None:
+    first = solve(compiled.compiled, "aries", timeout=30.0).plan
+    outcome = solve(compiled.compiled, "aries", timeout=30.0, warm_start=_later(first, 100))
+    assert outcome.plan.planner == "aries" and outcome.extra["warm_start"] == "beaten"
+    assert outcome.plan.makespan < first.makespan + 100
+
+
+def test_a_warm_start_survives_a_crashing_planner(fakes, compiled) -> None:
+    warm = _later(solve(compiled.compiled, "aries", timeout=30.0).plan, 0)
+    outcome = solve(compiled.compiled, "fake-crash", timeout=5.0, warm_start=warm)
+    assert outcome.status is PlanStatus.SOLVED_SATISFICING and outcome.plan is warm
+    assert outcome.extra["warm_start"] == "kept" and "crashed" not in outcome.message
+    assert outcome.message == f"kept the warm start ({warm.makespan} ticks; fake-crash: error)"
