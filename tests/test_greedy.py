@@ -20,6 +20,7 @@ from compiler.load import load
 from compiler.pipeline import resolve_goal
 from runtime.bounds import lower_bound
 from runtime.greedy import PASSES, Search, construct, know
+from runtime.greedy_needs import robot_needs
 from runtime.greedy_rank import RULES
 from runtime.greedy_steps import options
 from runtime.greedy_timeline import GrowingTimeline
@@ -186,3 +187,24 @@ def test_capabilities_of_robot_parameters_are_respected() -> None:
     for step in plan.steps:
         robot = model.world.robots[step.robot]  # type: ignore[index]
         assert all(robot.has_capability(c) for c in model.processes[step.process].requires)  # type: ignore
+
+
+def test_robot_parameters_carry_the_hardware_their_steps_need() -> None:
+    """The tray carrier drives and delivers (Base and Tray); the loader picks and loads (Arm)."""
+    needs = robot_needs(party()[0])
+    op = "http://owlsplan.org/vocab#"
+    assert needs[CP + "ServeByTray_carrier"] == {op + "Tray", op + "Base"}
+    assert needs[CP + "ServeByTray_loader"] == {op + "Arm"}
+    assert needs[CP + "TakeOrder_robot"] == {op + "Camera"}
+
+
+def test_sifting_drops_drinks_of_the_wrong_kind_before_ranking() -> None:
+    """Orders are planned as cola: a PickUp of the water or the juice for a guest is doomed at once."""
+    search, program = _party_after(4)
+    timeline = GrowingTimeline(search.model, program.steps)
+    found = options(program, (), timeline, search.known.grounder)
+    drinks = {str(o.step.arg(CP + "PickUp_drink").value) for o in found if o.step.process == CP + "PickUp"}
+    kept = {str(o.step.arg(CP + "PickUp_drink").value) for o in search.sift(found, timeline)
+            if o.step.process == CP + "PickUp"}
+    assert {CP + "water_1", CP + "juice_1"} <= drinks
+    assert kept and not kept & {CP + "water_1", CP + "juice_1"}
