@@ -79,8 +79,10 @@ def know(model: m.ProcessModel) -> Known:
 
 # (rule, strict) in the order tried (measured on parties, hospital, fleet and nested instances);
 # the permissive pass last catches programs that must undo what a waiting step needs
-PASSES: tuple[tuple[str, bool], ...] = (("end-any", True), ("start-follow-any", True), ("end-follow", True),
-                                        ("start-follow", True), ("start-follow-any", False))
+PASSES: tuple[tuple[str, bool], ...] = (
+    ("end-shared", True), ("end-any", True), ("start-follow-any", True), ("end-follow", True),
+    ("start-follow", True), ("start-follow-any", False),
+)
 
 
 @dataclass
@@ -147,8 +149,7 @@ class Search:
             if kept.get(key, 0) >= TWINS:
                 continue
             now = [timeline.state_at(o.step.start)]
-            if not self.known.deadends.doomed(outlooks[id(o.config)], dict(env), o.waiting.perform,
-                                              _values(o), now):
+            if not self.known.deadends.doomed(outlooks[id(o.config)], dict(env), o.entered, _values(o), now):
                 kept[key] = kept.get(key, 0) + 1
                 out.append(o)
         return out

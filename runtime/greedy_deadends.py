@@ -142,23 +142,24 @@ class DeadEnds:
                     index.setdefault(t, []).append(p)
         return index
 
-    def doomed(self, outlook: dict[m.Var, list[m.Perform]], env: Env, own: m.Perform, new: Env,
-               states: list[State]) -> bool:
-        """Whether running Perform `own` with values `new` kills a must-run step that uses one of them.
+    def doomed(self, outlook: dict[m.Var, list[m.Perform]], env: Env, entered: tuple[pg.Node, ...],
+               new: Env, states: list[State]) -> bool:
+        """Whether an option's values `new` kill a must-run step that uses one of them.
 
         The cheap test before the interpreter reads an option: only Performs naming
         a newly bound variable are checked (a carrier without a tray, a drink of the
-        wrong kind), with the facts of now; for the first step of a part, its
-        body's other steps too (the PickUp that starts ServeByTray binds the drink
-        its Deliver must match). `outlook` is the configuration's, from `outlook`.
+        wrong kind), with the facts of now: the configuration's (`outlook`) and those
+        of the parts the frontier entered to reach the option (`entered`: the
+        ServeByTray a PickUp starts holds the Deliver that must match the order).
         """
         fresh = {v: c for v, c in new.items() if v not in env}
         if not fresh:
             return False
         both = {**env, **fresh}
-        starts = len(fresh) == len([t for _, t in own.args if isinstance(t, m.Var)])
         touched = {id(p): p for v in fresh for p in outlook.get(v, ())}
-        touched.update({id(p): p for p in (self.musts.partners(own, both) if starts else [])})
+        for node in entered:
+            inner = self.musts.of(node, both)
+            touched.update({id(p): p for p in inner if any(t in fresh for _, t in p.args)})
         for p in touched.values():
             if self.pruner.dead(p, both):
                 return True

@@ -32,17 +32,11 @@ class Musts:
     changed: frozenset[str] = field(init=False)  # predicates some step's effect changes
     start: State = field(init=False)
     bodies: dict[m.Perform, m.Construct | None] = field(default_factory=dict)
-    homes: dict[str, tuple[m.Perform, m.Construct]] = field(default_factory=dict)  # Perform URI -> it, body
-    shared: dict[m.Perform, list[m.Perform]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.changed = frozenset({e.atom.predicate for p in self.model.atomic for r in p.results
                                   for e in r.effects} | {AT, m.FINISHED})
         self.start = State(frozenset(self.model.world.facts), self.model.world)
-        for proc in self.model.composite:
-            for c in m.walk(proc.body) if proc.body is not None else ():
-                if isinstance(c, m.Perform):
-                    self.homes[c.uri] = (c, proc.body)  # type: ignore[assignment]
 
     def of(self, node: pg.Node, env: Env) -> Iterator[m.Perform]:
         """Atomic Performs the configuration's node must still execute."""
@@ -93,24 +87,6 @@ class Musts:
             fresh = pg.renamer(f"greedy-musts.{len(self.bodies)}")
             self.bodies[p] = pg.subst_construct(proc.body, lambda v: args.get(v) or fresh(v))
         return self.bodies[p]
-
-    def partners(self, p: m.Perform, env: Env) -> list[m.Perform]:
-        """Must-run Performs of the body `p` belongs to that share a variable with it (not `p`).
-
-        For the first step of a part not entered yet (none of its variables is
-        bound): then none of these has run, and all must once `p` runs.
-        """
-        home = self.homes.get(p.uri)
-        if home is None:
-            return []
-        static, body = home
-        if p not in self.shared:
-            rename = {t: dict(p.args).get(u, t) for u, t in static.args if isinstance(t, m.Var)}
-            inner = pg.subst_construct(body, lambda v: rename.get(v, v))
-            mine = {t for _, t in p.args if isinstance(t, m.Var)}
-            self.shared[p] = [q for q in self.static(inner, {}) if q.uri != p.uri
-                              and mine & {t for _, t in q.args if isinstance(t, m.Var)}]
-        return self.shared[p]
 
     def decided(self, cond: m.Condition, env: Env) -> bool | None:
         """The condition's value if it is ground under `env` and no step can change it, else None."""

@@ -13,7 +13,10 @@ option and at a `Look` over the plan so far:
   (a tray robot choosing the storage place before any arm robot has picked
   there commits it to a place and a wait); the partner should lead;
 - follow: the work the step's own robot owes the same body afterwards (a
-  PickUp read as ServeByTray leaves the arm robot less than as ServeByArm).
+  PickUp read as ServeByTray leaves the arm robot less than as ServeByArm);
+- end-shared: the end, plus the step's length when it takes the robot with
+  the most work no other can do although another could do it (the one arm
+  robot should not take orders that the tray robot can take).
 Steps that destroy a fact a waiting step needs now (runtime.greedy_deadends)
 are flagged; the search skips or postpones them. Rules are registered in RULES.
 """
@@ -107,6 +110,18 @@ class Look:
         bound = self._bound[id(env)]
         return not any(isinstance(t, m.Var) and t in bound for _, t in o.waiting.perform.args)
 
+    def hogs(self, o: Option) -> int:
+        """The step's ticks if it takes the robot with the most work no other can do, and another could."""
+        ex = self.statics.exclusive
+        robot = o.step.robot
+        if robot is None or ex.get(robot, 0) < max(ex.values(), default=0) or ex.get(robot, 0) == 0:
+            return 0
+        proc = self.model.processes[o.step.process]
+        needs = proc.requires  # type: ignore[union-attr]
+        others = [r for r in self.model.world.robots.values()
+                  if ex.get(r.uri, 0) < ex[robot] and all(r.has_capability(c) for c in needs)]
+        return o.step.duration if others else 0
+
     def clobbers(self, o: Option) -> bool:
         """Whether the option destroys a fact another must-run step needs now (runtime.greedy_deadends)."""
         proc = self.model.processes[o.step.process]
@@ -125,6 +140,7 @@ FEATURES: dict[str, Feature] = {
     "leads": lambda o, look: o.waiting.perform.uri in look.statics.positioning and look.fresh(o),
     "start": lambda o, look: o.step.start + look.wait(o),
     "end": lambda o, look: o.step.end + look.wait(o),
+    "end-shared": lambda o, look: o.step.end + look.wait(o) + look.hogs(o),
     "fresh": lambda o, look: look.fresh(o),
     "follow": lambda o, look: look.statics.follow.get(o.waiting.perform.uri, 0),
 }
@@ -135,6 +151,7 @@ RULES: dict[str, tuple[str, ...]] = {
     "end-follow": ("leads", "end", "fresh", "follow", "start"),
     "end": ("leads", "end", "fresh", "start"),
     "end-any": ("end", "fresh", "start"),
+    "end-shared": ("end-shared", "fresh", "start"),
     "end-follow-any": ("end", "fresh", "follow", "start"),
     "start-follow-any": ("start", "fresh", "end", "follow"),
 }

@@ -26,6 +26,7 @@ class Statics:
     parent: dict[str, str]  # Perform URI -> URI of the Split-Join it is a direct child of
     positioning: frozenset[str]  # Performs that drive a robot where a later step needs it
     follow: dict[str, int]  # Perform URI -> ticks its robot still owes the same body afterwards
+    exclusive: dict[str, int]  # robot URI -> how many atomic processes no other robot can do
 
     def join_of(self, uri: str) -> str | None:
         """The Split-Join the construct is a direct child of, if any."""
@@ -98,4 +99,19 @@ def statics(model: m.ProcessModel) -> Statics:
         for c in m.walk(proc.body):
             if isinstance(c, m.SplitJoin):
                 parent.update({child.uri: c.uri for child in c.children})
-    return Statics(parent, frozenset(positioning), follow)
+    return Statics(parent, frozenset(positioning), follow, exclusive_work(model))
+
+
+def capable(model: m.ProcessModel, proc: m.AtomicProcess) -> list[str]:
+    """The robots with every hardware class the process requires."""
+    return [r.uri for r in model.world.robots.values() if all(r.has_capability(c) for c in proc.requires)]
+
+
+def exclusive_work(model: m.ProcessModel) -> dict[str, int]:
+    """Per robot: the atomic processes only it can do (AMIGO, the one arm robot, has four)."""
+    out = dict.fromkeys(model.world.robots, 0)
+    for proc in model.atomic:
+        robots = capable(model, proc) if proc.agent is not None else []
+        if len(robots) == 1:
+            out[robots[0]] += 1
+    return out

@@ -16,7 +16,8 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 
 from compiler import model as m
-from runtime.baseline_steps import Held, Placed, Scheduler, frontier
+from runtime.baseline_steps import Held, Placed, Scheduler
+from runtime.greedy_frontier import Entered, frontier
 from runtime.greedy_needs import robot_needs
 from runtime.plan import PlanStep
 from runtime.program import INSTANCE, Config, Program, Waiting
@@ -36,6 +37,7 @@ class Option:
     config: Config
     waiting: Waiting
     env: Env
+    entered: Entered = ()  # parts the frontier entered to reach the Perform (runtime.greedy_frontier)
 
 
 @dataclass(frozen=True)
@@ -215,8 +217,9 @@ def options(program: Program, held: Held, timeline: Timeline, grounder: Grounder
     ends = sorted({e for _, _, e in live})
     out: dict[tuple, Option] = {}
     for cfg in program.configs:
-        for w, env in frontier(replace(program, configs=(cfg,)), timeline):
+        for w, env, entered in frontier(replace(program, configs=(cfg,)), timeline):
             t0 = max(floor, w.ready.t)
             for step, items in grounder.placed(w, env, sched, [t0] + [e for e in ends if e > t0]):
-                out.setdefault((w, step.start, repr(step.args), id(cfg)), Option(step, items, cfg, w, env))
+                option = Option(step, items, cfg, w, env, entered)
+                out.setdefault((w, step.start, repr(step.args), id(cfg)), option)
     return list(out.values())

@@ -142,11 +142,13 @@ def test_generated_party_2x4_is_solved(tmp_path: Path) -> None:
     assert len(served | handed) == 4
 
 
-def _party_after(steps: int) -> tuple[Search, Any]:
-    """A search on the default party, and its program after the first `steps` steps of its plan."""
+def _party_after_first_order() -> tuple[Search, Any]:
+    """A search on the default party, and its program once its plan has taken the first order."""
     model, goal = party()
     search = Search(model, goal, RULES["start"], True, time.monotonic() + TIMEOUT, know(model))
-    return search, progress(initial_program(model, goal), party_plan().steps[:steps])
+    steps = party_plan().steps
+    first = next(i for i, s in enumerate(steps) if s.process == CP + "AskOrder")
+    return search, progress(initial_program(model, goal), steps[:first + 1])
 
 
 def test_a_tray_robot_sent_to_a_side_table_is_dead_at_once() -> None:
@@ -155,7 +157,7 @@ def test_a_tray_robot_sent_to_a_side_table_is_dead_at_once() -> None:
     Once an order is taken, DriveTo(PICO, side table) for that guest's tray path must be dead at
     commit time, DriveTo(PICO, bar) live.
     """
-    search, program = _party_after(4)
+    search, program = _party_after_first_order()
     timeline = GrowingTimeline(search.model, program.steps)
     found = options(program, (), timeline, search.known.grounder)
     drives = {str(o.step.arg(CP + "DriveTo_location").value).rsplit("#", 1)[-1]: o for o in found
@@ -200,7 +202,7 @@ def test_robot_parameters_carry_the_hardware_their_steps_need() -> None:
 
 def test_sifting_drops_drinks_of_the_wrong_kind_before_ranking() -> None:
     """Orders are planned as cola: a PickUp of the water or the juice for a guest is doomed at once."""
-    search, program = _party_after(4)
+    search, program = _party_after_first_order()
     timeline = GrowingTimeline(search.model, program.steps)
     found = options(program, (), timeline, search.known.grounder)
     drinks = {str(o.step.arg(CP + "PickUp_drink").value) for o in found if o.step.process == CP + "PickUp"}
