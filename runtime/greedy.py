@@ -140,6 +140,7 @@ class Search:
         """
         outlooks: dict[int, dict] = {}
         kept: dict[tuple, int] = {}
+        self.known.deadends.forget()
         out = []
         for o in found:
             node, env = o.config
@@ -191,7 +192,7 @@ def _plan(program: Program, model: m.ProcessModel) -> Plan:
     return Plan(list(program.steps), tick=model.world.tick, planner=PLANNER_NAME)
 
 
-def construct(model: m.ProcessModel, goal: m.Goal, timeout: float = 10.0, budget: float = 1.0,
+def construct(model: m.ProcessModel, goal: m.Goal, timeout: float = 60.0, budget: float = 1.0,
               passes: tuple[tuple[str, bool], ...] = PASSES, check: bool = True) -> Plan | None:
     """A plan built by list scheduling, the cheapest of the passes run, or None.
 

@@ -67,6 +67,7 @@ class DeadEnds:
     overlap: dict[tuple[str, str], bool] = field(default_factory=dict)
     uses: dict[str, set[tuple[str, int]]] = field(default_factory=dict)
     made: dict[m.Atom, bool] = field(default_factory=dict)
+    parts: dict[int, tuple[pg.Node, list[m.Perform]]] = field(default_factory=dict)
     seen: dict[tuple, bool] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -142,6 +143,16 @@ class DeadEnds:
                     index.setdefault(t, []).append(p)
         return index
 
+    def inside(self, node: pg.Node, env: Env) -> list[m.Perform]:
+        """The must-run Performs of an entered part (remembered until `forget`: many options share parts)."""
+        if id(node) not in self.parts:
+            self.parts[id(node)] = (node, list(self.musts.of(node, env)))
+        return self.parts[id(node)][1]
+
+    def forget(self) -> None:
+        """Drop the remembered parts (they belong to one search node)."""
+        self.parts.clear()
+
     def doomed(self, outlook: dict[m.Var, list[m.Perform]], env: Env, entered: tuple[pg.Node, ...],
                new: Env, states: list[State]) -> bool:
         """Whether an option's values `new` kill a must-run step that uses one of them.
@@ -158,8 +169,7 @@ class DeadEnds:
         both = {**env, **fresh}
         touched = {id(p): p for v in fresh for p in outlook.get(v, ())}
         for node in entered:
-            inner = self.musts.of(node, both)
-            touched.update({id(p): p for p in inner if any(t in fresh for _, t in p.args)})
+            touched.update({id(p): p for p in self.inside(node, env) if any(t in fresh for _, t in p.args)})
         for p in touched.values():
             if self.pruner.dead(p, both):
                 return True
