@@ -35,7 +35,7 @@ log = logging.getLogger(__name__)
 KEEP_BEST = 4  # improving plans remembered for the final validation (best first)
 WALK = 300  # estimated moves per round (about 1 ms each on the party) before its best list is replayed
 UPHILL, UPHILL_RATE = 0.05, 0.02  # walks take a move up to 5 % longer one time in 50
-BATCH = 2  # improving rounds between replays: the estimate is rarely wrong, replays are costly
+BATCH = 4  # improving rounds between replays: the estimate is rarely wrong, a replay costs ~3 walks
 
 
 def _key(step: PlanStep) -> tuple:
@@ -89,9 +89,10 @@ class Search:
         """One walk from the draft; the draft is replayed once it has improved in BATCH rounds."""
         self.rounds += 1
         self.draft, self.score = self.walk()
-        if self.score[:3] < self.estimate:
+        improved = self.score[:3] < self.estimate
+        if improved:
             self.estimate, self.pending = self.score[:3], self.pending + 1
-        if self.pending >= BATCH:
+        if self.pending >= BATCH or (self.pending and not improved):  # or the walks stalled
             self.confirm()
 
     def walk(self) -> tuple[Draft, tuple]:
@@ -127,15 +128,19 @@ class Search:
         draft = self.draft
         keep = common_prefix(draft.specs, self.current.steps)
         new = self.replayer.decode(list(draft.specs), self.current, keep, draft.spec_pins())
-        ids = [draft.ids[o] if o >= 0 else self._fresh() for o in new.origin] if new else []
         if new is not None and objective(new.plan) <= objective(self.current.plan):
-            self.adopt(new, ids)
+            self.adopt(new, self._ids(draft, new))
             return
         self.disappointed += 1
         log.debug("improve: estimated %s, replayed %s", self.estimate, objective(new.plan) if new else None)
-        if new is not None:
-            self.estimator.learn(new, ids, current=False)
+        seen = new or self.replayer.stuck  # a replay that got stuck still shows orders it waited for
+        if seen is not None:
+            self.estimator.learn(seen, self._ids(draft, seen), current=False)
         self.adopt(self.current, self.ids)  # back to the last exact list
+
+    def _ids(self, draft: Draft, d: Decoded) -> list[int]:
+        """Step ids of a replay of `draft`: the spec's own, new ones for appended steps."""
+        return [draft.ids[o] if o >= 0 else self._fresh() for o in d.origin]
 
     def _fresh(self) -> int:
         self.fresh += 1

@@ -313,9 +313,25 @@ def _set_args(step: PlanStep, values: dict[str, m.Const], model: m.ProcessModel)
     return replace(step, args=args, robot=robot)
 
 
+def rebind_and_relocate(d: Draft, ctx: Context, rng: random.Random) -> Draft | None:
+    """A rebind, then each step that changed moves to a random place (a robot's new work fits elsewhere)."""
+    new = rebind(d, ctx, rng)
+    if new is None:
+        return None
+    changed = [sid for sid, a, b in zip(new.ids, d.specs, new.specs, strict=True) if a is not b]
+    for sid in changed:
+        i = new.ids.index(sid)
+        lo, hi = window(new, i, ctx)
+        j = rng.randint(lo, hi)
+        if j != i:
+            new = replace(new, specs=_moved(new.specs, i, j), links=_moved(new.links, i, j),
+                          ids=_moved(new.ids, i, j), slots=_moved(new.slots, i, j))
+    return new
+
+
 MoveFn = Callable[[Draft, Context, random.Random], "Draft | None"]
-MOVES: dict[str, MoveFn] = {"relocate": relocate, "rebind": rebind}
-WEIGHTS: dict[str, float] = {"relocate": 0.6, "rebind": 0.4}
+MOVES: dict[str, MoveFn] = {"relocate": relocate, "rebind": rebind, "rebind+relocate": rebind_and_relocate}
+WEIGHTS: dict[str, float] = {"relocate": 0.5, "rebind": 0.25, "rebind+relocate": 0.25}
 
 
 def create_move(name: str) -> MoveFn:

@@ -93,6 +93,7 @@ class Replayer:
     limit: int = 0
     deadline: float = float("inf")  # time.monotonic() after which a decode gives up (returns None)
     replays: int = field(default=0, init=False)
+    stuck: Decoded | None = field(default=None, init=False)  # the last replay that got stuck, so far
     pruner: Pruner = field(init=False)
 
     def __post_init__(self) -> None:
@@ -103,6 +104,7 @@ class Replayer:
                pins: Pins = NO_PINS) -> Decoded | None:
         """Replay `specs`; the first `keep` are `base`'s own first steps (their points are reused)."""
         self.replays += 1
+        self.stuck = None
         keep = min(keep, len(base.steps)) if base is not None else 0
         out = base.prefix(keep) if base is not None and keep else Decoded(points=[self.start()])
         out.origin = list(range(keep))
@@ -117,6 +119,7 @@ class Replayer:
         if not self._complete(out):
             log.debug("replay: stuck after %d of %d specs (%d dropped)", len(out.steps), len(specs),
                       len(specs) - placed)
+            self.stuck = out
             return None
         out.plan = Plan(list(out.steps), self.template.tick, self.template.encoding, self.template.planner)
         out.dropped, out.completed = len(specs) - placed, len(out.steps) - placed
