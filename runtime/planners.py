@@ -210,29 +210,29 @@ def _tighten(conn, compiled, spec: PlannerSpec, timeout: float, best: PlanningOu
 
 
 def _anytime(conn, compiled, spec: PlannerSpec, timeout: float, stream) -> None:
-    """The engine's optimiser from the start: its first plan is the first plan, then improvements.
+    """A plain solve first (robust and fast), then the engine's own optimiser, else deadlines.
 
-    (A plain solve first, then the optimiser, would find the first plan twice.)
-    aries 0.5's optimiser sometimes panics or hangs: after a panic the plain
-    solve (no plan yet) or deadline tightening (from the best plan) takes
-    over; on a hang the parent keeps the best plan it has at its deadline.
+    Measured: the optimiser alone gives its first plan as soon, which would
+    spare finding it twice, but with it the executive's E2 run (a replan
+    after a failure) got no plan within its 10 s timeout in 2 of 6 runs (0 of
+    6 this way). aries 0.5's optimiser also panics or hangs at times; the
+    plain plan is with the parent by then, which stops waiting at its
+    improvement deadline.
     """
     from unified_planning.shortcuts import AnytimePlanner
 
-    t0, best = time.perf_counter(), None
+    t0 = time.perf_counter()
+    best = _oneshot(compiled, spec, timeout, stream)
+    conn.send(best)
+    if not best.status.solved:
+        return
     try:
         with AnytimePlanner(**engine_kwargs(compiled, spec)) as engine:
             for result in engine.get_solutions(compiled.problem, timeout=timeout, output_stream=stream):
-                outcome = _outcome(compiled, spec, result, time.perf_counter() - t0, _tail(stream))
-                conn.send(outcome)
-                best = outcome if _better(outcome, best) else best
+                conn.send(_outcome(compiled, spec, result, time.perf_counter() - t0, _tail(stream)))
     except Exception as err:  # noqa: BLE001 - e.g. a server panic while improving a plan
-        log.info("%s crashed in its optimiser (%s)", spec.name, err)
-        left = max(0.1, timeout - (time.perf_counter() - t0))
-        if best is None or not best.status.solved:
-            conn.send(_oneshot(compiled, spec, left, stream))
-        else:
-            _tighten(conn, compiled, spec, left, best, time.perf_counter())
+        log.info("%s crashed while optimising (%s); tightening deadlines instead", spec.name, err)
+        _tighten(conn, compiled, spec, timeout, best, t0)
 
 
 def _tail(stream, size: int = 2000) -> str:
