@@ -155,10 +155,12 @@ class Search:
 
 def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float, seed: int = 0,
                  max_rounds: int | None = None) -> Plan:
-    """A plan at least as good as `plan` and valid, found within `seconds` (plus one validation).
+    """A plan at least as good as `plan` and valid, found within about `seconds`.
 
-    The first replay of the plan (what removes needless waits) and the last
-    must fit in `seconds`, else `plan` comes back as it was.
+    The first replay of the plan (what removes needless waits) must fit in
+    `seconds`, else `plan` comes back as it was; the last replay (of the best
+    walk since the one before) and one validation may run past it by about
+    one replay's time.
 
     Reproducible for a seed when `max_rounds` rather than the time ends the search.
     """
@@ -170,9 +172,10 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
     if first is None:  # not replayable, or the budget is too small for one replay
         return plan
     search = Search(replayer, Estimator(model), random.Random(seed), first, [plan])
-    deadline = t0 + seconds - (time.monotonic() - t0)  # the final replay must fit in the budget too
-    while time.monotonic() < deadline and (max_rounds is None or search.rounds < max_rounds):
+    replay = time.monotonic() - t0  # what one replay costs here and now
+    while time.monotonic() < t0 + seconds - replay and (max_rounds is None or search.rounds < max_rounds):
         search.round()
+    replayer.deadline = max(replayer.deadline, time.monotonic() + replay)  # the last replay may finish
     search.confirm()
     for candidate in reversed(search.best):
         if candidate is plan or validate(candidate, model, goal).ok:

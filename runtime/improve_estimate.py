@@ -1,7 +1,7 @@
 """Estimate a step list's schedule fast, without the interpreter, to pick which lists to replay.
 
-The interpreter replay (runtime.improve_replay) is exact but costs a tenth of
-a second or more per list; this estimate costs about a millisecond. It places
+The interpreter replay (runtime.improve_replay) is exact but costs about half
+a second per party list; this estimate costs under a millisecond. It places
 the steps in list order like the replay (starts never decrease) at the
 earliest moment their predecessors have ended and their resources
 (runtime.validate.demands: hardware items or the whole robot, the target
@@ -10,8 +10,12 @@ Predecessors are learnt from exact replays: the step whose end the program
 order waited for (the interpreter's ready mark), the last earlier step that
 adds an atom a step's precondition needs (its supporter), and the step whose
 end a start waited for when neither order nor resources explain the wait.
-So the estimate is optimistic only where a constraint was never seen
-binding; the replay of a promising list is the check.
+A list is refused when a step comes before a learnt predecessor, needs a
+robot somewhere it was not last driven, or needs a fact that steps add or
+delete and that the steps before it in the list do not leave (a can picked
+up twice, a tray loaded with a can the loader does not hold). So the
+estimate is optimistic only where a constraint was never seen binding; the
+replay of a promising list is the check.
 """
 
 from __future__ import annotations

@@ -64,6 +64,7 @@ class Draft:
         return cls(tuple(d.steps), tuple(d.links), tuple(ids), slots=slots)
 
     def with_slots(self, slots: list[tuple[int, int]]) -> Draft:
+        """The same draft with new estimated times."""
         return replace(self, slots=tuple(slots))
 
     def spec_pins(self) -> frozenset[tuple[int, str]]:
@@ -210,9 +211,11 @@ class _Rebinding:
 
     @property
     def first(self) -> int:
+        """The list index of the first step that uses the variable."""
         return min(k for k, _ in self.uses)
 
     def step(self, k: int, value: m.Const) -> PlanStep:
+        """Step k with the variable's uses set to `value`."""
         return _set_args(self.d.specs[k], {u: value for kk, u in self.uses if kk == k}, self.model)
 
     def env(self, k: int, step: PlanStep) -> dict[m.Var, m.Const]:
@@ -222,6 +225,7 @@ class _Rebinding:
         return {p.var: v for p in proc.parameters for u, v in step.args if u == p.uri and u not in open_}
 
     def one_off(self, k: int) -> set[str]:
+        """Parameters of step k bound to variables no other step uses."""
         return {u for u, t in self.d.links[k]
                 if isinstance(t, m.Var) and t != self.var and len(self.counts[t]) == 1}
 

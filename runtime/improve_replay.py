@@ -75,6 +75,7 @@ class Decoded:
                        self.origin[:keep], self.others[:keep])
 
     def append(self, hit: Hit, origin: int) -> None:
+        """Record a placed step (origin: its spec's index, -1 if appended)."""
         self.steps.append(hit.step)
         self.links.append(hit.perform.perform.args)
         self.marks.append(hit.perform.ready)
@@ -126,6 +127,7 @@ class Replayer:
         return out
 
     def start(self) -> Point:
+        """The replay before any step."""
         return Point(initial_program(self.model, self.goal), ())
 
     def _place(self, at: Point, spec: PlanStep, pinned: set[str], taken: set) -> Hit | None:
