@@ -137,6 +137,8 @@ def plan(
     optimal: Annotated[bool, typer.Option("--optimal", help="Ask for a proven optimal makespan.")] = False,
     input: InputOpt = None,
     gantt: Annotated[Path | None, typer.Option("--gantt", help="Write a Gantt chart PNG here.")] = None,
+    polish: Annotated[bool, typer.Option("--polish/--no-polish",
+                                         help="Shorten the plan by local search after planning.")] = True,
     json_out: JsonOpt = False,
     list_planners: Annotated[bool, typer.Option("--list-planners", help="List planners and exit.")] = False,
 ) -> None:
@@ -151,7 +153,7 @@ def plan(
     from runtime.report import plan_json, render_plan, write_gantt
 
     comp = compile_files(inputs, encoding=encoding, goal=goal, inputs=input or ())
-    doc = plan_json(plan_compiled(comp, planner=planner, timeout=timeout, optimal=optimal))
+    doc = plan_json(plan_compiled(comp, planner=planner, timeout=timeout, optimal=optimal, polish=polish))
     if gantt is not None:
         write_gantt(doc, gantt)
     if json_out:
@@ -440,7 +442,8 @@ def bench(
     from batch.results import load_matrix
 
     if dask is not None and not dask.strip():
-        raise UsageError("bench: --dask needs a scheduler address, e.g. tcp://host:8786 (omit it to run locally)")
+        raise UsageError("bench: --dask needs a scheduler address, e.g. tcp://host:8786 "
+                         "(omit it to run locally)")
 
     if resume is not None:
         if family or suite:

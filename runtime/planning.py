@@ -1,20 +1,26 @@
-"""Plan for a goal: cheap checks, then planners in turn, every plan validated before use.
+"""Plan for a goal: cheap checks, a quick first plan, planners in turn, then local search.
 
 `plan_compiled` is the one entry the CLI, the executive and the benchmarks
-share. It never returns an unvalidated plan: a planner whose plan the
-validator rejects is reported and, with `auto`, the next planner is tried.
+share. The pipeline: the cheap "no plan" checks; with `auto`, a first plan
+from the constructive planner (runtime.greedy) in well under a second; the
+off-the-shelf planners in turn (the first valid plan ends the loop); the best
+plan so far polished by local search (runtime.improve). It never returns an
+unvalidated plan: a planner whose plan the validator rejects is reported and,
+with `auto`, the next planner is tried.
 """
 
 from __future__ import annotations
 
 import logging
+import time
 from dataclasses import dataclass, field
 
 from compiler.errors import NoPlan, OwlsError
 from compiler.pipeline import Compilation
+from runtime.baseline import objective
 from runtime.bounds import LowerBound, lower_bound
 from runtime.feasibility import no_plan_reason
-from runtime.improve import consolidate_robots
+from runtime.improve import consolidate_robots, improve_plan
 from runtime.plan import Plan
 from runtime.planners import (
     DEFAULT_TIMEOUT,
@@ -27,6 +33,10 @@ from runtime.planners import (
 )
 
 log = logging.getLogger(__name__)
+
+SEED_PLANNER = "greedy"  # runtime.greedy: the constructive planner behind `auto`'s first plan
+SEED_TIMEOUT = 10.0  # list scheduling either finishes fast or is lost; the planners get the rest
+POLISH_SHARE, MIN_POLISH_SECONDS, MAX_POLISH_SECONDS = 0.2, 0.5, 10.0
 
 
 class PlannerFailure(OwlsError):
@@ -46,6 +56,8 @@ class PlanResult:
     planning_seconds: float
     attempts: list[PlanningOutcome] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    first_plan_seconds: float | None = None  # wall time until the first valid plan
+    polished_from: int | None = None  # makespan (ticks) before local search shortened it
 
     @property
     def gap(self) -> float:
@@ -73,9 +85,15 @@ def _check(outcome: PlanningOutcome, comp: Compilation) -> str:
 
 
 def _failure_reason(attempts: list[PlanningOutcome], timeout: float, goal: str, notes: list[str]) -> str:
-    """One "no plan" line summarising what the planners said (invalid plans included)."""
-    if any(a.status is PlanStatus.UNSOLVABLE for a in attempts):
-        return f"{attempts[0].planner} proved that {goal} has no plan"
+    """One "no plan" line summarising what the planners said (invalid plans included).
+
+    The constructive planner proves nothing when it fails, so it is named only
+    when it was the one planner asked.
+    """
+    attempts = [a for a in attempts if a.planner != SEED_PLANNER] or attempts
+    prover = next((a.planner for a in attempts if a.status is PlanStatus.UNSOLVABLE), None)
+    if prover:
+        return f"{prover} proved that {goal} has no plan"
     if any(a.status is PlanStatus.TIMEOUT for a in attempts) and not notes:
         return f"no plan found within {timeout:g} s"
     said = "; ".join(notes) if notes else "; ".join(
@@ -83,18 +101,26 @@ def _failure_reason(attempts: list[PlanningOutcome], timeout: float, goal: str, 
     return f"every planner failed ({said})"
 
 
-def plan_compiled(
-    comp: Compilation, planner: str = "auto", timeout: float = DEFAULT_TIMEOUT, optimal: bool = False,
-    improve: float = 3.0,
-) -> PlanResult:
-    """Find, validate and annotate a plan for a compiled problem; raise NoPlan if there is none."""
-    goal_name = comp.model.process(comp.goal.process).name
-    reason = no_plan_reason(comp.model, comp.goal)
-    if reason:
-        raise NoPlan(reason)
-    attempts: list[PlanningOutcome] = []
-    notes: list[str] = []
-    for spec in _planners(comp.compiled.encoding, planner, optimal):
+def _seed(comp: Compilation, timeout: float) -> PlanningOutcome | None:
+    """A first plan from the constructive planner (validated), or None when it finds none in time."""
+    from runtime.greedy import construct
+
+    t0 = time.perf_counter()
+    plan = construct(comp.model, comp.goal, timeout=min(timeout, SEED_TIMEOUT), budget=0.0)  # one pass
+    seconds = time.perf_counter() - t0
+    if plan is None:
+        return PlanningOutcome(PlanStatus.TIMEOUT, SEED_PLANNER, None, seconds,
+                               "no plan found by list scheduling")
+    plan.encoding = comp.compiled.encoding
+    return PlanningOutcome(PlanStatus.SOLVED_SATISFICING, SEED_PLANNER, plan, seconds,
+                           extra={"first_plan_seconds": seconds})
+
+
+def _engine_plan(comp: Compilation, specs: list[PlannerSpec], timeout: float, improve: float,
+                 attempts: list[PlanningOutcome], notes: list[str], strict: bool,
+                 optimal: bool) -> PlanningOutcome | None:
+    """The first validated plan of the planners in turn; failures go to `attempts` and `notes`."""
+    for spec in specs:
         outcome = solve(comp.compiled, spec.name, timeout, improve)
         attempts.append(outcome)
         log.info("%s: %s in %.2f s %s", spec.name, outcome.status.value, outcome.seconds, outcome.message)
@@ -103,15 +129,73 @@ def plan_compiled(
                 notes.append(f"{spec.name} could not prove an optimum within {timeout:g} s")
             continue
         violation = _check(outcome, comp)
-        if violation:
-            msg = f"{spec.name} returned an invalid plan: {violation}"
-            if planner != "auto":
-                raise PlannerFailure(msg)
-            notes.append(msg)
-            log.warning(msg)
-            continue
-        proven = outcome.status is PlanStatus.SOLVED_OPTIMALLY and spec.proves == "makespan"
-        total = sum(a.seconds for a in attempts)
-        best = consolidate_robots(outcome.plan, comp.model, comp.goal)
-        return PlanResult(best, comp, lower_bound(comp.model, comp.goal), proven, total, attempts, notes)
-    raise NoPlan(_failure_reason(attempts, timeout, goal_name, notes))
+        if not violation:
+            return outcome
+        msg = f"{spec.name} returned an invalid plan: {violation}"
+        if strict:
+            raise PlannerFailure(msg)
+        notes.append(msg)
+        log.warning(msg)
+    return None
+
+
+def polish_seconds(elapsed: float) -> float:
+    """Local-search time after planning: a fifth of the time spent so far, within fixed limits."""
+    return min(MAX_POLISH_SECONDS, max(MIN_POLISH_SECONDS, POLISH_SHARE * elapsed))
+
+
+def _first_seconds(attempts: list[PlanningOutcome]) -> float | None:
+    """Wall seconds until the first solved attempt had its plan (earlier attempts included)."""
+    spent = 0.0
+    for a in attempts:
+        if a.status.solved:
+            return spent + a.extra.get("first_plan_seconds", a.seconds)
+        spent += a.seconds
+    return None
+
+
+def plan_compiled(
+    comp: Compilation, planner: str = "auto", timeout: float = DEFAULT_TIMEOUT, optimal: bool = False,
+    improve: float = 3.0, polish: bool = True,
+) -> PlanResult:
+    """Find, validate, polish and annotate a plan for a compiled problem; raise NoPlan if there is none.
+
+    With `auto` the constructive planner's plan comes first and stands when the
+    off-the-shelf planners find nothing better in `timeout`; `polish` runs
+    local search on the best plan found (off for the raw output of a planner).
+    """
+    goal_name = comp.model.process(comp.goal.process).name
+    reason = no_plan_reason(comp.model, comp.goal)
+    if reason:
+        raise NoPlan(reason)
+    t0 = time.perf_counter()
+    attempts: list[PlanningOutcome] = []
+    notes: list[str] = []
+    seed = _seed(comp, timeout) if planner in ("auto", SEED_PLANNER) else None
+    if seed is not None:
+        attempts.append(seed)
+    engines = [] if planner == SEED_PLANNER else _planners(comp.compiled.encoding, planner, optimal)
+    found = _engine_plan(comp, engines, timeout, improve, attempts, notes, planner != "auto", optimal)
+    solved = [o for o in (found, seed) if o is not None and o.status.solved]  # ties: the proof counts
+    if not solved:
+        raise NoPlan(_failure_reason(attempts, timeout, goal_name, notes))
+    best = min(solved, key=lambda o: objective(o.plan))
+    proven = found is best and best.status is PlanStatus.SOLVED_OPTIMALLY and \
+        create_planner(best.planner).proves == "makespan"
+    result = PlanResult(best.plan, comp, lower_bound(comp.model, comp.goal), proven, 0.0, attempts, notes,
+                        _first_seconds(attempts))
+    if polish and not proven:
+        _polish(result, polish_seconds(time.perf_counter() - t0))
+    result.plan = consolidate_robots(result.plan, comp.model, comp.goal)
+    result.planning_seconds = time.perf_counter() - t0
+    return result
+
+
+def _polish(result: PlanResult, seconds: float) -> None:
+    """Shorten the result's plan by local search; remember the makespan it had."""
+    before = result.plan
+    after = improve_plan(before, result.compilation.model, result.compilation.goal, seconds)
+    if objective(after) < objective(before):
+        after.planner, after.encoding = before.planner, before.encoding
+        result.plan, result.polished_from = after, before.makespan
+        log.info("local search: makespan %d -> %d ticks", before.makespan, after.makespan)

@@ -66,6 +66,8 @@ def plan_json(result: PlanResult) -> dict[str, Any]:
         "robots_used": sorted(local_name(r) for r in plan.robots),
         "busy_ticks": plan.busy_time, "planning_seconds": round(result.planning_seconds, 3),
         "first_plan_seconds": _first_plan_seconds(result),
+        "polished_from": None if result.polished_from is None else {
+            "ticks": result.polished_from, "seconds": round(result.polished_from * tick, 3)},
         "steps": [step_json(s, comp.model, tick, owners) for s in plan.steps],
         "attempts": [{"planner": a.planner, "status": a.status.value, "seconds": round(a.seconds, 3),
                       "first_plan_seconds": _rounded(a.extra.get("first_plan_seconds")),
@@ -79,7 +81,9 @@ def _rounded(seconds: float | None) -> float | None:
 
 
 def _first_plan_seconds(result: PlanResult) -> float:
-    """Wall seconds until the first plan of the planner that succeeded (earlier failed attempts included)."""
+    """Wall seconds until the first valid plan (earlier failed attempts included)."""
+    if result.first_plan_seconds is not None:
+        return round(result.first_plan_seconds, 3)
     if not result.attempts:
         return round(result.planning_seconds, 3)
     *failed, last = result.attempts
@@ -106,7 +110,10 @@ def render_plan(doc: dict[str, Any], console) -> None:
     proof = "proven optimal" if doc["optimal"] else "not proven optimal"
     gap = "n/a" if doc["gap"] is None else f"{doc['gap'] * 100:.0f}%"
     console.print(f"makespan {ms['seconds']:.1f} s; lower bound {lb['seconds']:.1f} s (gap {gap}); {proof}")
-    console.print(f"planner {doc['planner']}, encoding {doc['encoding']}, "
+    polished = doc.get("polished_from")
+    by = f"planner {doc['planner']}" + (
+        f" + local search ({polished['seconds']:.1f} -> {ms['seconds']:.1f} s)" if polished else "")
+    console.print(f"{by}, encoding {doc['encoding']}, "
                   f"robots used {len(doc['robots_used'])}, planning {doc['planning_seconds']:.2f} s "
                   f"(first plan after {doc['first_plan_seconds']:.2f} s); "
                   f"validated against the OWL-S program")
