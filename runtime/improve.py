@@ -169,6 +169,9 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
     t0 = time.monotonic()
     replayer = Replayer(model, goal, plan, deadline=t0 + seconds)
     first = replayer.decode(specs_of(plan)) if plan.steps else None
+    if first is None and replayer.stuck is not None:  # it needed a reading the cap dropped
+        replayer.max_readings = float("inf")
+        first = replayer.decode(specs_of(plan))
     if first is None:  # not replayable, or the budget is too small for one replay
         return plan
     search = Search(replayer, Estimator(model), random.Random(seed), first, [plan])

@@ -326,7 +326,7 @@ def rebind_and_relocate(d: Draft, ctx: Context, rng: random.Random) -> Draft | N
     for sid in changed:
         i = new.ids.index(sid)
         lo, hi = window(new, i, ctx)
-        j = rng.randint(lo, hi)
+        j = rng.randint(lo, hi) if lo <= hi else i  # lo > hi: learnt orders contradict, stay
         if j != i:
             new = replace(new, specs=_moved(new.specs, i, j), links=_moved(new.links, i, j),
                           ids=_moved(new.ids, i, j), slots=_moved(new.slots, i, j))

@@ -35,6 +35,9 @@ log = logging.getLogger(__name__)
 Pins = frozenset  # of (spec index, parameter URI): values a move set and the repair must keep
 NO_PINS: Pins = Pins()
 REPAIR_LIMIT = 400  # binding combinations tried for one spec before it is dropped
+# Readings of the steps so far kept (four cans picked before anyone is served fit 4! ways, and the
+# interpreter's cost grows with them); a later step that needed a dropped one is repaired or dropped.
+MAX_READINGS = 32
 
 
 @dataclass(frozen=True)
@@ -93,6 +96,7 @@ class Replayer:
     template: Plan
     limit: int = 0
     deadline: float = float("inf")  # time.monotonic() after which a decode gives up (returns None)
+    max_readings: float = MAX_READINGS
     replays: int = field(default=0, init=False)
     stuck: Decoded | None = field(default=None, init=False)  # the last replay that got stuck, so far
     pruner: Pruner = field(init=False)
@@ -171,6 +175,8 @@ class Replayer:
                 continue
             if not program.configs:  # e.g. a tray run given to a robot without a tray
                 continue
+            if len(program.configs) > self.max_readings:
+                program = replace(program, configs=program.configs[:self.max_readings])
             held = at.held + tuple((r, step.start, step.end) for r in items)
             return Hit(step, w, Point(program, held), (w,))
         return None
