@@ -139,6 +139,17 @@ def test_estimate_refuses_a_step_before_its_predecessor() -> None:
     assert estimator.schedule(tuple(decoded.steps[i] for i in order), tuple(order)) is None
 
 
+@pytest.mark.parametrize("seed", [1, 2])
+@pytest.mark.parametrize("test_id", ["C3", "D1.2.1", "E2"])
+def test_longer_searches_stay_valid(test_id: str, seed: int) -> None:
+    """More rounds and other seeds: every move kind runs many times, the answer stays valid and no worse."""
+    model, goal, best = folder(test_id)
+    slow = padded(best)
+    better = improve_plan(slow, model, goal, SECONDS, seed=seed, max_rounds=8)
+    assert validate(better, model, goal).ok
+    assert objective(better) <= objective(slow) and better.makespan == best.makespan
+
+
 def test_same_seed_same_plan() -> None:
     model, goal, best = folder("B1.2.6")
     slow = padded(best)
