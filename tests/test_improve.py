@@ -171,7 +171,14 @@ def test_no_time_no_change() -> None:
 
 
 def test_consolidate_robots_still_merges() -> None:
-    """C1.1: one order location; a two-robot plan at unchanged times becomes a one-robot plan."""
-    model, goal, best = folder("C1.1")
-    assert len(best.robots) == 1
-    assert consolidate_robots(best, model, goal).robots == best.robots
+    """A1.1: a1 then a2 by two robots at unchanged times becomes a one-robot plan (same makespan)."""
+    model, goal, best = folder("A1.1")
+    first, second = specs_of(best)
+    other = next(r for r in sorted(model.world.robots) if r != second.robot)
+    moved = replace(second, robot=other, args=tuple((u, m.Const(other) if v.value == second.robot else v)
+                                                   for u, v in second.args))
+    two = Plan([first, moved], best.tick, best.encoding, best.planner)
+    assert validate(two, model, goal).ok and len(two.robots) == 2
+    merged = consolidate_robots(two, model, goal)
+    assert validate(merged, model, goal).ok
+    assert len(merged.robots) == 1 and merged.makespan == two.makespan
