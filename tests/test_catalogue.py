@@ -59,6 +59,8 @@ def compiled(test_id: str, encoding: str) -> Compilation:
 SOLVABLE = [i for i in IDS if expected(i)["solvable"]]
 PLAN_CASES = [(i, enc, planner) for i in SOLVABLE for enc, planner in PAIRS] + [
     (i, "flat", "aries") for i in ARIES_FLAT]
+# the default pipeline (list scheduling, aries, local search) must meet the same expectations
+AUTO_CASES = [(i, "htn", "auto") for i in SOLVABLE]
 UNSOLVABLE = [i for i in IDS if not expected(i)["solvable"]]
 
 
@@ -89,20 +91,31 @@ def test_cheap_checks(test_id: str) -> None:
 def test_no_plan(test_id: str, encoding: str, planner: str) -> None:
     """An unsolvable folder answers NoPlan with the template reason, on every encoding."""
     with pytest.raises(NoPlan) as err:
-        plan_compiled(compiled(test_id, encoding), planner, TIMEOUT)
+        plan_compiled(compiled(test_id, encoding), planner, TIMEOUT, polish=False)
     assert err.value.reason == expected(test_id)["no_plan_reason"]
     assert str(err.value) == f"no plan: {expected(test_id)['no_plan_reason']}"
 
 
 @pytest.mark.parametrize(("test_id", "encoding", "planner"), PLAN_CASES)
 def test_plan(test_id: str, encoding: str, planner: str) -> None:
-    """A plan is found, passes the validator and satisfies every check of expected.json."""
+    """A planner's own plan is found, passes the validator and satisfies every check of expected.json."""
+    _check_outcome(test_id, encoding, planner, polish=False)
+
+
+@pytest.mark.parametrize(("test_id", "encoding", "planner"), AUTO_CASES)
+def test_default_pipeline(test_id: str, encoding: str, planner: str) -> None:
+    """The default pipeline's plan (local search included) satisfies every check of expected.json."""
+    _check_outcome(test_id, encoding, planner, polish=True)
+
+
+def _check_outcome(test_id: str, encoding: str, planner: str, polish: bool) -> None:
     comp = compiled(test_id, encoding)
-    result = plan_compiled(comp, planner, TIMEOUT)
+    result = plan_compiled(comp, planner, TIMEOUT, polish=polish)
+    sequential = encoding == "classical" and not polish
     verdict = validate(result.plan, comp.model, comp.goal)
     assert verdict.ok, verdict.reason
     failures = check_plan(expected(test_id), result.plan, comp.model, result.optimal,
-                          sequential=encoding == "classical")
+                          sequential=sequential)
     assert not failures, f"{planner}/{encoding} (optimal={result.optimal}): " + "; ".join(failures)
 
 

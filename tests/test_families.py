@@ -75,7 +75,7 @@ def test_compiles_for_every_encoding(tmp_path_factory, family: str, encoding: st
 def test_small_instances_are_solvable_by_aries(tmp_path_factory, family: str) -> None:
     root = tmp_path_factory.getbasetemp() / "small"
     comp = compile_files(small_inputs(family, root), encoding="htn")
-    result = plan_compiled(comp, planner="aries", timeout=PLANNER_TIMEOUT)
+    result = plan_compiled(comp, planner="aries", timeout=PLANNER_TIMEOUT, polish=False)
     assert result.plan.steps  # plan_compiled returns validated plans only
 
 

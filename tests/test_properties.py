@@ -75,7 +75,7 @@ def test_every_plan_found_is_valid(encoding: str, planner: str, inst: gen.Instan
         flat = comp.compiled if encoding == "flat" else compilation(inst, "flat").compiled
         assume(solve(flat, "tamer", AGREE_TIMEOUT).status is not PlanStatus.UNSOLVABLE)
     try:  # a named planner (not auto): an invalid plan raises PlannerFailure, which fails the test
-        result = plan_compiled(comp, planner, TIMEOUT, improve=0.0)
+        result = plan_compiled(comp, planner, TIMEOUT, improve=0.0, polish=False)
     except NoPlan as err:
         if err.reason.startswith("every planner failed"):  # a crash or garbage on a valid instance
             pytest.fail(f"{err}\n{inst!r}")
@@ -90,7 +90,7 @@ def test_check_valid_rejects_a_broken_plan() -> None:
     """The checker used above fails on a plan that skips a step: the property can fail."""
     inst = gen.Instance(*sequence_of_two())
     comp = compilation(inst, "htn")
-    good = plan_compiled(comp, "aries", TIMEOUT, improve=0.0).plan
+    good = plan_compiled(comp, "aries", TIMEOUT, improve=0.0, polish=False).plan
     check_valid(good, inst, "aries")
     broken = replace(good, steps=good.steps[1:])
     with pytest.raises(pytest.fail.Exception, match="validator rejects"):
@@ -147,4 +147,4 @@ def test_capability_nobody_has_compiles_to_no_plan(encoding: str) -> None:
     comp = compilation(inst, encoding)
     assert comp.compiled.stats["actions"] > 0
     with pytest.raises(NoPlan):  # proved by the planner: the cheap checks skip avoidable branches
-        plan_compiled(comp, PROVERS[encoding], TIMEOUT, improve=0.0)
+        plan_compiled(comp, PROVERS[encoding], TIMEOUT, improve=0.0, polish=False)

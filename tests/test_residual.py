@@ -73,7 +73,8 @@ def step(model: m.ProcessModel, name: str, start: int, robot: str = "AMIGO",
 def replan(res: Residual, encoding: str = "htn", planner: str = "aries") -> Plan:
     """Compile the residual with `encoding` and plan it (plan_compiled validates the plan)."""
     compiled = create_encoding(encoding).compile(res.model, res.goal)
-    return plan_compiled(Compilation(res.model, res.goal, compiled), planner, TIMEOUT).plan
+    return plan_compiled(Compilation(res.model, res.goal, compiled), planner, TIMEOUT,
+                         polish=False).plan
 
 
 def names(plan: Plan) -> list[str]:
