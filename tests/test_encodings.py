@@ -412,3 +412,35 @@ def test_min_depth_never_exceeds_the_depth_aries_plans_at(folder: str) -> None:
 
     cp = compile_files([CATALOGUE / folder], "htn").compiled
     assert 0 < cp.min_depth <= _aries_plan_depth(cp.problem)
+
+
+# ----------------------------------------------------------- inlining --
+def test_htn_inlines_each_perform_of_a_static_composite_with_variables_of_its_own() -> None:
+    model, goal = eb.two_rounds()  # Round(?r) performed twice, no preconditions
+    cp = create_encoding("htn").compile(model, goal)
+    assert "Round" not in {t.name for t in cp.problem.tasks}
+    with ups.OneshotPlanner(name="aries") as planner:
+        result = planner.solve(planners.with_deadline(cp.problem, 210), timeout=20)
+    assert result.plan is not None, result.status
+    plan = cp.decode(result.plan)
+    copies = {s.path[1]: s.robot for s in plan.steps}  # (split-join, r1|r2, any-order, perform)
+    assert sorted(copies) == [EX + "r1", EX + "r2"] and len(set(copies.values())) == 2
+    assert validate(plan, model, goal).ok
+
+
+def _after_a1() -> tuple[m.ProcessModel, m.Goal]:
+    """Sequence(A1, After) where After = A2 needs finished(A1): a precondition A1 changes."""
+    a1, a2 = action("A1"), action("A2")
+    after = replace(eb.composite("After", perform(a2, "p2")), preconditions=eb.finished_any(a1))
+    model, goal = eb.model_of(m.Sequence(EX + "seq", (perform(a1, "p1"),
+                                                      m.Perform(EX + "after", after.uri))), [a1, a2])
+    model.processes[after.uri] = after
+    return model, goal
+
+
+def test_htn_keeps_a_task_for_a_composite_whose_preconditions_actions_change() -> None:
+    model, goal = _after_a1()
+    cp = create_encoding("htn").compile(model, goal)
+    assert "After" in {t.name for t in cp.problem.tasks}
+    plan = solve("htn", model, goal)
+    assert [local(s) for s in plan.steps] == ["A1", "A2"] and validate(plan, model, goal).ok
