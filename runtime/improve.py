@@ -35,6 +35,7 @@ log = logging.getLogger(__name__)
 KEEP_BEST = 4  # improving plans remembered for the final validation (best first)
 WALK = 300  # estimated moves per round (about 1 ms each on the party) before its best list is replayed
 UPHILL, UPHILL_RATE = 0.05, 0.02  # walks take a move up to 5 % longer one time in 50
+STALL, KICK = 3, 4  # after 3 rounds without gain, 4 random moves shake the draft
 BATCH = 4  # improving rounds between replays: the estimate is rarely wrong, a replay costs ~3 walks
 
 
@@ -65,6 +66,8 @@ class Search:
     fresh: int = 0
     disappointed: int = 0
     pending: int = 0  # improving rounds since the draft was last replayed
+    stalled: int = 0  # rounds since the estimate last improved
+    kicks: int = 0
 
     def __post_init__(self) -> None:
         self.context = Context(self.replayer.model, self.estimator.preds)
@@ -92,8 +95,24 @@ class Search:
         improved = self.score[:3] < self.estimate
         if improved:
             self.estimate, self.pending = self.score[:3], self.pending + 1
+        self.stalled = 0 if improved else self.stalled + 1
         if self.pending >= BATCH or (self.pending and not improved):  # or the walks stalled
             self.confirm()
+        if self.stalled >= STALL:
+            self.kick()
+
+    def kick(self) -> None:
+        """Stuck: walk on from a few random feasible moves, however much worse (the best is kept)."""
+        self.stalled, self.kicks = 0, self.kicks + 1
+        draft, names, done = self.draft, sorted(WEIGHTS), 0
+        for _ in range(KICK * 10):
+            candidate = create_move(self.rng.choice(names))(draft, self.context, self.rng)
+            slots = self.estimator.schedule(candidate.specs, candidate.ids) if candidate else None
+            if slots is not None:
+                draft, done = candidate.with_slots(slots), done + 1  # type: ignore[union-attr]
+                if done == KICK:
+                    break
+        self.draft, self.score = draft, score(draft.specs, list(draft.slots))
 
     def walk(self) -> tuple[Draft, tuple]:
         """WALK estimated moves (no worse, rarely a little worse); the best draft met, the last on ties."""
