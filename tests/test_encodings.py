@@ -444,3 +444,15 @@ def test_htn_keeps_a_task_for_a_composite_whose_preconditions_actions_change() -
     assert "After" in {t.name for t in cp.problem.tasks}
     plan = solve("htn", model, goal)
     assert [local(s) for s in plan.steps] == ["A1", "A2"] and validate(plan, model, goal).ok
+
+
+def test_htn_keeps_a_task_for_a_composite_holding_a_choice_performed_twice() -> None:
+    """The hospital round performs Deliver (Choice, If) twice; inlined copies once shared one choice task
+    over the first copy's variables, and aries proved the round had no plan."""
+    from compiler.pipeline import compile_files
+    from runtime.planning import plan_compiled
+
+    comp = compile_files([Path(__file__).resolve().parents[1] / "domains" / "hospital"], encoding="htn")
+    assert "Deliver" in {t.name for t in comp.compiled.problem.tasks}
+    result = plan_compiled(comp, "aries", 30.0, improve=0.0, polish=False)
+    assert {s.robot.rsplit("#", 1)[-1] for s in result.plan.steps if s.robot} == {"TUG_1", "TUG_2"}

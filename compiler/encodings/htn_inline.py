@@ -10,8 +10,11 @@ sooner. Two rewrites, both meaning-preserving:
   subtasks into the caller's method. Its preconditions move to the caller's
   start, so only composites whose preconditions are static (no action
   changes their fluents) are inlined; recursive ones, ones with a Split
-  (whose successors would stop waiting) and ones fixing an output to a
-  constant never are.
+  (whose successors would stop waiting), ones fixing an output to a
+  constant and ones holding a Choice, If-Then-Else or loop never are (that
+  node's task is made once, over the first copy's interface, and a second
+  copy bound differently would call it with the wrong variables: the
+  hospital round then had no plan).
 Every inlined copy gets variables of its own (`renaming`), so one composite
 performed twice in one body inlines twice.
 """
@@ -57,7 +60,7 @@ class InlinePolicy:
         if proc.uri not in self._inlines:
             self._inlines[proc.uri] = (
                 proc.uri != self.root and proc.body is not None and not self.merges(proc)
-                and not any(isinstance(c, m.Split) for c in m.walk(proc.body))
+                and not any(isinstance(c, (m.Split, *MERGED)) for c in m.walk(proc.body))
                 and all(isinstance(t, m.Var) for _, t in output_bindings(proc))
                 and not self._recursive(proc) and self.static_preconditions(proc))
         return self._inlines[proc.uri]
