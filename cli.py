@@ -111,10 +111,14 @@ TimeoutOpt = Annotated[float, typer.Option("--timeout", min=0.1, help="Seconds p
 
 def _list_planners(json_out: bool) -> None:
     """Show the planner registry: installed or not, encodings, what each proves."""
+    from compiler.encodings import ENCODINGS
     from runtime.planners import PLANNERS, installed
+    from runtime.planning import SEED_DESCRIPTION, SEED_PLANNER
 
-    rows = [{"name": s.name, "installed": installed(s), "encodings": list(s.encodings),
-             "proves": s.proves or "-", "description": s.description} for s in PLANNERS.values()]
+    rows = [{"name": SEED_PLANNER, "installed": True, "encodings": list(ENCODINGS), "proves": "-",
+             "description": SEED_DESCRIPTION}]
+    rows += [{"name": s.name, "installed": installed(s), "encodings": list(s.encodings),
+              "proves": s.proves or "-", "description": s.description} for s in PLANNERS.values()]
     if json_out:
         typer.echo(json.dumps(rows, indent=2))
         return

@@ -485,11 +485,10 @@ def new_run(inputs: list[Path], goal: str | None = None, goal_inputs: tuple[str,
     from compiler.limits import check_ground_size
     from compiler.load import load
     from compiler.pipeline import resolve_goal
-    from runtime.planners import create_planner
+    from runtime.planning import check_planner
 
     create_encoding(encoding)  # usage errors (encoding, planner, goal, faults) before a run folder exists
-    if planner != "auto":
-        create_planner(planner)
+    check_planner(planner)
     model = load(inputs)
     the_goal = resolve_goal(model, goal, goal_inputs)
     check_ground_size(model, the_goal, encoding, the_goal.process)  # "too large" before a run folder exists

@@ -36,7 +36,7 @@ log = logging.getLogger(__name__)
 
 SEED_PLANNER = "greedy"  # runtime.greedy: the constructive planner behind `auto`'s first plan
 SEED_TIMEOUT = 10.0  # list scheduling either finishes fast or is lost; the planners get the rest
-POLISH_SHARE, MIN_POLISH_SECONDS, MAX_POLISH_SECONDS = 0.2, 0.5, 10.0
+POLISH_SHARE, MIN_POLISH_SECONDS, MAX_POLISH_SECONDS = 0.3, 1.5, 10.0  # one party replay: ~0.5 s CPU
 
 
 class PlannerFailure(OwlsError):
@@ -62,6 +62,16 @@ class PlanResult:
     @property
     def gap(self) -> float:
         return self.bound.gap(self.plan.makespan)
+
+
+SEED_DESCRIPTION = ("list scheduling over the OWL-S program with dead-end tests (any encoding: it plans on "
+                    "the model); a fast first plan, proves nothing")
+
+
+def check_planner(name: str) -> None:
+    """UsageError unless `name` is auto, the constructive planner or a registered engine."""
+    if name not in ("auto", SEED_PLANNER):
+        create_planner(name)
 
 
 def _planners(encoding: str, planner: str, optimal: bool) -> list[PlannerSpec]:
@@ -140,7 +150,7 @@ def _engine_plan(comp: Compilation, specs: list[PlannerSpec], timeout: float, im
 
 
 def polish_seconds(elapsed: float) -> float:
-    """Local-search time after planning: a fifth of the time spent so far, within fixed limits."""
+    """Local-search time after planning: a share of the time spent so far, within fixed limits."""
     return min(MAX_POLISH_SECONDS, max(MIN_POLISH_SECONDS, POLISH_SHARE * elapsed))
 
 
@@ -184,7 +194,7 @@ def plan_compiled(
         create_planner(best.planner).proves == "makespan"
     result = PlanResult(best.plan, comp, lower_bound(comp.model, comp.goal), proven, 0.0, attempts, notes,
                         _first_seconds(attempts))
-    if polish and not proven:
+    if polish and not proven and result.plan.makespan > result.bound.ticks:  # at the bound: optimal
         _polish(result, polish_seconds(time.perf_counter() - t0))
     result.plan = consolidate_robots(result.plan, comp.model, comp.goal)
     result.planning_seconds = time.perf_counter() - t0

@@ -8,10 +8,12 @@ from pathlib import Path
 import pytest
 from fake_engines import PID_FILE_ENV, alive
 
+from compiler.errors import NoPlan
 from compiler.pipeline import compile_files
 from runtime import planners
 from runtime.planners import PLANNERS, PlannerSpec, PlanStatus, solve
 from runtime.planning import plan_compiled
+from runtime.validate import validate
 
 A1_1 = Path(__file__).resolve().parent.parent / "domains" / "catalogue" / "A1.1"
 FAKES = {name: PlannerSpec(name, name, ("htn",), module="fake_engines", cls=cls)
@@ -62,9 +64,27 @@ def test_crashing_planner_is_reported(fakes, compiled) -> None:
 def test_garbage_plan_is_never_shown_and_auto_falls_back(fakes, compiled, monkeypatch) -> None:
     monkeypatch.setitem(planners.AUTO_ORDER, "htn", ("fake-garbage", "aries"))
     result = plan_compiled(compiled, planner="auto", timeout=10.0)
-    assert result.plan.planner == "aries"
-    assert [a.planner for a in result.attempts] == ["fake-garbage", "aries"]
+    assert [a.planner for a in result.attempts] == ["greedy", "fake-garbage", "aries"]
+    assert result.attempts[2].status.solved and result.plan.planner in ("greedy", "aries")
+    assert result.plan.steps and validate(result.plan, compiled.model, compiled.goal).ok
     assert "fake-garbage returned an invalid plan" in result.notes[0]
+
+
+def test_auto_keeps_the_first_plan_when_every_engine_fails(fakes, compiled, monkeypatch) -> None:
+    monkeypatch.setitem(planners.AUTO_ORDER, "htn", ("fake-crash",))
+    result = plan_compiled(compiled, planner="auto", timeout=5.0)
+    assert result.plan.planner == "greedy" and result.first_plan_seconds is not None
+    assert [(a.planner, a.status.value) for a in result.attempts] == [
+        ("greedy", "solved"), ("fake-crash", "error")]
+    names = [s.process.rsplit("#", 1)[-1] for s in result.plan.steps]
+    assert names == ["Arbitrary_Action_1", "Arbitrary_Action_2"]
+
+
+def test_without_a_plan_the_reason_names_the_engines(fakes, compiled, monkeypatch) -> None:
+    monkeypatch.setitem(planners.AUTO_ORDER, "htn", ("fake-crash",))
+    monkeypatch.setattr("runtime.greedy.construct", lambda *a, **k: None)
+    with pytest.raises(NoPlan, match=r"every planner failed \(fake-crash: fake-crash crashed"):
+        plan_compiled(compiled, planner="auto", timeout=5.0)
 
 
 def test_garbage_plan_from_a_chosen_planner_is_an_error(fakes, compiled) -> None:
