@@ -4,7 +4,10 @@ For each party size (robots/guests) every planner runs on every encoding it
 takes, in one run on one machine, so the ratios are comparable. Columns:
 compile time, time to the first plan, planning time (with the anytime
 planners' improvement), makespan, lower bound and gap, and aries-opt's proven
-optimum (where it finishes within --opt-timeout) with the gap to it.
+optimum (where it finishes within --opt-timeout) with the gap to it. The
+planners' rows show their own plans; the last two rows are the default
+pipeline (`--planner auto`: list scheduling, aries, local search) and its
+first stage alone with local search (`greedy`).
 Targets (issue 3): the 2-robot party planned in under 1 s by the default
 planner; default makespan within 10 % of the proven optimum where one exists,
 within 25 % of the lower bound elsewhere.
@@ -27,23 +30,26 @@ from compiler.generate import write_party  # noqa: E402
 from compiler.pipeline import compile_files  # noqa: E402
 from runtime.planning import plan_compiled  # noqa: E402
 
+# the planners' own plans (no local search), then the default pipeline and its first stage
 PAIRS = [("htn", "aries"), ("flat", "aries"), ("flat", "tamer"), ("classical", "fast-downward")]
+PIPELINE = [("htn", "greedy"), ("htn", "auto")]
 PROCESS = ROOT / "domains" / "cocktail_party"
 
 
-def run_cell(world: Path, encoding: str, planner: str, timeout: float, optimal: bool = False) -> dict:
+def run_cell(world: Path, encoding: str, planner: str, timeout: float, optimal: bool = False,
+             polish: bool = False) -> dict:
     """Plan one party with one planner; a row of figures (never raises)."""
     try:
         t0 = time.perf_counter()
         comp = compile_files([world, PROCESS], encoding=encoding)
         compiled = time.perf_counter() - t0
-        result = plan_compiled(comp, planner=planner, timeout=timeout, optimal=optimal)
+        result = plan_compiled(comp, planner=planner, timeout=timeout, optimal=optimal, polish=polish)
     except NoPlan as err:
         return {"status": err.reason}
     except Exception as err:  # noqa: BLE001 - a benchmark reports, it does not stop
         return {"status": f"error: {type(err).__name__}: {err}"[:80]}
     tick = result.plan.tick
-    first = result.attempts[-1].extra.get("first_plan_seconds", result.planning_seconds)
+    first = result.first_plan_seconds if result.first_plan_seconds is not None else result.planning_seconds
     return {"status": "proven" if result.optimal else "solved", "seconds": result.planning_seconds,
             "compile": compiled, "first": first,
             "makespan": result.plan.makespan * tick, "bound": result.bound.ticks * tick,
@@ -77,8 +83,8 @@ def main() -> None:
             opt = run_cell(world, "htn", "aries-opt", args.opt_timeout, optimal=True)
             optimum = opt["makespan"] if opt.get("optimal") else None
             print(f"{size:<7} {'htn':<10} {'aries-opt':<14} {fmt(opt, optimum)}", flush=True)
-            for encoding, planner in PAIRS:
-                row = run_cell(world, encoding, planner, args.timeout)
+            for encoding, planner in PAIRS + PIPELINE:
+                row = run_cell(world, encoding, planner, args.timeout, polish=(encoding, planner) in PIPELINE)
                 print(f"{size:<7} {encoding:<10} {planner:<14} {fmt(row, optimum)}", flush=True)
 
 
