@@ -30,13 +30,7 @@ def spanning_tree_ticks(world: m.World, robot: str, places: set[str]) -> int:
     if len(todo) < 2:
         return 0
     best = {p: world.travel_ticks(robot, todo[0], p) for p in todo[1:]}
-    total = 0
-    while best:
-        nxt = min(best, key=lambda p: (best[p], p))
-        total += best.pop(nxt)
-        for p in best:
-            best[p] = min(best[p], world.travel_ticks(robot, nxt, p))
-    return total
+    return _grow_tree(best, lambda a, b: world.travel_ticks(robot, a, b))
 
 
 def _held_karp(world: m.World, robot: str, start: str | None, groups: list[frozenset[str]]) -> int:
@@ -87,10 +81,18 @@ def fleet_travel_ticks(world: m.World, places: Iterable[str]) -> int:
     fast = max(robots, key=lambda r: r.speed).uri
     starts = {r.location for r in robots}
     best = {p: min(world.travel_ticks(fast, s, p) for s in starts) for p in set(places) - starts}
+    return _grow_tree(best, lambda a, b: world.travel_ticks(fast, a, b))
+
+
+def _grow_tree(best: dict[str, int], ticks) -> int:
+    """Prim's loop: join the nearest place to the tree until none is left; the tree's weight.
+
+    `best` holds each place's distance to the tree so far; `ticks(a, b)` is one leg.
+    """
     total = 0
     while best:
         nxt = min(best, key=lambda p: (best[p], p))
         total += best.pop(nxt)
         for p in best:
-            best[p] = min(best[p], world.travel_ticks(fast, nxt, p))
+            best[p] = min(best[p], ticks(nxt, p))
     return total
