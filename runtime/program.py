@@ -27,7 +27,7 @@ from dataclasses import dataclass, field, replace
 from compiler import model as m
 from compiler.errors import ModelError, OwlsError
 from runtime.plan import PlanStep
-from runtime.timeline import Timeline, same_value
+from runtime.timeline import State, Timeline, same_value
 
 log = logging.getLogger(__name__)
 
@@ -92,6 +92,16 @@ def _condition_vars(c: m.Condition) -> set[str]:
     if isinstance(c, m.Not):
         return _condition_vars(c.arg)
     return set().union(*(_condition_vars(a) for a in c.args))
+
+
+def _condition_var_terms(c: m.Condition) -> set[m.Var]:
+    if isinstance(c, m.Atom):
+        return {a for a in c.args if isinstance(a, m.Var)}
+    if isinstance(c, m.Compare):
+        return {a for a in (c.left, c.right) if isinstance(a, m.Var)}
+    if isinstance(c, m.Not):
+        return _condition_var_terms(c.arg)
+    return set().union(*(_condition_var_terms(a) for a in c.args))
 
 
 def own_vars(c: m.Construct) -> set[str]:
@@ -329,6 +339,9 @@ class Ctx:
     consumed: int = 0  # steps consumed before the current one (names instances)
     misses: list[tuple[int, PlanStep | None, str]] = field(default_factory=list)
     now: float = float("inf")  # start of the step being consumed; no later test can matter
+    states: dict[float, State] = field(default_factory=dict)  # state_at is costly: once per time
+    envs: dict[Bindings, dict] = field(default_factory=dict)  # bindings as dicts, built once
+    entered: dict[tuple[int, Seen], tuple[Node, list[Node], Seen]] = field(default_factory=dict)
 
     def miss(self, step: PlanStep | None, why: str, rank: int = 1) -> None:
         """Remember why a candidate did not fit; the first of the lowest rank is reported."""
@@ -343,7 +356,23 @@ class Ctx:
         return replace(self, misses=[])
 
     def holds(self, cond: m.Condition, t: int, env: Bindings) -> bool:
-        return self.timeline.state_at(t).holds(cond, dict(env))
+        bound = self.env(env)  # only the condition's own: the solver copies what it gets
+        mine = {v: bound[v] for v in _condition_var_terms(cond) if v in bound}
+        return self.state_at(t).holds(cond, mine)
+
+    def env(self, env: Bindings) -> dict:
+        """The bindings as a dict (shared: do not change it); bindings grow to hundreds of pairs."""
+        out = self.envs.get(env)
+        if out is None:
+            out = self.envs[env] = dict(env)
+        return out
+
+    def state_at(self, t: float) -> State:
+        """The timeline's state at `t`, remembered (the timeline must not grow meanwhile)."""
+        state = self.states.get(t)
+        if state is None:
+            state = self.states[t] = self.timeline.state_at(t)
+        return state
 
     def holds_before_now(self, cond: m.Condition, t: int, env: Bindings, expect: bool) -> bool:
         """Whether `cond` is `expect` at `t` or at some change of state after it, up to now.
@@ -457,7 +486,20 @@ _ENTER: dict[type, Callable[[Pending, Ctx], list[Node]]] = {
 
 
 def enter(p: Pending, ctx: Ctx, seen: Seen) -> tuple[list[Node], Seen]:
-    """The nodes a pending construct may become; a loop re-entered without progress: none."""
+    """The nodes a pending construct may become; a loop re-entered without progress: none.
+
+    Readings share their untouched parts, so one step enters the same node
+    many times: the result is kept in `ctx` (it depends only on the step count).
+    """
+    hit = ctx.entered.get((id(p), seen))
+    if hit is not None and hit[0] is p:
+        return hit[1], hit[2]
+    nodes, after = _enter(p, ctx, seen)
+    ctx.entered[(id(p), seen)] = (p, nodes, after)  # keeps p alive: its id stays its own
+    return nodes, after
+
+
+def _enter(p: Pending, ctx: Ctx, seen: Seen) -> tuple[list[Node], Seen]:
     if isinstance(p.construct, (m.RepeatWhile, m.RepeatUntil)):
         key = (p.construct.uri, p.tag, p.ready.t)
         if key in seen:  # an iteration without steps: looping again changes nothing
@@ -487,7 +529,7 @@ def end(node: Node) -> Mark:
 
 def _unify_step(w: Waiting, step: PlanStep, env: Bindings, ctx: Ctx) -> Bindings | str:
     """Bind the Perform's terms to the step's arguments, or say why they do not fit."""
-    values, b = dict(step.args), dict(env)
+    values, b = dict(step.args), dict(ctx.env(env))
     proc = ctx.static.model.processes[w.perform.process]
     for uri, term in w.perform.args:
         value = values.get(uri)
@@ -790,18 +832,31 @@ def _stuck(ctx: Ctx, step: PlanStep) -> str:
     return why or f"{ctx.describe(step)} matches no remaining Perform of the goal program"
 
 
-def progress(program: Program, executed: list[PlanStep]) -> Program:
-    """The remaining program after `executed` (sorted by start); raise ProgressError if illegal."""
-    steps = sorted(executed, key=lambda s: (s.start, s.end, s.process))
+def step_order(step: PlanStep) -> tuple[int, int, str]:
+    """The order in which steps are consumed: by start, then end, then process."""
+    return step.start, step.end, step.process
+
+
+Keep = Callable[[tuple[Config, ...], int], tuple[Config, ...]]  # readings after step i -> kept
+
+
+def progress(program: Program, executed: list[PlanStep], keep: Keep | None = None) -> Program:
+    """The remaining program after `executed` (sorted by start); raise ProgressError if illegal.
+
+    `keep` may drop readings after each step (given the step's index in
+    consumption order), e.g. runtime.lookahead's for a plan known in full.
+    """
+    steps = sorted(executed, key=step_order)
     timeline = Timeline(program.model, program.steps + tuple(steps))
+    states: dict[float, State] = {}
     configs = program.configs
     for i, step in enumerate(steps):
-        ctx = Ctx(program.static, timeline, consumed=len(program.steps) + i, now=step.start)
+        ctx = Ctx(program.static, timeline, len(program.steps) + i, now=step.start, states=states)
         following = dict.fromkeys(c for node, env in configs
                                   for c in _trans(node, env, step, ctx))
         if not following:
             raise ProgressError(_stuck(ctx, step), step)
-        configs = tuple(following)
+        configs = keep(tuple(following), i) if keep is not None else tuple(following)
     log.debug("%d steps progressed, %d configurations", len(steps), len(configs))
     return replace(program, configs=configs, steps=program.steps + tuple(steps))
 

@@ -2,10 +2,11 @@
 
 It never looks at an encoding: it replays the plan on the intermediate model.
 Each step is checked on its own (atomic process, argument types, agent,
-capabilities, duration with travel, preconditions), then the plan's use of
-then the program: the steps must be a legal execution of the goal program
-(runtime.program); then the plan's use of hardware and target locations;
-last, the steps must leave the program finished.
+capabilities, duration with travel, preconditions), then the program: the
+steps must be a legal execution of the goal program (runtime.program); then
+the plan's use of hardware and target locations; last, the steps must leave
+the program finished. The plan is complete, so readings of its steps that
+later steps cannot finish are dropped on the way (runtime.lookahead).
 """
 
 from __future__ import annotations
@@ -16,8 +17,18 @@ from dataclasses import dataclass
 from enum import Enum
 
 from compiler import model as m
+from runtime.lookahead import Lookahead
 from runtime.plan import Plan, PlanStep
-from runtime.program import ProgressError, initial_program, is_final, local, progress, type_ok
+from runtime.program import (
+    Program,
+    ProgressError,
+    initial_program,
+    is_final,
+    local,
+    progress,
+    step_order,
+    type_ok,
+)
 from runtime.timeline import Timeline, consumed, step_env
 
 log = logging.getLogger(__name__)
@@ -275,10 +286,9 @@ def validate(plan: Plan, model: m.ProcessModel, goal: m.Goal) -> ValidationResul
         problem = check_step(step, model, timeline)
         if problem:
             return _invalid(problem, step)
-    try:
-        program = progress(initial_program(model, goal), plan.steps)
-    except ProgressError as err:
-        return _invalid(err.reason, err.step)
+    program = _replay(plan, model, goal)
+    if isinstance(program, ProgressError):
+        return _invalid(program.reason, program.step)
     conflict = resource_problem(plan.steps, model)
     if conflict:
         return _invalid(*conflict)
@@ -287,3 +297,25 @@ def validate(plan: Plan, model: m.ProcessModel, goal: m.Goal) -> ValidationResul
         return _invalid(why)
     log.info("plan of %d steps is valid (makespan %d ticks)", len(plan.steps), plan.makespan)
     return VALID
+
+
+def _replay(plan: Plan, model: m.ProcessModel, goal: m.Goal) -> Program | ProgressError:
+    """The goal program after the plan's steps, or why they are not a legal execution.
+
+    First the replay drops readings later steps cannot finish (runtime.lookahead):
+    when it ends finished, that is the verdict. Otherwise, if it dropped any,
+    every reading is replayed, so the first violation is the one all readings meet.
+    """
+    look = Lookahead(model, sorted(plan.steps, key=step_order))
+    try:
+        program = progress(initial_program(model, goal), plan.steps, keep=look)
+        if not look.pruned or is_final(program)[0]:
+            return program
+    except ProgressError as err:
+        if not look.pruned:
+            return err
+    log.debug("pruned replay failed after dropping %d readings: replaying all", look.pruned)
+    try:
+        return progress(initial_program(model, goal), plan.steps)
+    except ProgressError as err:
+        return err
