@@ -35,7 +35,7 @@ from runtime.planners import (
 log = logging.getLogger(__name__)
 
 SEED_PLANNER = "greedy"  # runtime.greedy: the constructive planner behind `auto`'s first plan
-SEED_TIMEOUT = 10.0  # list scheduling either finishes fast or is lost; the planners get the rest
+SEED_SHARE = 0.5  # of the timeout, for the first plan under auto; the engines get their own timeout
 POLISH_SHARE, MIN_POLISH_SECONDS, MAX_POLISH_SECONDS = 0.3, 1.5, 10.0  # one party replay: ~0.5 s CPU
 
 
@@ -111,12 +111,12 @@ def _failure_reason(attempts: list[PlanningOutcome], timeout: float, goal: str, 
     return f"every planner failed ({said})"
 
 
-def _seed(comp: Compilation, timeout: float) -> PlanningOutcome | None:
-    """A first plan from the constructive planner (validated), or None when it finds none in time."""
+def _seed(comp: Compilation, timeout: float) -> PlanningOutcome:
+    """A first plan from the constructive planner (validated); a failed outcome when it finds none in time."""
     from runtime.greedy import construct
 
     t0 = time.perf_counter()
-    plan = construct(comp.model, comp.goal, timeout=min(timeout, SEED_TIMEOUT), budget=0.0)  # one pass
+    plan = construct(comp.model, comp.goal, timeout=timeout, budget=0.0)  # one pass: first plan soonest
     seconds = time.perf_counter() - t0
     if plan is None:
         return PlanningOutcome(PlanStatus.TIMEOUT, SEED_PLANNER, None, seconds,
@@ -181,7 +181,9 @@ def plan_compiled(
     t0 = time.perf_counter()
     attempts: list[PlanningOutcome] = []
     notes: list[str] = []
-    seed = _seed(comp, timeout) if planner in ("auto", SEED_PLANNER) else None
+    seed = None
+    if planner in ("auto", SEED_PLANNER):
+        seed = _seed(comp, timeout if planner == SEED_PLANNER else SEED_SHARE * timeout)
     if seed is not None:
         attempts.append(seed)
     engines = [] if planner == SEED_PLANNER else _planners(comp.compiled.encoding, planner, optimal)
