@@ -22,6 +22,7 @@ from __future__ import annotations
 import logging
 import random
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 from compiler import model as m
@@ -173,7 +174,7 @@ class Search:
 
 
 def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float, seed: int = 0,
-                 max_rounds: int | None = None) -> Plan:
+                 max_rounds: int | None = None, stop: Callable[[], bool] | None = None) -> Plan:
     """A plan at least as good as `plan` and valid, found within about `seconds`.
 
     The first replay of the plan (what removes needless waits) must fit in
@@ -182,6 +183,8 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
     one replay's time.
 
     Reproducible for a seed when `max_rounds` rather than the time ends the search.
+    `stop()` turning true ends the search after the current round (e.g. once
+    a planner searching alongside has answered).
     """
     from runtime.validate import validate
 
@@ -195,7 +198,8 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
         return plan
     search = Search(replayer, Estimator(model), random.Random(seed), first, [plan])
     replay = time.monotonic() - t0  # what one replay costs here and now
-    while time.monotonic() < t0 + seconds - replay and (max_rounds is None or search.rounds < max_rounds):
+    while time.monotonic() < t0 + seconds - replay and (max_rounds is None or search.rounds < max_rounds) \
+            and not (stop is not None and stop()):
         search.round()
     replayer.deadline = max(replayer.deadline, time.monotonic() + replay)  # the last replay may finish
     search.confirm()

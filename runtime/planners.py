@@ -13,8 +13,10 @@ import multiprocessing
 import os
 import signal
 import tempfile
+import threading
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
@@ -330,7 +332,8 @@ def _stamped(best: PlanningOutcome | None, first: float | None) -> PlanningOutco
 
 
 def solve(compiled, planner: str, timeout: float = DEFAULT_TIMEOUT, improve: float = 3.0,
-          warm_start: Plan | None = None) -> PlanningOutcome:
+          warm_start: Plan | None = None,
+          alongside: Callable[[Callable[[], bool]], None] | None = None) -> PlanningOutcome:
     """Solve `compiled` with one planner in a contained child process.
 
     An anytime planner may improve its first plan for `improve` times as long
@@ -339,6 +342,10 @@ def solve(compiled, planner: str, timeout: float = DEFAULT_TIMEOUT, improve: flo
     the outcome is never worse. aries takes no warm start of ours: for htn it
     rejects any (its warm-up instantiates free actions, which a hierarchical
     problem forbids), for flat it needs every control action re-timed.
+    `alongside(done)` runs in a thread of this process while the child
+    searches (the parent would sit idle); it should return soon after
+    `done()` turns true, which it does once the child's answer is in. The
+    thread starts after the fork, so the child never inherits it.
     """
     spec = create_planner(planner)
     if compiled.encoding not in spec.encodings:
@@ -351,11 +358,27 @@ def solve(compiled, planner: str, timeout: float = DEFAULT_TIMEOUT, improve: flo
     proc = ctx.Process(target=_child, args=(child_end, compiled, spec, timeout), daemon=False)
     proc.start()
     child_end.close()
+    helper = _Alongside(alongside) if alongside is not None else None
     outcome, finished = _collect(parent, t0, timeout, improve)
     _kill_group(proc.pid)
     proc.join(5)
+    if helper is not None:
+        helper.finish()
     result = _final(outcome, finished, spec, timeout, proc.exitcode, time.perf_counter() - t0)
     return _floored(result, warm_start) if warm_start is not None else result
+
+
+class _Alongside:
+    """A thread running work beside a solve, told when the solve is over, then joined."""
+
+    def __init__(self, work: Callable[[Callable[[], bool]], None]) -> None:
+        self.over = threading.Event()
+        self.thread = threading.Thread(target=work, args=(self.over.is_set,), name="alongside", daemon=True)
+        self.thread.start()
+
+    def finish(self) -> None:
+        self.over.set()
+        self.thread.join()
 
 
 def _final(outcome: PlanningOutcome | None, finished: bool, spec: PlannerSpec, timeout: float,

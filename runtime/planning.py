@@ -128,10 +128,14 @@ def _seed(comp: Compilation, timeout: float) -> PlanningOutcome:
 
 def _engine_plan(comp: Compilation, specs: list[PlannerSpec], timeout: float, improve: float,
                  attempts: list[PlanningOutcome], notes: list[str], strict: bool,
-                 optimal: bool) -> PlanningOutcome | None:
-    """The first validated plan of the planners in turn; failures go to `attempts` and `notes`."""
+                 optimal: bool, alongside=None) -> PlanningOutcome | None:
+    """The first validated plan of the planners in turn; failures go to `attempts` and `notes`.
+
+    `alongside` runs beside the first planner only (runtime.planners.solve).
+    """
     for spec in specs:
-        outcome = solve(comp.compiled, spec.name, timeout, improve)
+        outcome = solve(comp.compiled, spec.name, timeout, improve, alongside=alongside)
+        alongside = None
         attempts.append(outcome)
         log.info("%s: %s in %.2f s %s", spec.name, outcome.status.value, outcome.seconds, outcome.message)
         if not outcome.status.solved:
@@ -187,20 +191,51 @@ def plan_compiled(
     if seed is not None:
         attempts.append(seed)
     engines = [] if planner == SEED_PLANNER else _planners(comp.compiled.encoding, planner, optimal)
-    found = _engine_plan(comp, engines, timeout, improve, attempts, notes, planner != "auto", optimal)
+    bound = lower_bound(comp.model, comp.goal)
+    side = _SeedPolish(comp, seed, timeout) if polish and _above(seed, bound) and engines else None
+    found = _engine_plan(comp, engines, timeout, improve, attempts, notes, planner != "auto", optimal,
+                         side.run if side else None)
+    if side is not None and side.plan is not None:
+        seed.plan = side.plan  # the seed as local search left it while the engine searched
     solved = [o for o in (found, seed) if o is not None and o.status.solved]  # ties: the proof counts
     if not solved:
         raise NoPlan(_failure_reason(attempts, timeout, goal_name, notes))
     best = min(solved, key=lambda o: objective(o.plan))
     proven = found is best and best.status is PlanStatus.SOLVED_OPTIMALLY and \
         create_planner(best.planner).proves == "makespan"
-    result = PlanResult(best.plan, comp, lower_bound(comp.model, comp.goal), proven, 0.0, attempts, notes,
-                        _first_seconds(attempts))
-    if polish and not proven and result.plan.makespan > result.bound.ticks:  # at the bound: optimal
-        _polish(result, polish_seconds(time.perf_counter() - t0))
+    result = PlanResult(best.plan, comp, bound, proven, 0.0, attempts, notes, _first_seconds(attempts))
+    if side is not None and best is seed and side.plan is not None and side.before > best.plan.makespan:
+        result.polished_from = side.before  # the first plan's makespan, before local search
+    polished_beside = side is not None and best is seed and side.plan is not None
+    if polish and not proven and not polished_beside and result.plan.makespan > result.bound.ticks:
+        _polish(result, polish_seconds(time.perf_counter() - t0))  # at the bound it is optimal already
     result.plan = consolidate_robots(result.plan, comp.model, comp.goal)
     result.planning_seconds = time.perf_counter() - t0
     return result
+
+
+def _above(seed: PlanningOutcome | None, bound: LowerBound) -> bool:
+    """Whether the seed has a plan that local search could shorten (not already at the bound)."""
+    return seed is not None and seed.plan is not None and seed.plan.makespan > bound.ticks
+
+
+class _SeedPolish:
+    """Local search on the first plan in this process while an engine searches in its child."""
+
+    def __init__(self, comp: Compilation, seed: PlanningOutcome, timeout: float) -> None:
+        self.comp, self.seed, self.timeout = comp, seed, timeout
+        self.before = seed.plan.makespan
+        self.plan: Plan | None = None
+
+    def run(self, done) -> None:
+        """Polish until the engine is done (or the timeout); keep the result in `plan`."""
+        model, goal = self.comp.model, self.comp.goal
+        try:
+            self.plan = improve_plan(self.seed.plan, model, goal, self.timeout, stop=done)
+        except Exception:  # noqa: BLE001 - a failed polish must not lose the engine's answer
+            log.exception("local search beside the planner failed")
+        if self.plan is not None:
+            self.plan.planner, self.plan.encoding = self.seed.plan.planner, self.seed.plan.encoding
 
 
 def _polish(result: PlanResult, seconds: float) -> None:

@@ -180,3 +180,18 @@ def test_a_warm_start_survives_a_crashing_planner(fakes, compiled) -> None:
     assert outcome.status is PlanStatus.SOLVED_SATISFICING and outcome.plan is warm
     assert outcome.extra["warm_start"] == "kept" and "crashed" not in outcome.message
     assert outcome.message == f"kept the warm start ({warm.makespan} ticks; fake-crash: error)"
+
+
+def test_work_alongside_a_solve_is_told_when_the_answer_is_in(fakes, compiled, tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv(PID_FILE_ENV, str(tmp_path / "pid"))
+    seen: list[tuple[bool, float]] = []
+    t0 = time.monotonic()
+
+    def work(done) -> None:
+        while not done() and time.monotonic() - t0 < 30:
+            time.sleep(0.02)
+        seen.append((done(), time.monotonic() - t0))
+
+    outcome = solve(compiled.compiled, "fake-hang", timeout=1.0, alongside=work)
+    assert outcome.status is PlanStatus.TIMEOUT
+    assert len(seen) == 1 and seen[0][0] and seen[0][1] < 15  # told, and joined before solve returned
