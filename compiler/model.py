@@ -110,6 +110,11 @@ def map_terms(c: Condition, f: Callable[[Term], Term]) -> Condition:
     return type(c)(tuple(map_terms(a, f) for a in c.args))
 
 
+def conjuncts(c: Condition) -> list[Condition]:
+    """The parts of a (nested) conjunction; any other condition is its own one part."""
+    return [x for arg in c.args for x in conjuncts(arg)] if isinstance(c, And) else [c]
+
+
 def atoms(c: Condition) -> Iterator[Atom]:
     """Every atom of a condition, negated ones included (comparisons have none)."""
     if isinstance(c, Atom):

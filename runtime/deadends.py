@@ -48,14 +48,9 @@ class Step:
     domains: tuple[tuple[m.Var, tuple[m.Const, ...]], ...]  # values for variables the needs leave open
 
 
-def _conjuncts(cond: m.Condition) -> Iterator[m.Atom]:
+def positive_conjuncts(cond: m.Condition) -> list[m.Atom]:
     """The positive atoms `cond` needs, finished atoms aside (conjunctions only)."""
-    if isinstance(cond, m.Atom):
-        if cond.predicate != m.FINISHED:
-            yield cond
-    elif isinstance(cond, m.And):
-        for arg in cond.args:
-            yield from _conjuncts(arg)
+    return [c for c in m.conjuncts(cond) if isinstance(c, m.Atom) and c.predicate != m.FINISHED]
 
 
 def _bind(proc: m.Process, p: m.Perform) -> dict[m.Var, m.Term]:
@@ -97,7 +92,7 @@ def make_step(model: m.ProcessModel, p: m.Perform) -> Step | None:
         return None
     args = _bind(proc, p)
     robot = _robot(proc, args)
-    needs = tuple(_conjuncts(pg.subst_condition(proc.preconditions, lambda v: args.get(v, v))))
+    needs = tuple(positive_conjuncts(pg.subst_condition(proc.preconditions, lambda v: args.get(v, v))))
     gives = tuple(_gives(proc, args, robot))
     needed = {a for atom in needs for a in atom.args if isinstance(a, m.Var)}
     open_vars = sorted({a for atom in gives for a in atom.args if isinstance(a, m.Var)} - needed,

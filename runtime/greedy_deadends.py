@@ -24,8 +24,9 @@ from compiler import model as m
 from compiler.world import AT
 from runtime import program as pg
 from runtime.baseline_prune import Pruner
+from runtime.deadends import positive_conjuncts
 from runtime.greedy_musts import Musts
-from runtime.greedy_steps import THING, Grounder, positive_conjuncts
+from runtime.greedy_steps import THING, Grounder
 from runtime.timeline import State
 
 Env = dict[m.Var, m.Const]

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field, replace
 
 from compiler import model as m
 from runtime.baseline_steps import Held, Placed, Scheduler
+from runtime.deadends import positive_conjuncts
 from runtime.greedy_frontier import Entered, frontier
 from runtime.greedy_needs import robot_needs
 from runtime.plan import PlanStep
@@ -73,14 +74,6 @@ class QuickScheduler(Scheduler):
         return tuple(chosen)
 
 
-def positive_conjuncts(cond: m.Condition) -> Iterator[m.Atom]:
-    """The positive atoms of the top-level conjunction (negations and disjunctions left out)."""
-    if isinstance(cond, m.Atom):
-        if cond.predicate != m.FINISHED:
-            yield cond
-    elif isinstance(cond, m.And):
-        for c in cond.args:
-            yield from positive_conjuncts(c)
 
 
 def _param_env(proc: m.AtomicProcess, w: Waiting, env: Env) -> Env:

@@ -218,7 +218,7 @@ class Estimator:
 def _ground_atoms(proc: m.AtomicProcess, step: PlanStep, preconditions: bool) -> frozenset[m.Atom]:
     env = step_env(proc, step)
     if preconditions:
-        atoms = [c for c in _conjuncts(proc.preconditions) if isinstance(c, m.Atom)]
+        atoms = [c for c in m.conjuncts(proc.preconditions) if isinstance(c, m.Atom)]
     else:
         atoms = [e.atom for r in proc.results if r.condition == m.TRUE for e in r.effects if e.positive]
     grounded = (m.Atom(a.predicate, tuple(env.get(t) if isinstance(t, m.Var) else t for t in a.args))
@@ -236,9 +236,6 @@ def _effects(proc: m.AtomicProcess, step: PlanStep) -> tuple[frozenset[m.Atom], 
             out[e.positive].add(atom)
     return frozenset(out[0]), frozenset(out[1])
 
-
-def _conjuncts(c: m.Condition) -> list[m.Condition]:
-    return [x for a in c.args for x in _conjuncts(a)] if isinstance(c, m.And) else [c]
 
 
 def objective_of(specs: tuple[PlanStep, ...], slots: list[Slot]) -> tuple[int, int, int]:

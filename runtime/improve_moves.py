@@ -234,7 +234,7 @@ class _Rebinding:
         fixed_preds, state = _statics(self.model)
         for k in sorted({k for k, _ in self.uses}):
             proc = self.model.processes[self.d.specs[k].process]
-            fixed = [c for c in _conjuncts(proc.preconditions)
+            fixed = [c for c in m.conjuncts(proc.preconditions)
                      if isinstance(c, m.Atom) and c.predicate in fixed_preds]
             if fixed and not state.holds(m.And(tuple(fixed)), self.env(k, self.step(k, value))):
                 return False
@@ -301,9 +301,6 @@ def _statics(model: m.ProcessModel) -> tuple[frozenset[str], State]:
         hit = _STATICS[id(model)] = (model, fixed, State(frozenset(model.world.facts), model.world))
     return hit[1], hit[2]
 
-
-def _conjuncts(c: m.Condition) -> list[m.Condition]:
-    return [x for a in c.args for x in _conjuncts(a)] if isinstance(c, m.And) else [c]
 
 
 def _set_args(step: PlanStep, values: dict[str, m.Const], model: m.ProcessModel) -> PlanStep:

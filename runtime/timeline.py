@@ -130,14 +130,11 @@ def _ground(atom: m.Atom, env: dict) -> m.Atom | None:
     return None if any(a is None for a in args) else m.Atom(atom.predicate, args)
 
 
-def _conjuncts(cond: m.Condition) -> list[m.Condition]:
-    return [x for c in cond.args for x in _conjuncts(c)] if isinstance(cond, m.And) else [cond]
-
 
 def consumed(process: m.AtomicProcess, step: PlanStep) -> frozenset[m.Atom]:
     """Ground preconditions the step deletes unconditionally: gone from its start on."""
     env = step_env(process, step)
-    needed = {_ground(c, env) for c in _conjuncts(process.preconditions) if isinstance(c, m.Atom)}
+    needed = {_ground(c, env) for c in m.conjuncts(process.preconditions) if isinstance(c, m.Atom)}
     deleted = {_ground(e.atom, env) for r in process.results if r.condition == m.TRUE
                for e in r.effects if not e.positive}
     return frozenset(a for a in needed & deleted if a is not None)
