@@ -120,7 +120,9 @@ def test_plan_sequence_json(capsys) -> None:
     assert doc["validated"] and doc["makespan"]["seconds"] == 20.0
     assert doc["robots_used"] in (["AMIGO"], ["PICO"])  # one robot: a second one would not shorten it
     assert 0 < doc["first_plan_seconds"] <= doc["planning_seconds"]  # aries keeps improving after it
-    assert doc["attempts"][-1]["first_plan_seconds"] == doc["first_plan_seconds"]
+    first, *engines = doc["attempts"]
+    assert first["planner"] == "greedy" and first["first_plan_seconds"] == doc["first_plan_seconds"]
+    assert [a["planner"] for a in engines] == ["aries"] and engines[0]["status"].startswith("solved")
 
 
 def test_plan_without_order_location_says_why_and_exits_1(capsys) -> None:
@@ -140,7 +142,8 @@ def test_list_planners_json(capsys) -> None:
     code, out, _ = run(capsys, "plan", "--list-planners", "--json")
     rows = {r["name"]: r for r in json.loads(out)}
     assert code == 0
-    assert set(rows) == {"aries", "aries-opt", "tamer", "fast-downward", "fast-downward-opt"}
+    assert set(rows) == {"greedy", "aries", "aries-opt", "tamer", "fast-downward", "fast-downward-opt"}
+    assert rows["greedy"]["encodings"] == ["htn", "flat", "classical"] and rows["greedy"]["proves"] == "-"
     assert rows["aries-opt"]["installed"] and rows["aries-opt"]["proves"] == "makespan"
     assert rows["tamer"]["encodings"] == ["flat"]
 
