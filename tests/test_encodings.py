@@ -455,4 +455,5 @@ def test_htn_keeps_a_task_for_a_composite_holding_a_choice_performed_twice() -> 
     comp = compile_files([Path(__file__).resolve().parents[1] / "domains" / "hospital"], encoding="htn")
     assert "Deliver" in {t.name for t in comp.compiled.problem.tasks}
     result = plan_compiled(comp, "aries", 30.0, improve=0.0, polish=False)
-    assert {s.robot.rsplit("#", 1)[-1] for s in result.plan.steps if s.robot} == {"TUG_1", "TUG_2"}
+    names = [s.process.rsplit("#", 1)[-1] for s in result.plan.steps]
+    assert names.count("RecordDelivery") == 4  # every ward served (plan_compiled validated the plan)
