@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import itertools
 import logging
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field, replace
 
 from compiler import model as m
@@ -74,16 +74,18 @@ def bindings(w: Waiting, env: dict[m.Var, m.Const], model: m.ProcessModel) -> It
     proc = model.processes[w.perform.process]
     if not isinstance(proc, m.AtomicProcess):  # the frontier yields atomic Performs only
         return
-    names, pools = [], []
-    for uri, term in w.perform.args:
+    def options(uri: str, term: m.Term) -> list[m.Const] | None:
         value = env.get(term) if isinstance(term, m.Var) else None
-        options = [value] if value is not None else _choices(term, proc.parameter(uri), proc, model.world)
-        if options is None:
-            continue
-        names.append(uri)
-        pools.append(options)
-    for combo in itertools.product(*pools):
-        yield dict(zip(names, combo, strict=True))
+        return [value] if value is not None else _choices(term, proc.parameter(uri), proc, model.world)
+
+    yield from assignments((uri, options(uri, term)) for uri, term in w.perform.args)
+
+
+def assignments(pools: Iterable[tuple[str, list[m.Const] | None]]) -> Iterator[dict[str, m.Const]]:
+    """Every choice of one value per parameter URI from its pool; None pools leave the parameter out."""
+    kept = [(uri, pool) for uri, pool in pools if pool is not None]
+    for combo in itertools.product(*(pool for _, pool in kept)):
+        yield dict(zip((uri for uri, _ in kept), combo, strict=True))
 
 
 @dataclass(frozen=True)

@@ -11,12 +11,11 @@ search can commit to that reading of the step.
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 
 from compiler import model as m
-from runtime.baseline_steps import Held, Placed, Scheduler
+from runtime.baseline_steps import Held, Placed, Scheduler, assignments
 from runtime.deadends import positive_conjuncts
 from runtime.greedy_frontier import Entered, frontier
 from runtime.greedy_needs import robot_needs
@@ -158,17 +157,12 @@ class Grounder:
 
     def complete(self, proc: m.AtomicProcess, w: Waiting, values: Env) -> Iterator[dict[str, m.Const]]:
         """Every full argument assignment extending solved `values` (open inputs from their pools)."""
-        names, pools = [], []
-        for uri, term in w.perform.args:
+        def options(uri: str, term: m.Term) -> list[m.Const] | None:
             param = proc.parameter(uri)
             value = values.get(param.var)
-            options = [value] if value is not None else self.pool(proc, param, term)
-            if options is None:
-                continue
-            names.append(uri)
-            pools.append(options)
-        for combo in itertools.product(*pools):
-            yield dict(zip(names, combo, strict=True))
+            return [value] if value is not None else self.pool(proc, param, term)
+
+        yield from assignments((uri, options(uri, term)) for uri, term in w.perform.args)
 
     def actor(self, proc: m.AtomicProcess, args: dict[str, m.Const]) -> str | None:
         """The acting robot's URI; None for agent-less steps, "" when it is not a capable robot."""
