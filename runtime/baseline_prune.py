@@ -42,25 +42,28 @@ def _static_musts(c: m.Construct | None, model: m.ProcessModel) -> Iterator[m.Pe
 
 def must_performs(node: pg.Node, model: m.ProcessModel) -> Iterator[m.Perform]:
     """Atomic Performs the configuration's node must still execute."""
+    return (p for p, _ in timed_musts(node, model))
+
+
+def timed_musts(node: pg.Node, model: m.ProcessModel) -> Iterator[tuple[m.Perform, int]]:
+    """(atomic Perform, earliest start) pairs the node must still run, as far as known now."""
     if isinstance(node, pg.Waiting):
-        yield node.perform
+        yield node.perform, node.ready.t
     elif isinstance(node, pg.Pending):
-        yield from _static_musts(node.construct, model)
+        yield from ((p, node.ready.t) for p in _static_musts(node.construct, model))
     elif isinstance(node, pg.Seq):
         for part in (node.current, *node.detached):
-            yield from must_performs(part, model)
-        for construct, _ in node.rest:
-            yield from _static_musts(construct, model)
+            yield from timed_musts(part, model)
+        yield from ((p, 0) for c, _ in node.rest for p in _static_musts(c, model))
     elif isinstance(node, pg.Par):
         for branch in node.branches:
-            yield from must_performs(branch, model)
+            yield from timed_musts(branch, model)
     elif isinstance(node, pg.AnyOrd):
         if node.current is not None:
-            yield from must_performs(node.current, model)
-        for construct in node.pending:
-            yield from _static_musts(construct, model)
-    elif isinstance(node, pg.Guard):
-        yield from must_performs(node.body, model)
+            yield from timed_musts(node.current, model)
+        yield from ((p, 0) for c in node.pending for p in _static_musts(c, model))
+    elif isinstance(node, pg.Guard):  # the reading chose this part: its body must run
+        yield from timed_musts(node.body, model)
 
 
 def static_predicates(model: m.ProcessModel) -> frozenset[str]:

@@ -17,49 +17,16 @@ pruned replay fails.
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from compiler import model as m
 from runtime import program as pg
+from runtime.baseline_prune import timed_musts
 from runtime.plan import PlanStep
 from runtime.timeline import same_value
 
 log = logging.getLogger(__name__)
-
-MANDATORY = (m.Sequence, m.SplitJoin, m.Split, m.AnyOrder)  # constructs whose parts all run
-
-
-def _construct_musts(c: m.Construct, model: m.ProcessModel) -> Iterator[m.Perform]:
-    """Atomic Performs a construct not entered yet runs whatever it chooses."""
-    if isinstance(c, m.Perform):
-        if isinstance(model.processes.get(c.process), m.AtomicProcess):
-            yield c
-    elif isinstance(c, MANDATORY):
-        for x in c.children:
-            yield from _construct_musts(x, model)
-
-
-def musts(node: pg.Node, model: m.ProcessModel) -> Iterator[tuple[m.Perform, int]]:
-    """(atomic Perform, earliest start) pairs the node must still run, as far as known now."""
-    if isinstance(node, pg.Waiting):
-        yield node.perform, node.ready.t
-    elif isinstance(node, pg.Pending):
-        yield from ((p, node.ready.t) for p in _construct_musts(node.construct, model))
-    elif isinstance(node, pg.Seq):
-        for part in (node.current, *node.detached):
-            yield from musts(part, model)
-        yield from ((p, 0) for c, _ in node.rest for p in _construct_musts(c, model))
-    elif isinstance(node, pg.Par):
-        for b in node.branches:
-            yield from musts(b, model)
-    elif isinstance(node, pg.AnyOrd):
-        if node.current is not None:
-            yield from musts(node.current, model)
-        yield from ((p, 0) for c in node.pending for p in _construct_musts(c, model))
-    elif isinstance(node, pg.Guard):  # the reading chose this part: its body must run
-        yield from musts(node.body, model)
-
 
 @dataclass
 class Lookahead:
@@ -87,7 +54,7 @@ class Lookahead:
         """Whether some Perform the reading must run matches no step after step `i`."""
         node, env = config
         bound = dict(env)
-        return any(not self._matched(p, ready, bound, i) for p, ready in musts(node, self.model))
+        return any(not self._matched(p, ready, bound, i) for p, ready in timed_musts(node, self.model))
 
     def _matched(self, perform: m.Perform, ready: int, bound: dict, i: int) -> bool:
         outputs = self._outputs.get(perform.process, set())
