@@ -81,13 +81,9 @@ def _rounded(seconds: float | None) -> float | None:
 
 
 def _first_plan_seconds(result: PlanResult) -> float:
-    """Wall seconds until the first valid plan (earlier failed attempts included)."""
-    if result.first_plan_seconds is not None:
-        return round(result.first_plan_seconds, 3)
-    if not result.attempts:
-        return round(result.planning_seconds, 3)
-    *failed, last = result.attempts
-    return round(sum(a.seconds for a in failed) + last.extra.get("first_plan_seconds", last.seconds), 3)
+    """Wall seconds until the first valid plan (runtime.planning counts earlier failed attempts in)."""
+    first = result.first_plan_seconds
+    return round(first if first is not None else result.planning_seconds, 3)
 
 
 def render_plan(doc: dict[str, Any], console) -> None:
