@@ -234,8 +234,6 @@ class _SeedPolish:
             self.plan = improve_plan(self.seed.plan, model, goal, self.timeout, stop=done)
         except Exception:  # noqa: BLE001 - a failed polish must not lose the engine's answer
             log.exception("local search beside the planner failed")
-        if self.plan is not None:
-            self.plan.planner, self.plan.encoding = self.seed.plan.planner, self.seed.plan.encoding
 
 
 def _polish(result: PlanResult, seconds: float) -> None:
@@ -243,6 +241,5 @@ def _polish(result: PlanResult, seconds: float) -> None:
     before = result.plan
     after = improve_plan(before, result.compilation.model, result.compilation.goal, seconds)
     if objective(after) < objective(before):
-        after.planner, after.encoding = before.planner, before.encoding
         result.plan, result.polished_from = after, before.makespan
         log.info("local search: makespan %d -> %d ticks", before.makespan, after.makespan)

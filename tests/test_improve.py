@@ -91,6 +91,7 @@ def test_padded_plan_shrinks_to_the_optimum(test_id: str) -> None:
     better = improve_plan(slow, model, goal, SECONDS, max_rounds=ROUNDS)
     assert validate(better, model, goal).ok
     assert better.makespan == best.makespan
+    assert (better.tick, better.encoding, better.planner) == (slow.tick, slow.encoding, slow.planner)
 
 
 def test_hands_work_to_an_idle_robot() -> None:
