@@ -1,10 +1,11 @@
 """The benchmark matrix: instances (family + parameters + seed) crossed with planners and encodings.
 
 Cells whose planner does not take the encoding are kept as `n/a` so the
-table shows the whole grid; the planner registry's `encodings` decides, not
-a list of exceptions. The pseudo-planner `baseline` (the seed's
-enumerate-and-keep-the-cheapest interpreter) needs no encoding: one cell per
-instance, encoding `-`.
+table shows the whole grid; the planner's registry entry decides, not a list
+of exceptions: runtime.planners for the engines, batch.pseudo for owlsplan's
+own searches (baseline, greedy, auto). A pseudo-planner that plans on the
+model (baseline, greedy) needs no encoding: one cell per instance, encoding
+`-`.
 """
 
 from __future__ import annotations
@@ -16,11 +17,11 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from batch.pseudo import PSEUDO_PLANNERS, pseudo_planner
 from compiler.errors import UsageError
 
 log = logging.getLogger(__name__)
 
-BASELINE = "baseline"
 NO_ENCODING = "-"
 ENCODINGS = ("htn", "flat", "classical")
 DEFAULT_MEMORY_MB = 4096
@@ -87,9 +88,12 @@ class Cell:
 
 
 def planner_entry(name: str) -> dict[str, Any]:
-    """The registry entry of a planner as JSON (so a cell's child can register it too)."""
-    from runtime.planners import create_planner
+    """The registry entry of an engine as JSON (so a cell's child can register it too)."""
+    from runtime.planners import PLANNERS, create_planner
 
+    if name not in PLANNERS:
+        known = ", ".join([*PLANNERS, *PSEUDO_PLANNERS])
+        raise UsageError(f"unknown planner {name!r} (known: {known})")
     spec = asdict(create_planner(name))
     spec["encodings"] = list(spec["encodings"])
     return spec
@@ -101,16 +105,28 @@ def _check_encodings(encodings: list[str]) -> None:
         raise UsageError(f"unknown encoding {unknown[0]!r} (known: {', '.join(ENCODINGS)})")
 
 
+def placement(planner: str, encoding: str) -> tuple[str, bool, dict[str, Any]]:
+    """(encoding, applicable, engine registry entry) of one planner/encoding cell.
+
+    A pseudo-planner that plans on the model gets encoding `-` whatever was asked.
+    """
+    pseudo = pseudo_planner(planner)
+    if pseudo is None:
+        spec = planner_entry(planner)
+        return encoding, encoding in spec["encodings"], spec
+    if pseudo.model_only:
+        return NO_ENCODING, True, {}
+    return encoding, encoding in pseudo.encodings, {}
+
+
 def _pairs(planners: list[str], encodings: list[str]) -> list[tuple[str, str, bool, dict[str, Any]]]:
-    """(planner, encoding, applicable, registry entry) for the grid; baseline once."""
+    """(planner, encoding, applicable, registry entry) for the grid; model-only planners once."""
     _check_encodings(encodings)
     pairs = []
     for name in planners:
-        if name == BASELINE:
-            pairs.append((name, NO_ENCODING, True, {}))
-            continue
-        spec = planner_entry(name)
-        pairs += [(name, enc, enc in spec["encodings"], spec) for enc in encodings]
+        pseudo = pseudo_planner(name)
+        wanted = [NO_ENCODING] if pseudo is not None and pseudo.model_only else encodings
+        pairs += [(name, *placement(name, enc)) for enc in wanted]
     return pairs
 
 

@@ -1,5 +1,10 @@
 """What one cell measures, inside its own process: compile, plan, validate, bound, sizes.
 
+An engine cell compiles the cell's encoding and runs the engine
+(runtime.planners.solve); a pseudo-planner cell (batch.pseudo) runs its own
+search, and one that plans on the model (baseline, greedy) loads the model and
+the goal only: no encoding is compiled, so the cell has no `size`.
+
 `measure(cell)` never raises for a planner's misbehaviour: every outcome
 becomes a status (solved / optimal / no-plan / timeout / crash / invalid /
 memout). Only the containment around it (batch.cell) handles a process that
@@ -12,10 +17,11 @@ import logging
 import platform
 import resource
 import time
-from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
-from batch.matrix import BASELINE, Cell
+from batch.matrix import NO_ENCODING, Cell
+from batch.pseudo import pseudo_planner
 
 log = logging.getLogger(__name__)
 
@@ -36,10 +42,12 @@ def is_memout(text: str) -> bool:
 
 
 def peak_mb(cell: Cell) -> float:
-    """Peak resident memory (MB) of the search: the largest finished child (the planner's solve
-    process), or this process for the baseline, which searches in-process."""
-    who = resource.RUSAGE_SELF if cell.planner == BASELINE else resource.RUSAGE_CHILDREN
-    return round(resource.getrusage(who).ru_maxrss / 1024, 1)
+    """Peak resident memory (MB) of the search: the largest finished child (an engine's solve
+    process), this process for a pseudo-planner that searches here, the larger for one that forks."""
+    pseudo = pseudo_planner(cell.planner)
+    who = [resource.RUSAGE_CHILDREN] if pseudo is None else \
+        [resource.RUSAGE_SELF, *([resource.RUSAGE_CHILDREN] if pseudo.forks else [])]
+    return round(max(resource.getrusage(w).ru_maxrss for w in who) / 1024, 1)
 
 
 def _register(cell: Cell) -> None:
@@ -58,7 +66,7 @@ def planner_version(cell: Cell) -> str:
     from compiler import __version__
     from runtime.planners import create_planner, up_environment
 
-    if cell.planner == BASELINE:
+    if pseudo_planner(cell.planner) is not None:
         return f"owlsplan {__version__}"
     engine = up_environment().factory.engine(create_planner(cell.planner).engine)
     top = engine.__module__.split(".")[0]
@@ -68,15 +76,37 @@ def planner_version(cell: Cell) -> str:
         return f"{top} (version unknown)"
 
 
+@dataclass(frozen=True)
+class ModelOnly:
+    """Stands in for the compiled problem of a cell that plans on the model: no encoding compiled."""
+
+    encoding: str = NO_ENCODING
+    stats: dict[str, int] = field(default_factory=dict)
+
+
+def load_model(inputs: list[str]):
+    """The model and default goal of the inputs, as a Compilation without an encoding."""
+    from compiler.load import load
+    from compiler.pipeline import Compilation, resolve_goal
+
+    model = load(inputs)
+    return Compilation(model, resolve_goal(model, None), ModelOnly())
+
+
 def _compile(cell: Cell, record: dict[str, Any]):
-    """Compile the instance for the cell's encoding; fill compile time and problem size."""
+    """Compile the instance for the cell's encoding (or load only its model); fill time and sizes."""
     from compiler.pipeline import compile_files
 
     t0 = time.perf_counter()
-    comp = compile_files(list(cell.inputs), encoding="htn" if cell.planner == BASELINE else cell.encoding)
+    pseudo = pseudo_planner(cell.planner)
+    if pseudo is not None and pseudo.model_only:
+        comp = load_model(list(cell.inputs))
+    else:
+        comp = compile_files(list(cell.inputs), encoding=cell.encoding)
     record["compile_s"] = round(time.perf_counter() - t0, 3)
     stats = comp.compiled.stats
-    record["size"] = {k: stats.get(k, 0) for k in ("actions", "tasks", "methods")}
+    record["size"] = None if isinstance(comp.compiled, ModelOnly) else \
+        {k: stats.get(k, 0) for k in ("actions", "tasks", "methods")}
     world = comp.model.world
     record["instance_size"] = len(world.robots) + len(world.locations) + len(world.things)
     return comp
@@ -89,6 +119,8 @@ def _planner(cell: Cell, comp, record: dict[str, Any]):
     outcome = solve(comp.compiled, cell.planner, cell.timeout, cell.improve)
     record["plan_s"] = round(outcome.seconds, 3)
     record["message"] = outcome.message
+    if outcome.status.solved:  # one-shot engines: the first plan is the plan
+        record["first_plan_s"] = round(outcome.extra.get("first_plan_seconds", outcome.seconds), 3)
     proves = create_planner(cell.planner).proves == "makespan"
     status = _PLANNER_STATUS[outcome.status.value]
     if outcome.status is PlanStatus.SOLVED_OPTIMALLY and proves:
@@ -99,20 +131,6 @@ def _planner(cell: Cell, comp, record: dict[str, Any]):
     return outcome.plan
 
 
-def _baseline(cell: Cell, comp, record: dict[str, Any]):
-    """Run the seed's method: enumerate executions with the interpreter, keep the cheapest."""
-    from runtime.baseline import plan_baseline
-
-    result = plan_baseline(comp, timeout=cell.timeout)
-    record["plan_s"] = round(result.seconds, 3)
-    record["status"] = result.status
-    record["message"] = f"{result.plans_found} complete plans enumerated"
-    return result.plan
-
-
-SEARCHES: dict[str, Callable[..., Any]] = {BASELINE: _baseline}
-
-
 def _judge(plan, comp, record: dict[str, Any]) -> None:
     """Validate a plan with our interpreter and compare its makespan with the lower bound."""
     from runtime.bounds import lower_bound
@@ -121,20 +139,24 @@ def _judge(plan, comp, record: dict[str, Any]) -> None:
     verdict = validate(plan, comp.model, comp.goal)
     bound = lower_bound(comp.model, comp.goal)
     record.update(valid=verdict.ok, makespan=plan.makespan, makespan_s=round(plan.makespan * plan.tick, 3),
-                  bound=bound.ticks, gap=round(bound.gap(plan.makespan), 4) if bound.ticks else None)
+                  bound=bound.ticks, gap=round(bound.gap(plan.makespan), 4) if bound.ticks else None,
+                  found_by=plan.planner or None)
+    if record.get("polished_from") is not None:
+        record["polished_from_s"] = round(record["polished_from"] * plan.tick, 3)
     if not verdict.ok:
         record["status"], record["message"] = "invalid", f"invalid plan: {verdict.reason}"
 
 
 def _search(cell: Cell, comp, record: dict[str, Any]) -> None:
-    """The cheap no-plan check, then the planner (or baseline); judge any plan found."""
+    """The cheap no-plan check, then the engine or pseudo-planner; judge any plan found."""
     from runtime.feasibility import no_plan_reason
 
     reason = no_plan_reason(comp.model, comp.goal)
     if reason:
         record.update(status="no-plan", message=f"no plan: {reason}", plan_s=0.0)
         return
-    plan = SEARCHES.get(cell.planner, _planner)(cell, comp, record)
+    pseudo = pseudo_planner(cell.planner)
+    plan = (_planner if pseudo is None else pseudo.run)(cell, comp, record)
     if plan is not None and record["status"] in ("solved", "optimal"):
         _judge(plan, comp, record)
 

@@ -16,6 +16,7 @@ log = logging.getLogger(__name__)
 SOLVED = ("solved", "optimal")
 METRICS = {  # file stem -> (row field, axis label, log scale)
     "plan-time": ("plan_s", "planning time (s)", True),
+    "first-plan": ("first_plan_s", "time to the first plan (s)", True),
     "gap": ("gap", "makespan gap to the lower bound", False),
 }
 

@@ -4,7 +4,9 @@ Baseline ratios compare each planner cell with the `baseline` cell of the
 same instance (both solved): `time_ratio` = baseline planning time /
 planner planning time (how many times faster the planner was),
 `makespan_ratio` = baseline makespan / planner makespan (how many times
-shorter the planner's plan is).
+shorter the planner's plan is). Rows of every planner, owlsplan's own
+(batch.pseudo: greedy, auto) included, show the time to the first plan and
+the makespan before local search where the cell recorded them.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from batch.matrix import BASELINE
+from batch.pseudo import BASELINE
 from batch.results import read_results
 from compiler.errors import InputError
 
@@ -22,10 +24,12 @@ log = logging.getLogger(__name__)
 
 SOLVED = ("solved", "optimal")
 REPORT = "report.md"
-COLUMNS = ("instance", "size", "planner", "encoding", "status", "compile s", "plan s", "makespan s", "gap",
-           "valid", "peak MB", "baseline time x", "baseline makespan x")
-TERMINAL_COLUMNS = ("instance", "planner", "encoding", "status", "plan s", "makespan s", "gap",
-                    "baseline time x", "baseline makespan x")
+COLUMNS = ("instance", "size", "planner", "encoding", "status", "compile s", "first plan s", "plan s",
+           "polished from s", "makespan s", "gap", "valid", "peak MB", "baseline time x",
+           "baseline makespan x")
+TERMINAL_COLUMNS = ("instance", "planner", "encoding", "status", "first plan s", "plan s", "makespan s",
+                    "gap", "baseline time x", "baseline makespan x")
+ONE_DIGIT = ("polished from s", "makespan s", "peak MB")
 
 
 @dataclass
@@ -78,9 +82,10 @@ def table_cells(row: dict[str, Any], columns: tuple[str, ...] = COLUMNS) -> list
     """One row's cells for the given columns (shared by the markdown and the terminal table)."""
     gap = f"{row['gap'] * 100:.0f}%" if row.get("gap") is not None else "-"
     values = [row["instance"], row.get("instance_size"), row["planner"], row["encoding"], row["status"],
-              row.get("compile_s"), row.get("plan_s"), row.get("makespan_s"), gap, row.get("valid"),
-              row.get("peak_mb"), row.get("time_ratio"), row.get("makespan_ratio")]
-    digits = [1 if name in ("makespan s", "peak MB") else 2 for name in COLUMNS]
+              row.get("compile_s"), row.get("first_plan_s"), row.get("plan_s"), row.get("polished_from_s"),
+              row.get("makespan_s"), gap, row.get("valid"), row.get("peak_mb"), row.get("time_ratio"),
+              row.get("makespan_ratio")]
+    digits = [1 if name in ONE_DIGIT else 2 for name in COLUMNS]
     shown = dict(zip(COLUMNS, (_cell(v, d) for v, d in zip(values, digits, strict=True)), strict=True))
     return [shown[c] for c in columns]
 
@@ -104,7 +109,8 @@ def write_report(folder: Path) -> Report:
     rows = with_ratios(lines)
     text = (f"# Benchmark results ({len(rows)} cells)\n\n" + markdown(rows)
             + "\nbaseline time x = baseline planning time / planner planning time; "
-              "baseline makespan x = baseline makespan / planner makespan (same instance).\n")
+              "baseline makespan x = baseline makespan / planner makespan (same instance); "
+              "polished from s = the makespan before local search.\n")
     path = folder / REPORT
     path.write_text(text, encoding="utf-8")
     return Report(rows, text, [path, *write_plots(rows, folder)])

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from batch.matrix import BASELINE, DEFAULT_MEMORY_MB, NO_ENCODING, Cell, Instance, planner_entry
+from batch.matrix import DEFAULT_MEMORY_MB, NO_ENCODING, Cell, Instance, placement
+from batch.pseudo import AUTO, BASELINE, GREEDY
 from compiler.errors import UsageError
 
 
@@ -29,9 +30,8 @@ class Suite:
         limit = self.timeout if timeout is None else timeout
         cells = []
         for inst in self.instances:
-            for planner, encoding in self.pairs:
-                spec = planner_entry(planner) if planner != BASELINE else {}
-                applicable = planner == BASELINE or encoding in spec["encodings"]
+            for planner, asked in self.pairs:
+                encoding, applicable, spec = placement(planner, asked)
                 cells.append(Cell(inst, planner, encoding, limit, memory_mb,
                                   applicable=applicable, spec=spec, improve=improve))
         return cells
@@ -44,8 +44,16 @@ SUITES: dict[str, Suite] = {
               (Instance("party", (("robots", 2), ("guests", 1))),
                Instance("nested", (("depth", 1), ("branching", 2), ("robots", 2))),
                Instance("fleet", (("robots", 2), ("locations", 3), ("tasks", 3)))),
-              (("aries", "htn"), ("fast-downward", "classical"), ("tamer", "htn"), (BASELINE, NO_ENCODING)),
-              20.0, "small instances of each family, a few planner/encoding pairs and the baseline"),
+              (("aries", "htn"), ("fast-downward", "classical"), ("tamer", "htn"), (BASELINE, NO_ENCODING),
+               (GREEDY, NO_ENCODING), (AUTO, "htn")),
+              20.0, "small instances of each family, a few planner/encoding pairs, the baseline and "
+                    "owlsplan's own planners"),
+        Suite("party-scale",
+              tuple(Instance("party", (("robots", r), ("guests", g)), seed=1)
+                    for r, g in ((2, 4), (4, 12), (8, 30))),
+              ((GREEDY, NO_ENCODING), (AUTO, "htn"), ("aries", "htn"), (BASELINE, NO_ENCODING)),
+              120.0, "issue 3's generated parties (bench/plan.py sizes, seed 1): owlsplan's planners, aries "
+                     "and the baseline"),
     )
 }
 

@@ -1,7 +1,9 @@
-"""owlsplan bench: the smoke suite locally and on Dask, resume, contained planner failures, the report."""
+"""owlsplan bench: the smoke suite locally and on Dask, resume, contained planner failures, owlsplan's own
+planners as cells (greedy, auto, baseline: no encoding compiled for the model-only ones), the report."""
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import shutil
@@ -14,7 +16,8 @@ from fake_engines import PID_FILE_ENV, alive
 
 from batch.backends import create_backend
 from batch.bench import resume_bench, run_bench
-from batch.matrix import BASELINE, ENCODINGS, Cell, Instance, build_cells, grid_instances
+from batch.matrix import ENCODINGS, NO_ENCODING, Cell, Instance, build_cells, grid_instances, with_inputs
+from batch.pseudo import AUTO, BASELINE, GREEDY, PSEUDO_PLANNERS, no_plan_status
 from batch.report import with_ratios, write_report
 from batch.results import RESULTS, ResultLog, read_results, save_matrix
 from batch.suites import SUITES, create_suite
@@ -52,23 +55,41 @@ def test_smoke_suite_runs_every_cell_with_a_real_status(smoke_local) -> None:
         else:  # small instances: every planner and the baseline solve them, with valid plans
             assert line["status"] in ("solved", "optimal"), line
             assert line["valid"] is True and line["makespan"] >= line["bound"] > 0
-            assert line["size"]["actions"] > 0 and line["compile_s"] > 0 and line["peak_mb"] > 0
+            assert line["makespan_s"] == pytest.approx(line["makespan"] * 0.1)
+            assert line["compile_s"] > 0 and line["peak_mb"] > 0
+            assert (line["size"] is None) == (cell.encoding == NO_ENCODING)  # model-only: nothing encoded
+            assert line["size"] is None or line["size"]["actions"] > 0
             assert line["planner_version"].startswith(("up_aries", "up_fast_downward", "owlsplan"))
         assert line["provenance"]["tool"].startswith("owlsplan")
     assert all((smoke_local / "instances" / c.instance.id / "instance.json").exists() for c in cells)
 
 
+def test_smoke_suite_reports_owlsplans_planners_with_their_figures(smoke_local) -> None:
+    lines = [line for line in read_results(smoke_local) if line["planner"] in (GREEDY, AUTO)]
+    assert sorted({(line["planner"], line["encoding"]) for line in lines}) == [(AUTO, "htn"), (GREEDY, "-")]
+    for line in lines:
+        assert 0 < line["first_plan_s"] <= line["plan_s"], line
+        assert line["found_by"] in ((GREEDY,) if line["planner"] == GREEDY else (GREEDY, "aries"))
+        if line["polished_from"] is not None:
+            assert line["polished_from"] > line["makespan"]
+            assert line["polished_from_s"] == pytest.approx(line["polished_from"] * 0.1)
+    # the fleet's first greedy plan (13.5 s) is far above its bound (8.4 s): local search shortens it
+    assert any(line["polished_from"] for line in lines if line["planner"] == GREEDY)
+
+
 def test_smoke_suite_on_a_dask_cluster_gives_the_same_statuses(smoke_local, tmp_path) -> None:
     from distributed import LocalCluster
 
+    cells = create_suite("smoke").cells()
+    cells = [c for c in cells if c.instance == cells[0].instance]  # one instance has every kind of cell
     with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
-        summary = run_bench(create_suite("smoke").cells(), tmp_path, backend="dask",
-                            address=cluster.scheduler_address)
+        summary = run_bench(cells, tmp_path, backend="dask", address=cluster.scheduler_address)
     assert summary.complete and summary.skipped == 0
     solved_as_one = {"optimal": "solved"}  # whether aries proves an optimum in time depends on the load
 
     def norm(statuses: dict[str, str]) -> dict[str, str]:
-        return {k: solved_as_one.get(v, v) for k, v in statuses.items()}
+        return {k: solved_as_one.get(v, v) for k, v in statuses.items() if k in {c.key for c in cells}}
+    assert len(norm(_statuses(tmp_path))) == len(cells)
     assert norm(_statuses(tmp_path)) == norm(_statuses(smoke_local))
 
 
@@ -186,6 +207,18 @@ def test_baseline_is_one_cell_per_instance_whatever_the_encodings() -> None:
     assert [c.key.split("/", 1)[1] for c in cells] == ["baseline/-", "aries/htn", "aries/flat"]
 
 
+@pytest.mark.parametrize("name", sorted(PSEUDO_PLANNERS))
+def test_pseudo_planners_are_cells_by_their_registry_entry(name: str) -> None:
+    cells = build_cells([TINY], [name], list(ENCODINGS), 5.0)
+    pseudo = PSEUDO_PLANNERS[name]
+    if pseudo.model_only:  # plans on the model: one cell, no encoding
+        assert [(c.encoding, c.applicable) for c in cells] == [(NO_ENCODING, True)]
+    else:
+        assert [(c.encoding, c.applicable) for c in cells] == [(e, e in pseudo.encodings) for e in ENCODINGS]
+    assert all(c.spec == {} for c in cells)  # nothing to register in the cell's child
+    assert name in {c.planner for c in create_suite("smoke").cells()}  # the smoke suite runs each
+
+
 def test_grid_crosses_given_values_and_keeps_defaults() -> None:
     instances = grid_instances("party", {"robots": [2, 4], "guests": [1, 3]}, [0, 1])
     assert len(instances) == 8 and len({i.id for i in instances}) == 8
@@ -245,19 +278,23 @@ def _line(instance: str, planner: str, encoding: str, status: str, plan_s: float
 
 def test_report_rows_ratios_and_plots(tmp_path) -> None:
     lines = [_line("p1", "aries", "htn", "solved", 2.0, 100), _line("p1", BASELINE, "-", "solved", 8.0, 150),
+             {**_line("p1", GREEDY, "-", "solved", 1.0, 120), "first_plan_s": 0.25, "polished_from_s": 15.0},
              _line("p1", "tamer", "htn", "n/a", None, None),
              _line("p2", "aries", "htn", "timeout", 60.0, None, 20),
              _line("p2", "aries", "flat", "optimal", 4.0, 90, 20)]
     (tmp_path / RESULTS).write_text("".join(json.dumps(x) + "\n" for x in lines), encoding="utf-8")
     report = write_report(tmp_path)
     table = (tmp_path / "report.md").read_text(encoding="utf-8")
-    assert table == report.markdown and table.count("\n| p") == 5
+    assert table == report.markdown and table.count("\n| p") == 6
     row = next(r for r in report.rows if r["key"] == "p1/aries/htn")
     assert row["time_ratio"] == 4.0 and row["makespan_ratio"] == 1.5
     assert next(r for r in report.rows if r["key"] == "p2/aries/flat")["time_ratio"] is None  # no baseline
-    assert "| p1 | 10 | aries | htn | solved | - | 2.00 | 10.0 | 50% | yes | - | 4.00 | 1.50 |" in table
+    assert "| p1 | 10 | aries | htn | solved | - | - | 2.00 | - | 10.0 | 50% | yes | - | 4.00 | 1.50 |" \
+        in table
+    assert "| p1 | 10 | greedy | - | solved | - | 0.25 | 1.00 | 15.0 | 12.0 | 50% | yes | - | 8.00 | 1.25 |" \
+        in table
     pngs = sorted(p.name for p in report.files if p.suffix == ".png")
-    assert pngs == ["gap-party.png", "plan-time-party.png"]
+    assert pngs == ["first-plan-party.png", "gap-party.png", "plan-time-party.png"]
     assert all((tmp_path / name).read_bytes().startswith(b"\x89PNG") for name in pngs)
 
 
@@ -267,7 +304,8 @@ def test_report_command_on_the_smoke_results(smoke_local, capsys) -> None:
     assert out.count("\n| ") == len(read_results(smoke_local)) + 1  # header + one row per cell
     rows = with_ratios(read_results(smoke_local))
     planned = [r for r in rows if r["planner"] != BASELINE and r["status"] != "n/a"]
-    assert planned and all(r["time_ratio"] > 0 and r["makespan_ratio"] > 0 for r in planned)
+    # a ratio is rounded to 2 digits: a millisecond baseline against seconds of local search shows 0.0
+    assert planned and all(r["time_ratio"] is not None and r["makespan_ratio"] > 0 for r in planned)
 
 
 def test_cells_the_backend_cannot_run_get_no_line_and_exit_1(tmp_path, monkeypatch, capsys) -> None:
@@ -286,3 +324,66 @@ def test_cells_the_backend_cannot_run_get_no_line_and_exit_1(tmp_path, monkeypat
     assert doc["ran"] == 1 and [f["key"].split("/")[1] for f in doc["failed"]] == ["tamer"]
     assert "could not be run: RuntimeError: worker lost" in captured.err
     assert [line["planner"] for line in read_results(tmp_path)] == ["aries"]
+
+
+PARTY = Instance("party", (("robots", 2), ("guests", 1)))
+
+
+@pytest.fixture
+def encoded(monkeypatch) -> list[str]:
+    """The encodings compiled from now on (compile_files and create_encoding both recorded)."""
+    import compiler.encodings
+    import compiler.pipeline
+
+    seen: list[str] = []
+    for module, name, param in ((compiler.pipeline, "compile_files", "encoding"),
+                                (compiler.encodings, "create_encoding", "name")):
+        real = getattr(module, name)
+
+        def spy(*args, _real=real, _param=param, **kwargs):
+            seen.append(inspect.signature(_real).bind(*args, **kwargs).arguments.get(_param, "htn"))
+            return _real(*args, **kwargs)
+        monkeypatch.setattr(module, name, spy)
+    return seen
+
+
+def test_model_only_cells_compile_no_encoding_and_report_the_plans_own_makespan(
+        tmp_path, monkeypatch, encoded) -> None:
+    import batch.measure
+    from batch.measure import load_model, measure
+    from runtime.validate import validate
+
+    judged = []
+    real_judge = batch.measure._judge
+    monkeypatch.setattr(batch.measure, "_judge",
+                        lambda plan, *rest: (judged.append(plan), real_judge(plan, *rest)))
+    cells = with_inputs(build_cells([PARTY], [BASELINE, GREEDY], ["htn"], 20.0), tmp_path)
+    records = [measure(c) for c in cells]
+    assert encoded == []  # baseline and greedy plan on the model
+    comp = load_model(list(cells[0].inputs))
+    for record, plan in zip(records, judged, strict=True):
+        assert record["status"] == "solved" and record["size"] is None and record["valid"] is True, record
+        assert record["makespan"] == plan.makespan and validate(plan, comp.model, comp.goal).ok
+        assert record["gap"] == pytest.approx((plan.makespan - record["bound"]) / record["bound"], abs=1e-4)
+    greedy = records[1]
+    assert greedy["polished_from"] is None or greedy["polished_from"] > greedy["makespan"]
+
+
+def test_engine_cells_compile_their_encoding(tmp_path, monkeypatch, encoded) -> None:
+    from batch.measure import measure
+
+    _fake_env(monkeypatch, tmp_path)
+    monkeypatch.setitem(PLANNERS, "fake-garbage", FAKES["fake-garbage"])  # restored after the test
+    (cell,) = with_inputs([c for c in _fake_cells(20.0, 20.0) if c.planner == "fake-garbage"], tmp_path)
+    record = measure(cell)
+    assert "htn" in encoded and record["size"]["actions"] > 0 and record["status"] == "invalid"
+
+
+@pytest.mark.parametrize("status, expected", [("timeout", "timeout"), ("unsolvable", "no-plan"),
+                                              ("error", "crash")])
+def test_pipeline_failures_map_to_cell_statuses(status: str, expected: str) -> None:
+    from runtime.planners import PlanningOutcome, PlanStatus
+    from runtime.planning import _failure_reason  # the wording no_plan_status reads
+
+    attempts = [PlanningOutcome(PlanStatus(status), "aries", message="boom")]
+    assert no_plan_status(_failure_reason(attempts, 5.0, "ServeDrinks", [])) == expected
