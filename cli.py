@@ -427,7 +427,7 @@ def bench(
     guests: Annotated[Text, _opt("--guests", "Guests per instance (party): comma list.")] = None,
     param: Annotated[list[str] | None, _opt("--param", "Other family parameter: NAME=V1,V2.")] = None,
     seeds: Annotated[str, _opt("--seeds", "Instance seeds: comma list.")] = "0",
-    planners: Annotated[str, _opt("--planners", "Comma list; `baseline` = the seed's method.")] = "aries",
+    planners: Annotated[str, _opt("--planners", "Comma list; also baseline, greedy, auto.")] = "aries",
     encodings: Annotated[str, _opt("--encodings", "Comma list of htn, flat, classical.")] = "htn",
     timeout: Annotated[float | None, _opt("--timeout", "Planner seconds per cell.", min=0.1)] = None,
     memory_mb: Annotated[int, _opt("--memory-mb", "Address-space limit per cell.", min=64)] = 4096,
