@@ -11,6 +11,7 @@ there are too many ways, neighbours are merged into their elementwise minimum
 
 from __future__ import annotations
 
+import functools
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -42,6 +43,7 @@ def _undominated(alts: list[Work]) -> list[Work]:
     return kept
 
 
+@functools.lru_cache(maxsize=1 << 16)
 def _text(key: tuple) -> str:
     """A key as text that does not depend on hashing (sets of places sorted): merges are reproducible."""
     return repr(tuple(sorted(k) if isinstance(k, frozenset) else k for k in key))

@@ -10,7 +10,7 @@ ones fall back to a minimum spanning tree over the single-place groups.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
 from compiler import model as m
 
@@ -66,6 +66,19 @@ def tour_ticks(world: m.World, robot: m.Robot, groups: Iterable[frozenset[str]],
         return _held_karp(world, robot.uri, start, todo)
     single = {next(iter(g)) for g in todo if len(g) == 1}
     return spanning_tree_ticks(world, robot.uri, single | ({start} if start else set()))
+
+
+def walk_floor_ticks(world: m.World, robot: m.Robot, groups: Iterable[frozenset[str]],
+                     leg: Callable[[str, str], int] | None = None) -> int:
+    """A quick lower bound of `tour_ticks` from the start: a spanning tree over the start and the
+    single-place groups (a walk through them is one such tree); `leg(a, b)` may serve cached legs."""
+    start = robot.location if robot.location in world.locations else None
+    single = {next(iter(g)) for g in _needed(start, groups) if len(g) == 1}
+    todo = sorted(single | ({start} if start else set()))
+    if len(todo) < 2:
+        return 0
+    leg = leg or (lambda a, b: world.travel_ticks(robot.uri, a, b))
+    return _grow_tree({p: leg(todo[0], p) for p in todo[1:]}, leg)
 
 
 def fleet_travel_ticks(world: m.World, places: Iterable[str]) -> int:

@@ -31,6 +31,7 @@ Repeat-While whose exit needs its own body's effect runs once
 
 from __future__ import annotations
 
+import logging
 import math
 from collections import Counter
 from collections.abc import Callable
@@ -40,17 +41,24 @@ from fractions import Fraction
 from compiler import model as m
 from runtime.bound_guards import Guards, occurrences, scoped
 from runtime.bound_options import Ways, Work
+from runtime.bound_order import ordered
 from runtime.bound_places import Places, initial_atoms
+from runtime.bound_split import Flexible, Load, share, split
 from runtime.bound_supply import adds, agents, consumes, supplies
-from runtime.bound_tours import fleet_travel_ticks, tour_ticks
+from runtime.bound_tours import fleet_travel_ticks, tour_ticks, walk_floor_ticks
+from runtime.bound_walks import ordered_walk_ticks
 
 # Work keys: ("hw", class) ticks; ("loc", location) ticks; ("robot", robot) whole-robot ticks;
 # ("part", robot, class) ticks over the robot's items of the class; ("visit", robot, places) 1;
 # ("bodies",) whole-robot ticks of any robot; ("consume" | "produce", predicate) step counts;
 # ("var" | "var part" | "var visit", variable, ...) as for a robot, for the robot filling a variable.
+log = logging.getLogger(__name__)
 Path = tuple[str, ...]
 Who = str | m.Var  # a robot URI, or a robot variable of one composite run
+Step = tuple[list[m.Robot], list[str], Path]  # a step's capable robots, places and path
 KINDS = {False: ("robot", "part", "visit"), True: ("var", "var part", "var visit")}
+MAX_DETAIL_STEPS = 80  # larger programs have too many fillings for `split`: no detail is noted for it
+LOAD_KINDS = {"robot": 0, "var": 0, "part": 1, "var part": 1, "visit": 2, "var visit": 2, "node": 3}
 
 
 @dataclass(frozen=True)
@@ -58,6 +66,7 @@ class LowerBound:
     ticks: int
     chain: int
     work: int
+    term: str = ""  # which term gives the bound: chain, robot NAME, split, share, bodies, ...
 
     def gap(self, makespan: int) -> float:
         """Relative gap of a makespan to this bound (0.0 when the bound is met)."""
@@ -70,8 +79,9 @@ Walked = tuple[int, Ways]  # earliest end, unavoidable work
 class _Bounder:
     """Walks the goal program once, computing earliest ends and unavoidable work."""
 
-    def __init__(self, model: m.ProcessModel, guards: Guards):
+    def __init__(self, model: m.ProcessModel, guards: Guards, detail: bool = True):
         self.model = model
+        self.detail = detail  # note who can fill a variable, drives and their order: for `split`
         self.guards = guards
         self.places = Places(model)
         self.supplies = supplies(model)
@@ -94,9 +104,9 @@ class _Bounder:
         for i, child in enumerate(items):
             if isinstance(child, m.Split):  # successors do not wait for a Split's children
                 (a, wa), (b, wb) = self.end(child, t, env, path), self.sequence(items[i + 1:], t, env, path)
-                return max(a, b), ways.then(wa).then(wb)
+                return max(a, b), ordered(ways, wa.then(wb)) if self.detail else ways.then(wa).then(wb)
             t, more = self.end(child, t, env, path)
-            ways = ways.then(more)
+            ways = ordered(ways, more) if self.detail else ways.then(more)
         return t, ways
 
     def together(self, items: tuple[m.Construct, ...], start: int, env, path: Path) -> Walked:
@@ -121,7 +131,7 @@ class _Bounder:
         world = self.model.world
         robots = agents(world, proc, args)
         places = self.places.of(proc, args) if proc.duration.travel_to else []
-        work = self._step_work(proc, args, robots, places, start)
+        work = self._step_work(proc, args, robots, places, start, path)
         return max(start, self.places.reach(robots, places)) + proc.duration.ticks, Ways(work)
 
     def _composite(self, proc: m.CompositeProcess, start: int, args: dict[str, m.Term], path: Path) -> Walked:
@@ -138,7 +148,7 @@ class _Bounder:
             self.scopes.pop()
 
     def _step_work(self, proc: m.AtomicProcess, args: dict[str, m.Term], robots: list[m.Robot],
-                   places: list[str], start: int) -> Work:
+                   places: list[str], start: int, path: Path) -> Work:
         """One step's fixed ticks on every resource it is sure to occupy."""
         ticks, work = proc.duration.ticks, Counter()
         produces = adds(proc) & set(self.supplies)
@@ -156,17 +166,21 @@ class _Bounder:
         whole = bool(proc.agent) and (bool(proc.duration.travel_to) or not proc.requires)
         if whole and not produces:  # producers are charged once, in _supplied
             work["bodies",] += ticks
+        if self.detail and proc.agent and isinstance(args.get(proc.agent), m.Var):  # its robot can run this
+            work["able", args[proc.agent], frozenset(r.uri for r in robots)] = 1
         if proc.agent and len(robots) == 1:  # producers are charged once, in _supplied
-            self._charge(work, proc, robots[0].uri, robots, places, start, counted=not produces)
+            self._charge(work, proc, robots[0].uri, (robots, places, path), start, counted=not produces)
         elif proc.agent and robots and isinstance(args.get(proc.agent), m.Var):
             self.shared.setdefault(args[proc.agent], set()).update(r.uri for r in robots)
-            self._charge(work, proc, args[proc.agent], robots, places, start)
+            self._charge(work, proc, args[proc.agent], (robots, places, path), start)
         return work
 
-    def _charge(self, work: Work, proc: m.AtomicProcess, who: Who, robots: list[m.Robot], places: list[str],
-                start: int, counted: bool = True) -> None:
-        """Charge a step to the one robot (or robot variable) running it: all of it, or its items' share."""
+    def _charge(self, work: Work, proc: m.AtomicProcess, who: Who, step: Step, start: int,
+                counted: bool = True) -> None:
+        """Charge a step (its robots, places, path) to the one robot (or robot variable) running it: all of
+        it, or its items' share; and its drive as a visit."""
         whole, part, visit = KINDS[isinstance(who, m.Var)]
+        robots, places, path = step
         ticks = proc.duration.ticks
         if proc.duration.travel_to or not proc.requires:
             self._starts((whole, who), start)
@@ -174,6 +188,8 @@ class _Bounder:
                 work[whole, who] += ticks
             if proc.duration.travel_to and places:
                 work[visit, who, frozenset(places)] = 1
+                if self.detail:
+                    work["node", who, frozenset(places), path] = 1
             return
         for cls in dict.fromkeys(proc.requires):
             self._starts((part, who, cls), start)
@@ -226,6 +242,9 @@ class _Judge:
         self.b, self.world = b, b.model.world
         self.tours: dict[tuple[str, frozenset, bool], int] = {}
         self.fleet: dict[frozenset[str], int] = {}
+        self.before: set[tuple[tuple, tuple]] = set()  # the precedences of the way being judged
+        self.indexed: tuple[Work, dict[Who, Load]] | None = None
+        self.legs: dict[str, dict[tuple[str, str], int]] = {}
 
     def supplied(self, work: Work) -> Work:
         """Robot time of the producer steps every supply needs."""
@@ -250,27 +269,93 @@ class _Judge:
                 units = sum(1 for r in self.world.robots.values() for h in r.hardware if key[1] in h.types)
                 best = max(best, math.ceil(ticks / units) if units else 0)
         everyone = [*self.world.robots, *self.b.shared]
-        return max([best, *(math.ceil(self._load(work, who)[0]) for who in everyone)])
+        loads = self._index(work)
+        return max([best, *(math.ceil(loads[who].busy()) for who in everyone if who in loads)])
 
-    def full(self, work: Work) -> int:
-        """The bound of one way: `cheap`, then every robot's load with its travel, then all bodies."""
-        best, travel = self.cheap(work), 0
+    def full(self, work: Work, cutoff: float = math.inf) -> tuple[float, str]:
+        """The bound of one way and its largest term: `cheap`, every robot's load with its travel,
+        the robot variables' work split among robots, all bodies (a bound >= `cutoff` may be
+        reported as `cutoff`: the least over ways is all that counts)."""
+        terms, tours = {"cheap": self.cheap(work)}, {}
         for uri, robot in self.world.robots.items():
-            busy, tour = self._busy(work, uri, [robot])
-            best, travel = max(best, busy), travel + tour
+            terms[f"robot {_local(uri)}"], tours[uri] = self._busy(work, uri, [robot])
         for var, uris in self.b.shared.items():
-            best = max(best, self._busy(work, var, [self.world.robots[u] for u in uris])[0])
+            terms["variable"] = max(terms.get("variable", 0),
+                                    self._busy(work, var, [self.world.robots[u] for u in uris])[0])
+        own, flexible = self._loads(work)
+        terms["share"] = share(own, flexible, tours)
         if self.world.robots:
-            travel = max(travel, self._fleet(frozenset(k[1] for k in work if k[0] == "loc")))
-            best = max(best, math.ceil((work["bodies",] + travel) / len(self.world.robots)))
-        return best
+            travel = max(sum(tours.values()), self._fleet(frozenset(k[1] for k in work if k[0] == "loc")))
+            terms["bodies"] = math.ceil((work["bodies",] + travel) / len(self.world.robots))
+        # exact only between the other terms and the best way so far: all that can change the least
+        terms["split"] = split(own, flexible, self._walk, max(terms.values()), cutoff)
+        term = max(terms, key=lambda t: terms[t])
+        return terms[term], term
+
+    def _loads(self, work: Work) -> tuple[dict[str, Load], list[Flexible]]:
+        """Every robot's own load, and each robot variable's load with the robots that may fill it."""
+        loads = self._index(work)
+        able: dict[Who, frozenset[str]] = {}
+        for key in work:
+            if key[0] == "able":
+                able[key[1]] = able.get(key[1], key[2]) & key[2]
+        own = {uri: loads.get(uri, Load()) for uri in self.world.robots}
+        flexible = [Flexible(loads[var], frozenset(uris) & able.get(var, frozenset(uris)))
+                    for var, uris in self.b.shared.items() if var in loads]
+        self.before = {(k[1], k[2]) for k in work if k[0] == "before"}
+        return own, [f for f in flexible if f.robots and not f.load.empty]
+
+    def _index(self, work: Work) -> dict[Who, Load]:
+        """The load of every robot and robot variable in one way (cached for the way being judged)."""
+        if self.indexed is not None and self.indexed[0] is work:
+            return self.indexed[1]
+        found: dict[Who, list] = {}  # whole, parts, groups, visits
+        for key, value in work.items():
+            kind = LOAD_KINDS.get(key[0])
+            if kind is not None:
+                load = found.setdefault(key[1], [0, {}, set(), set()])
+                if kind == 0:
+                    load[0] += value
+                elif kind == 1:
+                    load[1][key[2]] = load[1].get(key[2], 0) + value
+                else:
+                    load[kind].add(key[2] if kind == 2 else key[1:])
+        loads = {who: Load(w, p, frozenset(g), frozenset(v)) for who, (w, p, g, v) in found.items()}
+        self.indexed = (work, loads)
+        return loads
+
+    def _leg(self, uri: str) -> Callable[[str, str], int]:
+        """A robot's travel ticks between two places (cached: the fillings ask the same legs)."""
+        legs = self.legs.setdefault(uri, {})
+
+        def leg(a: str, b: str) -> int:
+            if (a, b) not in legs:
+                legs[a, b] = self.world.travel_ticks(uri, a, b)
+            return legs[a, b]
+        return leg
+
+    def _walk(self, uri: str, load: Load, exact: bool) -> int:
+        """A robot's least walk from its start through a load's visits (in their order), or a quick floor."""
+        robot = self.world.robots[uri]
+        if not exact:
+            key = (uri, load.groups, None)
+            if key not in self.tours:
+                self.tours[key] = walk_floor_ticks(self.world, robot, load.groups, self._leg(uri))
+            return self.tours[key]
+        before = frozenset(p for p in self.before if p[0] in load.visits and p[1] in load.visits)
+        key = (uri, load.visits, before)
+        if key not in self.tours:
+            walk = ordered_walk_ticks(self.world, robot, {v: v[1] for v in load.visits}, before)
+            self.tours[key] = self._tour(robot, load.groups, False) if walk is None else walk
+        return self.tours[key]
 
     def _busy(self, work: Work, who: Who, robots: list[m.Robot]) -> tuple[int, int]:
         """One robot's (or variable's) load and walk, from the start or from its first step; and the walk."""
-        whole, part, visit = KINDS[isinstance(who, m.Var)]
-        groups = frozenset(k[2] for k in work if k[0] == visit and k[1] == who)
+        whole, part, _ = KINDS[isinstance(who, m.Var)]
+        load = self._index(work).get(who, Load())
+        groups = load.groups
         tour = min(self._tour(r, groups, False) for r in robots)
-        total, parts = self._load(work, who)
+        total, parts = load.busy(), load.parts
         best = math.ceil(total + tour)
         first = min(self.b.first.get((whole, who), math.inf), self.b.cut)
         for cls, ticks in [(None, 0), *parts.items()]:  # the whole-robot steps and one class's steps
@@ -286,13 +371,6 @@ class _Judge:
             self.fleet[places] = fleet_travel_ticks(self.world, places)
         return self.fleet[places]
 
-    @staticmethod
-    def _load(work: Work, who: Who) -> tuple[Fraction, dict[str, Fraction]]:
-        """Time a robot (or a variable's robot) is surely busy, and its share of each class of items."""
-        whole, part, _ = KINDS[isinstance(who, m.Var)]
-        parts = {k[2]: v for k, v in work.items() if k[0] == part and k[1] == who}
-        return work[whole, who] + max(parts.values(), default=0), parts
-
     def _tour(self, robot: m.Robot, groups: frozenset, free: bool) -> int:
         """`tour_ticks`, cached per robot, set of groups and start."""
         key = (robot.uri, groups, free)
@@ -300,16 +378,24 @@ class _Judge:
             self.tours[key] = tour_ticks(self.world, robot, groups, free)
         return self.tours[key]
 
-    def least(self, ways: Ways) -> int:
-        """The least bound over the ways (cheapest first; stop when no way can beat the best)."""
+    def least(self, ways: Ways) -> tuple[int, str]:
+        """The least bound over the ways and its winning term (cheapest first; stop when no way can
+        beat the best)."""
         works = sorted(((self.cheap(w + self.supplied(w)), w + self.supplied(w)) for w in ways),
                        key=lambda x: x[0])
-        best = math.inf
+        best, term = math.inf, ""
         for cheap, work in works:
             if cheap >= best:
                 break
-            best = min(best, self.full(work))
-        return 0 if best == math.inf else int(best)
+            value, how = self.full(work, best)
+            if value < best:
+                best, term = value, how
+        return (0, "") if best == math.inf else (int(best), term)
+
+
+def _local(uri: str) -> str:
+    """The local name of a URI (for the name of a bound's term)."""
+    return uri.rsplit("#", 1)[-1].rsplit("/", 1)[-1]
 
 
 def lower_bound(model: m.ProcessModel, goal: m.Goal) -> LowerBound:
@@ -322,8 +408,11 @@ def lower_bound(model: m.ProcessModel, goal: m.Goal) -> LowerBound:
         args = tuple((p.uri, env.get(p.uri, p.var)) for p in proc.parameters)
         body, env = m.Perform(goal.process + "#goal", proc.uri, args), {}
     found = list(occurrences(model, body, env, (), (proc.uri,)))
-    bounder = _Bounder(model, Guards(model, found, frozenset(initial_atoms(model.world))))
+    initial = frozenset(initial_atoms(model.world))
+    bounder = _Bounder(model, Guards(model, found, initial), len(found) <= MAX_DETAIL_STEPS)
     bounder.stack.append(proc.uri)
     chain, ways = bounder.end(body, 0, env, ())
-    work = _Judge(bounder).least(ways)
-    return LowerBound(max(chain, work), chain, work)
+    work, term = _Judge(bounder).least(ways)
+    bound = LowerBound(max(chain, work), chain, work, "chain" if chain >= work else term)
+    log.debug("lower bound %d ticks: %s wins", bound.ticks, bound.term)
+    return bound

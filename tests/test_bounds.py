@@ -26,7 +26,9 @@ def test_work_bound_shares_work_among_robots() -> None:
     model, goal = single_model(body, acts, robots=1)
     assert lower_bound(model, goal).ticks == 250  # one robot does all 25 s
     model, goal = single_model(body, acts, robots=2)
-    assert lower_bound(model, goal).ticks == 125  # ceil(250 / 2) beats the 100-tick chain
+    bound = lower_bound(model, goal)
+    # steps are not cut in parts: A1 and A2 on one robot, A1 on the other
+    assert (bound.ticks, bound.term) == (150, "split")
 
 
 def test_travel_from_start_bounds_a_driving_step() -> None:
@@ -71,6 +73,55 @@ def test_each_way_through_choices_keeps_the_places_it_drives_to() -> None:
     model, goal = single_model(lambda a: m.SplitJoin(EX + "sj", (pick(a, 1), pick(a, 2))), [go])
     # every way drives AMIGO somewhere: near twice is best (3 m, 2 s, 2 s), which the bound meets
     assert lower_bound(model, goal).ticks == 30 + 40
+
+
+def test_a_robot_walks_through_its_visits_in_the_order_of_a_sequence() -> None:
+    go = action("Go", 2, requires=("Arm",), travel=True)  # only AMIGO has arms
+    body = lambda a: m.Sequence(EX + "s", (perform(a[0], "p1", to=m.Const(EX + "far")),  # noqa: E731
+                                           perform(a[0], "p2", to=m.Const(EX + "near"))))
+    model, goal = single_model(body, [go])
+    # far first (4 m), then near (5 m): the best plan; the shortest walk in any order (near, far) is 8 m
+    assert lower_bound(model, goal).ticks == 40 + 20 + 50 + 20
+
+
+@pytest.mark.parametrize("visits, before, ticks", [
+    ({"a": {"far"}, "b": {"near"}}, {("a", "b")}, 40 + 50),  # far, then near
+    ({"a": {"far"}, "b": {"near"}}, set(), 30 + 50),  # either order: near first is shorter
+    ({"a": {"far"}, "b": {"near", "far"}}, {("a", "b")}, 40),  # the second visit is made where the first is
+    ({"a": {"near"}, "b": {"start"}}, {("a", "b")}, 30 + 30),  # the start counts only after `a`: back again
+    ({"a": {"near"}, "b": {"far"}}, {("a", "b"), ("b", "a")}, None),  # no order fits: left to the caller
+    ({}, set(), 0),
+])
+def test_ordered_walk_makes_each_visit_after_those_before_it(visits: dict, before: set, ticks) -> None:
+    from runtime.bound_walks import ordered_walk_ticks
+
+    world = default_world(1)
+    amigo = next(iter(world.robots.values()))
+    groups = {v: frozenset(EX + p for p in g) for v, g in visits.items()}
+    assert ordered_walk_ticks(world, amigo, groups, before) == ticks
+
+
+@pytest.mark.parametrize("floors, amount, level", [
+    ([10, 50], 20, 30),  # all of it above the lower floor
+    ([10, 50], 60, 60),  # 40 up to the higher floor, then 10 each
+    ([0, 0, 0], 10, 4),  # ceil(10 / 3)
+    ([7], 0, 0),  # nothing to pour
+])
+def test_water_filling_level(floors: list[int], amount: int, level: int) -> None:
+    from runtime.bound_split import fill_level
+
+    assert fill_level(floors, amount) == level
+
+
+def test_split_reports_only_what_can_change_the_least_over_ways() -> None:
+    from runtime.bound_split import Flexible, Load, split
+
+    own = {"r1": Load(whole=50), "r2": Load()}
+    jobs = [Flexible(Load(whole=30), frozenset({"r1", "r2"})) for _ in range(2)]
+    walk = lambda robot, load, exact: 0  # noqa: E731
+    assert split(own, jobs, walk) == 60  # r2 takes both: 60; one each: 80
+    assert split(own, jobs, walk, cutoff=55) == 55  # at least the cutoff: no better than a way seen before
+    assert split(own, jobs, walk, floor=70) <= 70  # the way's other terms already give more
 
 
 SEEN = m.Atom(EX + "Seen", (m.Const(EX + "can1"),))
@@ -152,10 +203,10 @@ def test_all_robots_together_must_travel_to_every_target() -> None:
     model, goal = single_model(body, [go])
     corner = location("corner", 3, 4)
     model.world.locations[corner.uri] = corner
-    # 3 s of work and legs start-near, start-far and far-corner (10 m) shared by two robots;
-    # the chain (to the corner, 5 m, then 1 s) and the best plan (near then corner: 9 s) agree it is sound
+    # the chain: to the corner (5 m), then 1 s; each Go is one robot's: the best split is the best plan,
+    # one robot near then corner (3 m + 1 s + 4 m + 1 s), the other to far (5 m + 1 s)
     bound = lower_bound(model, goal)
-    assert (bound.chain, bound.work) == (60, (30 + 100) // 2)
+    assert (bound.chain, bound.work) == (60, 90)
 
 
 @pytest.mark.parametrize("shared, ticks", [(True, 200), (False, 100)])
@@ -307,17 +358,18 @@ def test_bound_never_exceeds_a_valid_plan(plan_file: Path) -> None:
     assert bound <= makespan
 
 
-def test_party_bound_counts_the_arm_robots_pickups_and_tour() -> None:
+def test_party_bound_splits_the_work_anyone_can_do_and_walks_in_order() -> None:
     from compiler.load import load
     from compiler.pipeline import resolve_goal
 
     model = load([PARTY])
     bound = lower_bound(model, resolve_goal(model, None))
-    # AMIGO alone has arms: 6 PickUps (one per handed-over or loaded drink, two empties) and 2 Disposes
-    # (all of AMIGO), 4 PlaceOnTrays on its two arms (cheaper than HandOvers, which add their seats to
-    # its walk), not before the first empty is spotted (11.3 s), then its shortest walk from a side
-    # table through the other, the bar or fridge, and the bin: 11.3 + 70 + 10 + 20.7 s
-    assert bound.work == 1120 and bound.ticks == bound.work
+    # the least way: AMIGO, the only arm robot, does 6 PickUps, 2 Disposes, a HandOver and 3 PlaceOnTrays on
+    # its two arms (82.5 s); whoever takes the four orders (15 s each) and spots the two empties (5 s each),
+    # the busiest robot is no less busy than PICO doing them all: 88 s of steps and a 32.6 s walk that
+    # reaches each tray guest's order location, then a storage location, then the seat
+    assert (bound.work, bound.term) == (1206, "split")
+    assert bound.work > 1120  # the bound before the split: AMIGO alone
 
 
 BOUND_PLANS = sorted((Path(__file__).resolve().parent / "data" / "bounds").glob("*.json"))
@@ -325,7 +377,7 @@ BOUND_PLANS = sorted((Path(__file__).resolve().parent / "data" / "bounds").glob(
 
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory):
-    """The model, goal and bound of a generated instance, written once per module."""
+    """The model, goal and bound of a generated instance (or a folder of the repository), made once."""
     from compiler.generate import create_family
     from compiler.load import load
     from compiler.pipeline import resolve_goal
@@ -333,10 +385,14 @@ def generated(tmp_path_factory):
     cache: dict[tuple, tuple] = {}
 
     def instance(doc: dict) -> tuple:
-        key = (doc["family"], doc["seed"], tuple(sorted(doc["params"].items())))
+        key = (doc["folder"],) if "folder" in doc else (doc["family"], doc["seed"],
+                                                         tuple(sorted(doc["params"].items())))
         if key not in cache:
-            folder = tmp_path_factory.mktemp(doc["family"])
-            model = load(create_family(doc["family"]).write(folder, doc["seed"], **doc["params"]))
+            if "folder" in doc:
+                model = load([Path(__file__).resolve().parent.parent / doc["folder"]])
+            else:
+                folder = tmp_path_factory.mktemp(doc["family"])
+                model = load(create_family(doc["family"]).write(folder, doc["seed"], **doc["params"]))
             goal = resolve_goal(model, None)
             cache[key] = (model, goal, lower_bound(model, goal))
         return cache[key]
