@@ -39,6 +39,7 @@ from runtime.greedy_rank import RULES, Ranked, rank
 from runtime.greedy_static import Statics, statics
 from runtime.greedy_steps import Grounder, Option, options
 from runtime.greedy_timeline import GrowingTimeline, advance
+from runtime.greedy_twins import Twins, goal_named
 from runtime.plan import Plan
 from runtime.program import Program, initial_program
 from runtime.timeline import Timeline
@@ -51,6 +52,7 @@ WIDTH = 3  # live alternatives tried per step before backtracking further up
 NODE_FACTOR = 4  # node budget of one rule: this many times the depth bound
 MAX_CONFIGS = 8  # readings kept per node (twins and all-constant Performs stay ambiguous)
 TWINS = 2  # options kept per Perform, robot, start and end
+KEEP = 3  # live options kept per Perform and robot, by end and by start (runtime.greedy.Search.sift)
 
 
 @dataclass
@@ -69,12 +71,13 @@ class Known:
     grounder: Grounder
     deadends: DeadEnds
     statics: Statics
+    twins: Twins
 
 
 def know(model: m.ProcessModel) -> Known:
     """The shared facts of a model, computed once for all passes."""
     grounder = Grounder(model)
-    return Known(grounder, DeadEnds(model, grounder), statics(model))
+    return Known(grounder, DeadEnds(model, grounder), statics(model), Twins(model))
 
 
 # (rule, strict) in the order tried (measured on parties, hospital, fleet and nested instances);
@@ -97,9 +100,11 @@ class Search:
     known: Known
     nodes: int = 0
     limit: int = field(init=False)
+    named: frozenset[str] = field(init=False)  # the goal's individuals: never twins
 
     def __post_init__(self) -> None:
         self.limit = step_limit(self.model, self.goal)
+        self.named = goal_named(self.goal)
 
     def run(self) -> Program | None:
         """The first finished program this rule reaches, or None (budget, deadline or no plan)."""
@@ -128,32 +133,55 @@ class Search:
         self.nodes += 1
         if is_done(program, timeline):
             return _Frame(program, held, timeline, None)
-        found = self.sift(options(program, held, timeline, self.known.grounder), timeline)
+        found = self.sift(options(program, held, timeline, self.known.grounder, self.known.twins, self.named),
+                          timeline)
         ranked = rank(found, timeline, self.rule, self.known.statics, self.known.deadends.musts)
         return _Frame(program, held, timeline, iter(ranked))
 
     def sift(self, found: list[Option], timeline: GrowingTimeline) -> list[Option]:
-        """The options not doomed at once (runtime.greedy_deadends), at most TWINS per timing.
+        """The options not doomed at once (runtime.greedy_deadends), a few per Perform and robot.
 
         Options of one Perform with the same robot, start and end (another can of the
-        same kind, say) rank alike; a few of them are enough to backtrack over.
+        same kind, say) rank alike: at most TWINS of them are kept. Of one Perform's
+        options for one robot only the KEEP earliest-ending and the KEEP earliest-starting
+        live ones are kept (the rules order those by end or by start; on a big party the
+        rest are dozens of drinks in far storage places); positioning Performs keep all,
+        as their rank also counts the wait for their partners.
         """
-        outlooks: dict[int, dict] = {}
-        kept: dict[tuple, int] = {}
         self.known.deadends.forget()
-        out = []
+        groups: dict[tuple, list[Option]] = {}
         for o in found:
-            node, env = o.config
-            if id(o.config) not in outlooks:
-                outlooks[id(o.config)] = self.known.deadends.outlook(node, dict(env))
-            key = (id(o.config), o.waiting, o.step.robot, o.step.start, o.step.end)
-            if kept.get(key, 0) >= TWINS:
-                continue
-            now = [timeline.state_at(o.step.start)]
-            if not self.known.deadends.doomed(outlooks[id(o.config)], dict(env), o.entered, _values(o), now):
-                kept[key] = kept.get(key, 0) + 1
-                out.append(o)
-        return out
+            groups.setdefault((id(o.config), o.waiting, o.step.robot), []).append(o)
+        outlooks: dict[int, dict] = {}
+        kept: set[int] = set()
+        for group in groups.values():
+            kept |= self._live(group, timeline, outlooks)
+        return [o for o in found if id(o) in kept]
+
+    def _live(self, group: list[Option], timeline: GrowingTimeline, outlooks: dict[int, dict]) -> set[int]:
+        """The ids of the options kept of one Perform's options for one robot (see `sift`)."""
+        o = group[0]
+        if id(o.config) not in outlooks:
+            outlooks[id(o.config)] = self.known.deadends.outlook(o.config[0], dict(o.config[1]))
+        outlook, verdicts = outlooks[id(o.config)], {}
+        limit = None if o.waiting.perform.uri in self.known.statics.positioning else KEEP
+        kept: set[int] = set()
+        for order in (_by_end, _by_start) if limit else (None,):
+            timings: dict[tuple, int] = {}
+            live = 0
+            for o in sorted(group, key=order) if order else group:
+                timing = (o.step.start, o.step.end)
+                if timings.get(timing, 0) >= TWINS or (limit and live >= limit):
+                    continue
+                if id(o) not in verdicts:
+                    now = [timeline.state_at(o.step.start)]
+                    verdicts[id(o)] = self.known.deadends.doomed(outlook, dict(o.config[1]), o.entered,
+                                                                 _values(o), now)
+                if not verdicts[id(o)]:
+                    timings[timing] = timings.get(timing, 0) + 1
+                    live += 1
+                    kept.add(id(o))
+        return kept
 
     def commit(self, program: Program, option: Option, timeline: GrowingTimeline) -> Program | None:
         """The program after the option's step, read as the option's Perform; None if dead.
@@ -173,6 +201,14 @@ def _values(option: Option) -> dict[m.Var, m.Const]:
     """The values the option's step gives its Perform's variables."""
     args = dict(option.step.args)
     return {t: args[u] for u, t in option.waiting.perform.args if isinstance(t, m.Var) and u in args}
+
+
+def _by_end(o: Option) -> tuple:
+    return o.step.end, o.step.start, repr(o.step.args)
+
+
+def _by_start(o: Option) -> tuple:
+    return o.step.start, o.step.end, repr(o.step.args)
 
 
 def _binds(env: frozenset, option: Option) -> bool:

@@ -18,7 +18,7 @@ storage place where it waits to be loaded).
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from compiler import model as m
 from compiler.world import AT
@@ -31,6 +31,7 @@ from runtime.timeline import State
 
 Env = dict[m.Var, m.Const]
 MAX_REMEMBERED = 100_000  # answers kept before a cache starts afresh
+CANONICAL = "urn:owlsplan:greedy:open"  # names of a remembered reading's open variables
 Pattern = tuple[str, tuple[m.Term, ...]]  # a predicate and the terms an effect gives it
 
 
@@ -70,6 +71,7 @@ class DeadEnds:
     made: dict[m.Atom, bool] = field(default_factory=dict)
     parts: dict[int, tuple[pg.Node, list[m.Perform]]] = field(default_factory=dict)
     seen: dict[tuple, bool] = field(default_factory=dict)
+    readings: dict[tuple, tuple[bool, list[m.Atom]]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.pruner = Pruner(self.model)
@@ -120,16 +122,37 @@ class DeadEnds:
             self.seen[key] = any(s.holds(cond, {}) for s in states)
         return self.seen[key]
 
+    def reading(self, p: m.Perform, env: Env) -> tuple[bool, list[m.Atom]]:
+        """Whether the Perform can never start under `env` (runtime.baseline_prune), and its needs.
+
+        Both depend only on the process, the values `env` gives the Perform's terms
+        and the types of the open ones, so they are remembered across search nodes
+        under a canonical form (the frontier names an entered part's variables anew
+        at every node; the static-fact test solving over the whole world was most
+        of a step's cost on big parties). The needs' open variables are canonical:
+        only their types and sharing within the Perform mean anything.
+        """
+        args = _canonical_args(p, env)
+        key = (p.process, args)
+        if key not in self.readings:
+            if len(self.readings) > MAX_REMEMBERED:
+                self.readings.clear()
+            proc = self.model.processes[p.process]
+            canon = replace(p, args=args)
+            atoms = perform_atoms(proc, canon, {}) if isinstance(proc, m.AtomicProcess) else []
+            self.readings[key] = (self.pruner.dead(canon, {}), atoms)
+        return self.readings[key]
+
     def dead(self, node: pg.Node, env: Env, states: list[State]) -> bool:
         """Whether a must-run step of the configuration needs a fact that can never hold."""
         needs: list[tuple[m.AtomicProcess, list[m.Atom]]] = []
         for p in self.musts.of(node, env):
-            if self.pruner.dead(p, env):
+            if self.reading(p, env)[0]:
                 return True
             proc = self.model.processes[p.process]
             if not isinstance(proc, m.AtomicProcess):
                 continue
-            atoms = perform_atoms(proc, p, env)
+            atoms = perform_atoms(proc, p, env)  # the real variables: the matching below shares them
             if any(not self.producible(a) and not self.available(a, states) for a in atoms):
                 return True
             needs.append((proc, atoms))
@@ -172,10 +195,9 @@ class DeadEnds:
         for node in entered:
             touched.update({id(p): p for p in self.inside(node, env) if any(t in fresh for _, t in p.args)})
         for p in touched.values():
-            if self.pruner.dead(p, both):
+            dead, atoms = self.reading(p, both)
+            if dead:
                 return True
-            proc = self.model.processes[p.process]
-            atoms = perform_atoms(proc, p, both) if isinstance(proc, m.AtomicProcess) else []
             if any(not self.producible(a) and not self.available(a, states) for a in atoms):
                 return True
         return False
@@ -225,6 +247,20 @@ class DeadEnds:
         """Individuals of a variable's type."""
         return [m.Const(uri) for uri, types in self.grounder.types.items()
                 if v.type == THING or v.type in types]
+
+
+def _canonical_args(p: m.Perform, env: Env) -> tuple[tuple[str, m.Term], ...]:
+    """The Perform's arguments with known values put in and open variables renamed by first use."""
+    names: dict[m.Var, m.Var] = {}
+    out = []
+    for uri, t in p.args:
+        if isinstance(t, m.Var):
+            value = env.get(t)
+            if value is None:
+                value = names.setdefault(t, m.Var(f"{CANONICAL}{len(names)}", t.type))
+            t = value
+        out.append((uri, t))
+    return tuple(out)
 
 
 def _key(atom: m.Atom) -> tuple[str, int]:

@@ -11,7 +11,7 @@ search can commit to that reading of the step.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 
 from compiler import model as m
@@ -19,12 +19,14 @@ from runtime.baseline_steps import Held, Placed, Scheduler, assignments
 from runtime.deadends import positive_conjuncts
 from runtime.greedy_frontier import Entered, frontier
 from runtime.greedy_needs import robot_needs
+from runtime.greedy_twins import Classer, Twins, pins
 from runtime.plan import PlanStep
 from runtime.program import INSTANCE, Config, Program, Waiting
-from runtime.timeline import Timeline, solutions
+from runtime.timeline import State, Timeline, solutions
 from runtime.validate import Demand, demands
 
 Env = dict[m.Var, m.Const]
+Classes = Callable[[int], Classer]  # time -> twin class of a value then
 THING = "http://www.w3.org/2002/07/owl#Thing"
 
 
@@ -174,39 +176,74 @@ class Grounder:
             return ""
         return robot.uri
 
-    def placed(self, w: Waiting, env: Env, sched: QuickScheduler, times: list[int]) -> list[Placed]:
+    def placed(self, w: Waiting, env: Env, sched: QuickScheduler, times: list[int],
+               classes: Classes | None = None) -> list[Placed]:
         """Each argument assignment at the first of `times` where its preconditions and resources fit.
 
         The same as the baseline's earliest() over every assignment, but only
-        assignments whose positive preconditions hold at a time are tried then.
+        assignments whose positive preconditions hold at a time are tried then,
+        and of assignments alike up to twins (`classes`, runtime.greedy_twins) one only.
         """
         proc = self.model.processes[w.perform.process]
         if not isinstance(proc, m.AtomicProcess):
             return []
-        fixed, need = _param_env(proc, w, env), self.need(proc)
         done: dict[tuple, Placed | None] = {}
         for t in times:
-            for values in solutions(need, sched.state(t), dict(fixed)):
-                if not self.fits(proc, w, values):
-                    continue
-                for args in self.complete(proc, w, values):
-                    key = tuple((k, v.value) for k, v in args.items())
-                    if done.get(key) is None:
-                        done[key] = sched.at(t, proc, args, self.actor(proc, args), w.perform.uri)
+            for key, args in self._fresh(proc, w, env, sched.state(t), done, classes(t) if classes else None):
+                done[key] = sched.at(t, proc, args, self.actor(proc, args), w.perform.uri)
         return [hit for hit in done.values() if hit is not None]
 
+    def _fresh(self, proc: m.AtomicProcess, w: Waiting, env: Env, state: State, done: dict,
+               cls: Classer | None) -> Iterator[tuple[tuple, dict[str, m.Const]]]:
+        """Assignments whose positive preconditions hold in `state`, not placed yet; one per twin class."""
+        reps: dict[tuple, tuple[tuple, dict[str, m.Const]]] = {}
+        for values in solutions(self.need(proc), state, _param_env(proc, w, env)):
+            if not self.fits(proc, w, values):
+                continue
+            for args in self.complete(proc, w, values):
+                key = tuple((k, v.value) for k, v in args.items())
+                if done.get(key) is not None:
+                    continue
+                twin = tuple((k, cls(v)) for k, v in args.items()) if cls else key
+                if twin not in reps or _order(key) < _order(reps[twin][0]):
+                    reps[twin] = (key, args)  # the least by name: the same one in every run
+        return iter(reps.values())
 
-def options(program: Program, held: Held, timeline: Timeline, grounder: Grounder) -> list[Option]:
-    """Every next step the program allows, at its earliest start, from every configuration."""
+
+def _order(key: tuple) -> tuple[str, ...]:
+    return tuple(str(v) for _, v in key)
+
+def options(program: Program, held: Held, timeline: Timeline, grounder: Grounder,
+            twins: Twins | None = None, named: frozenset[str] = frozenset()) -> list[Option]:
+    """Every next step the program allows, at its earliest start, from every configuration.
+
+    With `twins`, steps alike up to interchangeable individuals are offered once
+    (runtime.greedy_twins; `named`: individuals that are never twins, the goal's).
+    """
     floor = max((s.start for s in program.steps), default=0)
     live = tuple(h for h in held if h[2] > floor)  # nothing ending by the floor can block a step
     sched = QuickScheduler(program.model, timeline, live, floor, known=grounder.demands)
+    classes = _classes(twins, sched, program, timeline, floor, named) if twins else None
     ends = sorted({e for _, _, e in live})
     out: dict[tuple, Option] = {}
     for cfg in program.configs:
         for w, env, entered in frontier(replace(program, configs=(cfg,)), timeline):
             t0 = max(floor, w.ready.t)
-            for step, items in grounder.placed(w, env, sched, [t0] + [e for e in ends if e > t0]):
+            for step, items in grounder.placed(w, env, sched, [t0] + [e for e in ends if e > t0], classes):
                 option = Option(step, items, cfg, w, env, entered)
                 out.setdefault((w, step.start, repr(step.args), id(cfg)), option)
     return list(out.values())
+
+
+def _classes(twins: Twins, sched: QuickScheduler, program: Program, timeline: Timeline, floor: int,
+             named: frozenset[str]) -> Classes:
+    """Twin classes at each time, computed once per time of this search node."""
+    pinned = pins(program.configs, (s for s in timeline.steps if s.end > floor), named)
+    memo: dict[int, Classer] = {}
+
+    def at(t: int) -> Classer:
+        if t not in memo:
+            memo[t] = twins.classer(sched.state(t).facts, pinned)
+        return memo[t]
+
+    return at
