@@ -16,7 +16,11 @@ option and at a `Look` over the plan so far:
   PickUp read as ServeByTray leaves the arm robot less than as ServeByArm);
 - end-shared: the end, plus the step's length when it takes the robot with
   the most work no other can do although another could do it (the one arm
-  robot should not take orders that the tray robot can take).
+  robot should not take orders that the tray robot can take);
+- balance (and balance-1...): a weighted sum of the end, the idle time the
+  step forces on other robots, the follow-up work, and the step's length when
+  a robot with less scarce work could do it (runtime.greedy_rank_blend); the
+  seeded variants add rank noise, so that each pass gives another plan.
 Steps that destroy a fact a waiting step needs now (runtime.greedy_deadends)
 are flagged; the search skips or postpones them. Rules are registered in RULES.
 """
@@ -24,11 +28,13 @@ are flagged; the search skips or postpones them. Rules are registered in RULES.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from compiler import model as m
 from runtime.greedy_deadends import clobbers, needed_now
 from runtime.greedy_musts import Musts
+from runtime.greedy_rank_blend import Blend
+from runtime.greedy_rank_load import Loads, loads_of
 from runtime.greedy_static import Statics
 from runtime.greedy_steps import Option
 from runtime.timeline import Timeline, step_env
@@ -51,8 +57,11 @@ class Look:
     by_join: dict[tuple[int, str], list[m.Perform]] = field(default_factory=dict)
     _partners: dict[tuple, tuple[tuple[m.Var, ...], dict[tuple, int], int]] = field(default_factory=dict)
     _wait: dict[int, int] = field(default_factory=dict)
+    loads: Loads = field(init=False)
+    _firsts: dict[str, int] | None = None  # robot -> earliest start of any of its options
 
     def __post_init__(self) -> None:
+        self.loads = loads_of(self.model)
         self.robot_rank = {uri: i for i, uri in enumerate(self.model.world.robots)}
         for o in self.found:
             self.by_perform.setdefault((id(o.config), o.waiting.perform), []).append(o)
@@ -122,6 +131,30 @@ class Look:
                   if ex.get(r.uri, 0) < ex[robot] and all(r.has_capability(c) for c in needs)]
         return o.step.duration if others else 0
 
+    def idle(self, o: Option, scarce: bool = False) -> float:
+        """Ticks other robots lose if the step raises the start floor past their earliest option.
+
+        With `scarce`, each robot's loss is weighted by its share of scarce work
+        over the largest share (runtime.greedy_rank_load).
+        """
+        start = o.step.start
+        lost = ((r, start - t) for r, t in self.firsts().items() if r != o.step.robot and t < start)
+        return sum(ticks * (self.loads.weight(r) if scarce else 1.0) for r, ticks in lost)
+
+    def firsts(self) -> dict[str, int]:
+        """Per robot: the earliest start of any of its options (computed once)."""
+        if self._firsts is None:
+            self._firsts = {}
+            for x in self.found:
+                robot, start = x.step.robot, x.step.start
+                if robot is not None:
+                    self._firsts[robot] = min(self._firsts.get(robot, start), start)
+        return self._firsts
+
+    def spare(self, o: Option) -> int:
+        """The step's ticks if a robot with less scarce work could do it (runtime.greedy_rank_load)."""
+        return o.step.duration if self.loads.spared(o.step.robot, o.step.process) else 0
+
     def clobbers(self, o: Option) -> bool:
         """Whether the option destroys a fact another must-run step needs now (runtime.greedy_deadends)."""
         proc = self.model.processes[o.step.process]
@@ -134,7 +167,11 @@ class Look:
         return clobbers(proc, step_env(proc, o.step), o.step.robot, o.waiting.perform, self._needed[key])
 
 
-Feature = Callable[[Option, Look], int | bool]
+Feature = Callable[[Option, Look], float | bool]
+
+# measured on the default party and generated 2x4 and 4x12 parties (runtime.greedy_rank_blend)
+BALANCE = Blend(idle=0.5, idle_scarce=4.0, follow=1.0, spare=0.25)
+NOISE, SEEDS = 0.3, (1, 2, 3, 4)
 
 FEATURES: dict[str, Feature] = {
     "leads": lambda o, look: o.waiting.perform.uri in look.statics.positioning and look.fresh(o),
@@ -143,16 +180,18 @@ FEATURES: dict[str, Feature] = {
     "end-shared": lambda o, look: o.step.end + look.wait(o) + look.hogs(o),
     "fresh": lambda o, look: look.fresh(o),
     "follow": lambda o, look: look.statics.follow.get(o.waiting.perform.uri, 0),
+    "balance": BALANCE,
+    **{f"balance-{seed}": replace(BALANCE, noise=NOISE, seed=seed) for seed in SEEDS},
 }
 
 RULES: dict[str, tuple[str, ...]] = {
+    "balance": ("balance", "fresh", "start"),
+    **{f"balance-{seed}": (f"balance-{seed}", "fresh", "start") for seed in SEEDS},
     "start-follow": ("leads", "start", "fresh", "end", "follow"),
     "start": ("leads", "start", "fresh", "end"),
     "end-follow": ("leads", "end", "fresh", "follow", "start"),
-    "end": ("leads", "end", "fresh", "start"),
     "end-any": ("end", "fresh", "start"),
     "end-shared": ("end-shared", "fresh", "start"),
-    "end-follow-any": ("end", "fresh", "follow", "start"),
     "start-follow-any": ("start", "fresh", "end", "follow"),
 }
 
