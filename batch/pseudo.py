@@ -61,15 +61,6 @@ def _baseline(cell: Cell, comp: Compilation, record: dict[str, Any]) -> Plan | N
     return result.plan
 
 
-def no_plan_status(reason: str) -> str:
-    """The cell status for plan_compiled's NoPlan reason (runtime.planning._failure_reason's wording)."""
-    if " proved that " in reason:
-        return "no-plan"
-    if reason.startswith("no plan found within"):
-        return "timeout"
-    return "crash"  # every planner failed, or none is installed for the encoding
-
-
 def _summary(result: PlanResult) -> str:
     """What the pipeline's planners did, one clause each (the notes after them)."""
     said = [f"{a.planner}: {a.status.value} in {a.seconds:.2f} s" for a in result.attempts]
@@ -85,7 +76,7 @@ def _pipeline(cell: Cell, comp: Compilation, record: dict[str, Any]) -> Plan | N
     try:
         result = plan_compiled(comp, cell.planner, cell.timeout, improve=cell.improve)
     except NoPlan as err:
-        record.update(status=no_plan_status(err.reason), message=str(err),
+        record.update(status=err.status, message=str(err),
                       plan_s=round(time.perf_counter() - t0, 3))
         return None
     first = result.first_plan_seconds

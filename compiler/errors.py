@@ -54,6 +54,9 @@ class NoPlan(OwlsError):
 
     exit_code = 1
 
-    def __init__(self, reason: str):
+    PROVEN, TIMEOUT, FAILED = "no-plan", "timeout", "crash"  # what `status` says: why there is no plan
+
+    def __init__(self, reason: str, status: str = PROVEN):
         super().__init__(f"no plan: {reason}")
         self.reason = reason
+        self.status = status  # PROVEN (checks or a planner showed none exists), TIMEOUT, FAILED

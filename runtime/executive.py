@@ -65,7 +65,6 @@ FIRST_IMPROVE = 3.0  # the opening plan, as `owlsplan plan`: it is kept while re
 MAX_TICKS = 36_000  # one hour of sim time at 0.1 s per tick
 MAX_SAME_FAILURES = 5  # the same step failing the same way this often: the world will not change its mind
 TRAIL_EVERY = 5  # ticks between journaled trajectory samples
-OUT_OF_TIME = "no plan found within"  # the planners' timeout reason (DESIGN.md template)
 KEEP_EARLY = 5  # ticks early a step may end and still count as planned (a replan gains at most that)
 KEEP_LATE = 5  # ticks late, likewise (the kept plan's unstarted steps move by that)
 
@@ -289,7 +288,7 @@ class Executive:
             except (NoPlan, PlannerFailure) as err:
                 reason = getattr(err, "reason", str(err))
                 fewer = min(self.horizon or branches(res), branches(res)) // 2
-                if fewer < 1 or not reason.startswith(OUT_OF_TIME):  # a subset of an unsolvable goal: no
+                if fewer < 1 or getattr(err, "status", None) != NoPlan.TIMEOUT:  # out of time: try less
                     return self._no_plan(reason, committed)
                 self.horizon = fewer
                 self._emit("horizon", branches=fewer, why=reason)

@@ -82,7 +82,7 @@ def _planners(encoding: str, planner: str, optimal: bool) -> list[PlannerSpec]:
     if optimal:
         found += [p for p in candidates(encoding) if p not in found]
     if not found:
-        raise NoPlan(f"no installed planner takes the {encoding} encoding")
+        raise NoPlan(f"no installed planner takes the {encoding} encoding", NoPlan.FAILED)
     return found
 
 
@@ -94,8 +94,8 @@ def _check(outcome: PlanningOutcome, comp: Compilation) -> str:
     return "" if verdict.ok else verdict.reason
 
 
-def _failure_reason(attempts: list[PlanningOutcome], timeout: float, goal: str, notes: list[str]) -> str:
-    """One "no plan" line summarising what the planners said (invalid plans included).
+def _failure(attempts: list[PlanningOutcome], timeout: float, goal: str, notes: list[str]) -> NoPlan:
+    """One "no plan" error summarising what the planners said (invalid plans included), with its status.
 
     The constructive planner proves nothing when it fails, so it is named only
     when it was the one planner asked.
@@ -103,12 +103,12 @@ def _failure_reason(attempts: list[PlanningOutcome], timeout: float, goal: str, 
     attempts = [a for a in attempts if a.planner != SEED_PLANNER] or attempts
     prover = next((a.planner for a in attempts if a.status is PlanStatus.UNSOLVABLE), None)
     if prover:
-        return f"{prover} proved that {goal} has no plan"
+        return NoPlan(f"{prover} proved that {goal} has no plan", NoPlan.PROVEN)
     if any(a.status is PlanStatus.TIMEOUT for a in attempts) and not notes:
-        return f"no plan found within {timeout:g} s"
+        return NoPlan(f"no plan found within {timeout:g} s", NoPlan.TIMEOUT)
     said = "; ".join(notes) if notes else "; ".join(
         f"{a.planner}: {a.message or a.status.value}" for a in attempts)
-    return f"every planner failed ({said})"
+    return NoPlan(f"every planner failed ({said})", NoPlan.FAILED)
 
 
 def _seed(comp: Compilation, timeout: float) -> PlanningOutcome:
@@ -199,7 +199,7 @@ def plan_compiled(
         seed.plan = side.plan  # the seed as local search left it while the engine searched
     solved = [o for o in (found, seed) if o is not None and o.status.solved]  # ties: the proof counts
     if not solved:
-        raise NoPlan(_failure_reason(attempts, timeout, goal_name, notes))
+        raise _failure(attempts, timeout, goal_name, notes)
     best = min(solved, key=lambda o: objective(o.plan))
     proven = found is best and best.status is PlanStatus.SOLVED_OPTIMALLY and \
         create_planner(best.planner).proves == "makespan"

@@ -17,7 +17,7 @@ from fake_engines import PID_FILE_ENV, alive
 from batch.backends import create_backend
 from batch.bench import resume_bench, run_bench
 from batch.matrix import ENCODINGS, NO_ENCODING, Cell, Instance, build_cells, grid_instances, with_inputs
-from batch.pseudo import AUTO, BASELINE, GREEDY, PSEUDO_PLANNERS, no_plan_status
+from batch.pseudo import AUTO, BASELINE, GREEDY, PSEUDO_PLANNERS
 from batch.report import with_ratios, write_report
 from batch.results import RESULTS, ResultLog, read_results, save_matrix
 from batch.suites import SUITES, create_suite
@@ -381,9 +381,9 @@ def test_engine_cells_compile_their_encoding(tmp_path, monkeypatch, encoded) -> 
 
 @pytest.mark.parametrize("status, expected", [("timeout", "timeout"), ("unsolvable", "no-plan"),
                                               ("error", "crash")])
-def test_pipeline_failures_map_to_cell_statuses(status: str, expected: str) -> None:
+def test_pipeline_failures_carry_cell_statuses(status: str, expected: str) -> None:
     from runtime.planners import PlanningOutcome, PlanStatus
-    from runtime.planning import _failure_reason  # the wording no_plan_status reads
+    from runtime.planning import _failure  # the NoPlan whose status a cell records
 
     attempts = [PlanningOutcome(PlanStatus(status), "aries", message="boom")]
-    assert no_plan_status(_failure_reason(attempts, 5.0, "ServeDrinks", [])) == expected
+    assert _failure(attempts, 5.0, "ServeDrinks", []).status == expected
