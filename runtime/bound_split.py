@@ -22,12 +22,13 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Hashable, Iterable
 from dataclasses import dataclass, field
 from fractions import Fraction
 
 Groups = frozenset[frozenset[str]]
 Walk = Callable[[str, "Load", bool], int]  # robot URI, load, exact -> least travel (ticks) through its visits
+Head = Callable[[str, dict], int]  # robot URI, {variable: robot filling it} -> earliest start of a step
 MAX_LEAVES = 256  # fillings timed one by one: 2 robots x 8 variables
 
 
@@ -67,15 +68,22 @@ class Flexible:
 
     load: Load
     robots: frozenset[str]
+    who: Hashable = None  # the variable
+
+
+def no_head(robot: str, fill: dict) -> int:
+    """No step of the robot is known to wait: it may start at once."""
+    return 0
 
 
 def split(own: dict[str, Load], flexible: list[Flexible], walk: Walk, floor: int = 0,
-          cutoff: float = math.inf) -> float:
-    """Least over fillings of the busiest robot's load and walk, for a way whose other terms give
-    `floor`: exact between `floor` and `cutoff` (a value <= floor means "no more than floor", one
-    >= cutoff "at least cutoff"); 0 when there are too many fillings."""
+          cutoff: float = math.inf, head: Head = no_head) -> float:
+    """Least over fillings of the busiest robot's first start, load and walk, for a way whose other
+    terms give `floor`: exact between `floor` and `cutoff` (a value <= floor means "no more than
+    floor", one >= cutoff "at least cutoff"); 0 when there are too many fillings."""
     free = [f for f in flexible if len(f.robots) > 1]
-    own = _settled(own, [f for f in flexible if len(f.robots) == 1])
+    fixed = [f for f in flexible if len(f.robots) == 1]
+    own = _settled(own, fixed)
     if math.prod(len(f.robots) for f in free) > MAX_LEAVES:
         return 0
     leaves = []
@@ -83,13 +91,16 @@ def split(own: dict[str, Load], flexible: list[Flexible], walk: Walk, floor: int
         loads = dict(own)
         for f, robot in zip(free, choice, strict=True):
             loads[robot] = loads.get(robot, Load()).plus(f.load)
-        leaves.append((_busiest(loads, walk, False, math.inf), loads))
+        fill = {f.who: robot for f, robot in zip(free, choice, strict=True)}
+        fill.update((f.who, min(f.robots)) for f in fixed)
+        starts = {robot: head(robot, fill) for robot, load in loads.items() if not load.empty}
+        leaves.append((_busiest(loads, starts, walk, False, math.inf), loads, starts))
     leaves.sort(key=lambda x: x[0])
     best = cutoff
-    for cheap, loads in leaves:  # exact >= cheap for every leaf, so the rest cannot beat `best`
+    for cheap, loads, starts in leaves:  # exact >= cheap for every leaf, so the rest cannot beat `best`
         if cheap >= best or best <= floor:
             break
-        best = min(best, max(cheap, _busiest(loads, walk, True, best)))
+        best = min(best, max(cheap, _busiest(loads, starts, walk, True, best)))
     return best
 
 
@@ -102,11 +113,11 @@ def _settled(own: dict[str, Load], fixed: Iterable[Flexible]) -> dict[str, Load]
     return out
 
 
-def _busiest(loads: dict[str, Load], walk: Walk, exact: bool, enough: float) -> int:
-    """The largest robot time of one filling (its load plus its least walk), or a value >= `enough`."""
+def _busiest(loads: dict[str, Load], starts: dict[str, int], walk: Walk, exact: bool, enough: float) -> int:
+    """The largest robot end of one filling (first start, load, least walk), or a value >= `enough`."""
     busiest = 0
     for robot, load in sorted(loads.items(), key=lambda x: -x[1].busy()):  # the likely busiest first
-        busiest = max(busiest, math.ceil(load.busy() + walk(robot, load, exact)))
+        busiest = max(busiest, math.ceil(starts.get(robot, 0) + load.busy() + walk(robot, load, exact)))
         if busiest >= enough:
             break
     return busiest

@@ -22,8 +22,14 @@ Two bounds, the larger wins:
     composite run (they all run on the robot that fills it);
   * all robot bodies: the ticks of all whole-robot steps plus the travel of
     all robots (their own walks, or the least total travel that reaches
-    every target), over the number of robots.
+    every target), over the number of robots;
+  * split: the steps naming robot variables handed to the robots that may
+    fill them, the least over fillings of the busiest robot's load and walk
+    through its visits in the order Sequences impose (runtime.bound_split,
+    bound_order, bound_walks; on programs of at most MAX_DETAIL_STEPS steps);
+  * share: the same work poured over the robots by water filling (any size).
   Producers of used-up facts are counted per use (runtime.bound_supply).
+The term that gives the bound is reported (LowerBound.term, logged at debug).
 A branch whose guard no earlier step can make true is left out, and a
 Repeat-While whose exit needs its own body's effect runs once
 (runtime.bound_guards).
@@ -51,7 +57,9 @@ from runtime.bound_walks import ordered_walk_ticks
 # Work keys: ("hw", class) ticks; ("loc", location) ticks; ("robot", robot) whole-robot ticks;
 # ("part", robot, class) ticks over the robot's items of the class; ("visit", robot, places) 1;
 # ("bodies",) whole-robot ticks of any robot; ("consume" | "produce", predicate) step counts;
-# ("var" | "var part" | "var visit", variable, ...) as for a robot, for the robot filling a variable.
+# ("var" | "var part" | "var visit", variable, ...) as for a robot, for the robot filling a variable;
+# ("able", variable, robots) 1: the robot filling it is one of them; ("node", who, places, path) 1: a
+# visit; ("before", visit, visit) 1: an order of visits (runtime.bound_order). The last three: detail only.
 log = logging.getLogger(__name__)
 Path = tuple[str, ...]
 Who = str | m.Var  # a robot URI, or a robot variable of one composite run
@@ -82,6 +90,7 @@ class _Bounder:
     def __init__(self, model: m.ProcessModel, guards: Guards, detail: bool = True):
         self.model = model
         self.detail = detail  # note who can fill a variable, drives and their order: for `split`
+        self.steps: list[tuple[int, m.Term | None, list[str]]] = []  # earliest start, agent, capable robots
         self.guards = guards
         self.places = Places(model)
         self.supplies = supplies(model)
@@ -166,8 +175,10 @@ class _Bounder:
         whole = bool(proc.agent) and (bool(proc.duration.travel_to) or not proc.requires)
         if whole and not produces:  # producers are charged once, in _supplied
             work["bodies",] += ticks
-        if self.detail and proc.agent and isinstance(args.get(proc.agent), m.Var):  # its robot can run this
-            work["able", args[proc.agent], frozenset(r.uri for r in robots)] = 1
+        if self.detail and proc.agent:
+            self.steps.append((start, args.get(proc.agent), [r.uri for r in robots]))
+            if isinstance(args.get(proc.agent), m.Var):  # the robot filling it can run this
+                work["able", args[proc.agent], frozenset(r.uri for r in robots)] = 1
         if proc.agent and len(robots) == 1:  # producers are charged once, in _supplied
             self._charge(work, proc, robots[0].uri, (robots, places, path), start, counted=not produces)
         elif proc.agent and robots and isinstance(args.get(proc.agent), m.Var):
@@ -245,6 +256,7 @@ class _Judge:
         self.before: set[tuple[tuple, tuple]] = set()  # the precedences of the way being judged
         self.indexed: tuple[Work, dict[Who, Load]] | None = None
         self.legs: dict[str, dict[tuple[str, str], int]] = {}
+        self.heads: dict[str, list[tuple[int, m.Term | None]]] | None = None  # robot -> steps it can run
 
     def supplied(self, work: Work) -> Work:
         """Robot time of the producer steps every supply needs."""
@@ -288,7 +300,7 @@ class _Judge:
             travel = max(sum(tours.values()), self._fleet(frozenset(k[1] for k in work if k[0] == "loc")))
             terms["bodies"] = math.ceil((work["bodies",] + travel) / len(self.world.robots))
         # exact only between the other terms and the best way so far: all that can change the least
-        terms["split"] = split(own, flexible, self._walk, max(terms.values()), cutoff)
+        terms["split"] = split(own, flexible, self._walk, max(terms.values()), cutoff, self._head)
         term = max(terms, key=lambda t: terms[t])
         return terms[term], term
 
@@ -300,7 +312,7 @@ class _Judge:
             if key[0] == "able":
                 able[key[1]] = able.get(key[1], key[2]) & key[2]
         own = {uri: loads.get(uri, Load()) for uri in self.world.robots}
-        flexible = [Flexible(loads[var], frozenset(uris) & able.get(var, frozenset(uris)))
+        flexible = [Flexible(loads[var], frozenset(uris) & able.get(var, frozenset(uris)), var)
                     for var, uris in self.b.shared.items() if var in loads]
         self.before = {(k[1], k[2]) for k in work if k[0] == "before"}
         return own, [f for f in flexible if f.robots and not f.load.empty]
@@ -323,6 +335,22 @@ class _Judge:
         loads = {who: Load(w, p, frozenset(g), frozenset(v)) for who, (w, p, g, v) in found.items()}
         self.indexed = (work, loads)
         return loads
+
+    def _head(self, uri: str, fill: dict[m.Var, str]) -> int:
+        """Earliest start of any step the robot may run when `fill` says who fills which variables.
+
+        Robots move only in their own steps, so until then it stands at its start. Every step of the
+        program counts (every branch, every way) unless its variable is filled by another robot.
+        """
+        if self.heads is None:
+            self.heads = {}
+            for start, agent, robots in sorted(self.b.steps, key=lambda x: x[0]):
+                for robot in robots:
+                    self.heads.setdefault(robot, []).append((start, agent))
+        for start, agent in self.heads.get(uri, []):
+            if not isinstance(agent, m.Var) or fill.get(agent, uri) == uri:
+                return int(min(start, self.b.cut))
+        return 0
 
     def _leg(self, uri: str) -> Callable[[str, str], int]:
         """A robot's travel ticks between two places (cached: the fillings ask the same legs)."""

@@ -364,11 +364,12 @@ def test_party_bound_splits_the_work_anyone_can_do_and_walks_in_order() -> None:
 
     model = load([PARTY])
     bound = lower_bound(model, resolve_goal(model, None))
-    # the least way: AMIGO, the only arm robot, does 6 PickUps, 2 Disposes, a HandOver and 3 PlaceOnTrays on
-    # its two arms (82.5 s); whoever takes the four orders (15 s each) and spots the two empties (5 s each),
-    # the busiest robot is no less busy than PICO doing them all: 88 s of steps and a 32.6 s walk that
-    # reaches each tray guest's order location, then a storage location, then the seat
-    assert (bound.work, bound.term) == (1206, "split")
+    # the least way serves every guest by tray: AMIGO, the only arm robot, picks 6 drinks, disposes of 2
+    # and loads 4 on its two arms (80 s); PICO drives to a storage location and delivers, 4 times (24 s).
+    # Someone takes the 4 orders (15 s each) and spots the 2 empties (5 s each): the best filling gives
+    # AMIGO the spotting, 90 s and a 30.9 s walk from the dock that visits in Sequence order (each
+    # empty's table before the bin); left without them, AMIGO would wait 11.3 s for the first empty
+    assert (bound.work, bound.term) == (1209, "split")
     assert bound.work > 1120  # the bound before the split: AMIGO alone
 
 
