@@ -1,0 +1,120 @@
+"""The constructive planner's priority rules (runtime.greedy_rank): valid plans; each cost does its job."""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import pytest
+from builders import EX, action, perform, single_model
+from party_model import CP, party
+
+from compiler import model as m
+from compiler.load import load
+from compiler.pipeline import resolve_goal
+from runtime.greedy import construct
+from runtime.greedy_rank import RULES, SEEDS
+from runtime.greedy_rank_blend import noise
+from runtime.greedy_rank_load import loads, loads_of
+from runtime.greedy_steps import Grounder, options
+from runtime.greedy_timeline import GrowingTimeline
+from runtime.plan import Plan
+from runtime.program import initial_program
+from runtime.validate import validate
+
+ROOT = Path(__file__).resolve().parent.parent
+TIMEOUT = 60.0  # a loaded machine is slow, not wrong
+BALANCING = ["balance", *(f"balance-{s}" for s in SEEDS)]
+
+
+@functools.cache
+def hospital() -> tuple[m.ProcessModel, m.Goal]:
+    model = load([ROOT / "domains" / "hospital"])
+    return model, resolve_goal(model, None)
+
+
+@functools.cache
+def party_plan(rule: str) -> Plan:
+    """The default party's plan under one rule alone (unvalidated: the test validates)."""
+    model, goal = party()
+    plan = construct(model, goal, timeout=TIMEOUT, budget=0.0, passes=((rule, True),), check=False)
+    assert plan is not None
+    return plan
+
+
+@pytest.mark.parametrize("rule", ["balance", "balance-1"])
+def test_balancing_rules_plan_the_party_validly(rule: str) -> None:
+    model, goal = party()
+    assert validate(party_plan(rule), model, goal).ok
+
+
+def test_balance_beats_the_old_first_rule_on_the_party() -> None:
+    """The party's bound is 112 s; 'end-shared' (the first rule before) gives 209.8 s, 'balance' ~156 s."""
+    assert party_plan("balance").makespan < 1700
+    assert party_plan("balance").makespan < party_plan("end-shared").makespan
+
+
+@pytest.mark.parametrize("rule", BALANCING)
+def test_balancing_rules_plan_the_hospital_validly(rule: str) -> None:
+    model, goal = hospital()
+    plan = construct(model, goal, timeout=TIMEOUT, budget=0.0, passes=((rule, True),), check=False)
+    assert plan is not None and validate(plan, model, goal).ok
+
+
+def _split_join(*performs: m.Perform) -> m.SplitJoin:
+    return m.SplitJoin(EX + "all", performs)
+
+
+def _plan(model: m.ProcessModel, goal: m.Goal, rule: str) -> Plan:
+    plan = construct(model, goal, timeout=TIMEOUT, budget=0.0, passes=((rule, True),))
+    assert plan is not None
+    return plan
+
+
+def test_spare_leaves_shared_work_to_the_robot_without_scarce_work() -> None:
+    """Only AMIGO picks; either robot looks (each step takes the robot's base, so one at a time).
+
+    Sorting by end alone lets AMIGO (the first robot) look too.
+    """
+    pick, look = action("Pick", 10.0, ("Arm", "Base")), action("Look", 5.0, ("Kinect", "Base"))
+    model, goal = single_model(
+        lambda a: _split_join(perform(a[0], "pick1"), perform(a[1], "look"), perform(a[0], "pick2")),
+        [pick, look])
+    assert _plan(model, goal, "end-any").makespan == 250  # AMIGO looks, then picks twice
+    plan = _plan(model, goal, "balance")
+    assert plan.makespan == 200
+    assert [s.robot for s in plan.steps if s.process == look.uri] == [EX + "PICO"]
+
+
+def test_idle_keeps_the_scarce_robot_from_being_pushed_later() -> None:
+    """PICO's two short steps in sequence; AMIGO's long one. Taking PICO's second step first raises the
+    start floor past AMIGO's earliest start (steps are placed in nondecreasing start order)."""
+    tray, arm = action("Carry", 1.0, ("Tray", "Base")), action("Lift", 5.0, ("Arm", "Base"))
+    model, goal = single_model(
+        lambda a: _split_join(m.Sequence(EX + "seq", (perform(a[0], "c1"), perform(a[0], "c2"))),
+                              perform(a[1], "lift")),
+        [tray, arm])
+    assert _plan(model, goal, "end-any").makespan == 60  # AMIGO starts only at 1 s
+    assert _plan(model, goal, "balance").makespan == 50
+
+
+def test_loads_spare_the_party_arm_robot_from_orders_not_from_picking() -> None:
+    model, _ = party()
+    shares = loads_of(model)
+    assert shares.spared(CP + "AMIGO", CP + "FindGuest") and not shares.spared(CP + "PICO", CP + "FindGuest")
+    assert not shares.spared(CP + "AMIGO", CP + "PickUp")
+    assert shares.weight(CP + "AMIGO") == 1.0 > shares.weight(CP + "PICO")
+    assert loads_of(model) is shares and loads(model) == shares  # computed once per model
+
+
+def test_rank_noise_is_deterministic_in_range_and_seeded() -> None:
+    model, goal = party()
+    found = options(initial_program(model, goal), (), GrowingTimeline(model, ()), Grounder(model))
+    draws = {seed: [noise(seed, o) for o in found] for seed in (1, 2)}
+    assert len(found) > 4 and all(0.0 <= x < 1.0 for xs in draws.values() for x in xs)
+    assert draws[1] == [noise(1, o) for o in found]
+    assert draws[1] != draws[2] and len(set(draws[1])) > len(found) // 2
+
+
+def test_every_balancing_rule_is_registered() -> None:
+    assert all(RULES[name][0] == name for name in BALANCING)
