@@ -7,9 +7,12 @@ times faster with predecessors learnt from replays. Each round walks a few
 hundred moves (runtime.improve_moves) on estimates, keeping moves no worse by
 the ranked objective (makespan, robots used, busy time; then compactness),
 so it crosses plateaus; improving walks are replayed, and a replay that
-disagrees teaches the estimate and sends the search back. The best replayed
-plans are validated at the end, best first, and the input plan comes back
-when nothing better validates.
+disagrees teaches the estimate and sends the search back. Those moves keep
+the plan's set of steps; when the walks stall, the search instead rebuilds
+one composite run or Choice branch (runtime.improve_ruin: another branch,
+another robot, fewer loop passes) or kicks the list with random moves. The
+best replayed plans are validated at the end, best first, and the input
+plan comes back when nothing better validates.
 
 `consolidate_robots` serves the objective's second criterion: planners
 optimise makespan only, so it hands all steps of one robot to another robot
@@ -30,6 +33,8 @@ from runtime.baseline import objective
 from runtime.improve_estimate import Estimator, score
 from runtime.improve_moves import WEIGHTS, Context, Draft, create_move
 from runtime.improve_replay import Decoded, Replayer, specs_of
+from runtime.improve_ruin import Rebuilder, pick_ruin
+from runtime.improve_scopes import scopes_of
 from runtime.plan import Plan, PlanStep
 
 log = logging.getLogger(__name__)
@@ -38,6 +43,7 @@ WALK = 300  # estimated moves per round (about 1 ms each on the party) before it
 UPHILL, UPHILL_RATE = 0.05, 0.02  # walks take a move up to 5 % longer one time in 50
 STALL, KICK = 3, 4  # after 3 rounds without gain, 4 random moves shake the draft
 BATCH = 4  # improving rounds between replays: the estimate is rarely wrong, a replay costs ~3 walks
+RUIN_RATE = 0.5  # share of stalls met by rebuilding a scope instance (two replays) rather than a kick
 
 
 def _key(step: PlanStep) -> tuple:
@@ -69,9 +75,12 @@ class Search:
     pending: int = 0  # improving rounds since the draft was last replayed
     stalled: int = 0  # rounds since the estimate last improved
     kicks: int = 0
+    ruins: int = 0
 
     def __post_init__(self) -> None:
         self.context = Context(self.replayer.model, self.estimator.preds)
+        self.scopes = scopes_of(self.replayer.model, self.replayer.goal.process)
+        self.rebuilder = Rebuilder(self.replayer, self.estimator, self.context, self._fresh)
         self.ids = list(range(len(self.current.steps)))
         self.fresh = len(self.ids)
         self.adopt(self.current, self.ids)
@@ -99,8 +108,22 @@ class Search:
         self.stalled = 0 if improved else self.stalled + 1
         if self.pending >= BATCH or (self.pending and not improved):  # or the walks stalled
             self.confirm()
-        if self.stalled >= STALL:
+        if self.stalled >= STALL and not (self.rng.random() < RUIN_RATE and self.ruin()):
             self.kick()
+
+    def ruin(self) -> bool:
+        """Stuck: walk on from the current list with one scope instance rebuilt (like a kick); False if none.
+
+        The rebuilt list is usually longer at first (its new steps were placed
+        by the estimate alone); it is replayed once a walk from it beats the current list.
+        """
+        ruin = pick_ruin(self.current, self.scopes, self.rng)
+        draft = self.rebuilder.rebuild(self.current, self.ids, ruin) if ruin is not None else None
+        if draft is None:
+            return False
+        self.ruins, self.stalled = self.ruins + 1, 0
+        self.draft, self.score = draft, score(draft.specs, list(draft.slots))
+        return True
 
     def kick(self) -> None:
         """Stuck: walk on from a few random feasible moves, however much worse (the best is kept)."""
@@ -205,9 +228,9 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
     search.confirm()
     for candidate in reversed(search.best):
         if candidate is plan or validate(candidate, model, goal).ok:
-            log.info("improve: makespan %d -> %d ticks (%d rounds, %d moves, %d replays, %d worse than "
-                     "estimated, %.1f s)", plan.makespan, candidate.makespan, search.rounds, search.moves,
-                     replayer.replays, search.disappointed, time.monotonic() - t0)
+            log.info("improve: makespan %d -> %d ticks (%d rounds, %d moves, %d rebuilds, %d replays, "
+                     "%d worse than estimated, %.1f s)", plan.makespan, candidate.makespan, search.rounds,
+                     search.moves, search.ruins, replayer.replays, search.disappointed, time.monotonic() - t0)
             return candidate
         log.warning("improve: a replayed plan failed validation; trying the next best")
     return plan

@@ -70,12 +70,13 @@ class Estimator:
             self._merged[sid] = frozenset(self.base.get(sid, set()) | self.extra.get(sid, set()))
         return self._merged[sid]
 
-    def learn(self, d: Decoded, ids: list[int], current: bool) -> None:
+    def learn(self, d: Decoded, ids: list[int], current: bool, only: frozenset[int] | None = None) -> None:
         """Take the predecessors an exact replay shows (ids: one per decoded step).
 
         The current list's replay replaces the base (an ambiguous match, e.g. two
         guests who ordered the same, may read differently next time); other
         replays add to the extras, so a disappointing list is not proposed again.
+        `only` limits the learning to those ids (a rebuild's new steps).
         """
         if current:
             self.base = {}
@@ -83,6 +84,9 @@ class Estimator:
         table = self.base if current else self.extra
         floor = 0
         for k, step in enumerate(d.steps):
+            if only is not None and ids[k] not in only:
+                floor = step.start
+                continue
             mark, before = d.marks[k], d.steps[:k]
             found = {ids[j] for j, s in enumerate(before) if mark.step and s.end == mark.t
                      and self._name(s) == mark.step}

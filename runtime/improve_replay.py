@@ -20,24 +20,30 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 
 from compiler import model as m
 from runtime.baseline import step_limit
 from runtime.baseline_prune import Pruner
 from runtime.baseline_steps import Held, Placed, Scheduler, bindings, frontier, is_done
+from runtime.lookahead import Lookahead
 from runtime.plan import Plan, PlanStep
 from runtime.program import Mark, Program, ProgressError, Waiting, initial_program, progress, type_ok
 from runtime.timeline import same_value
 
 log = logging.getLogger(__name__)
 
+Ahead = tuple[Lookahead, int] | None  # the whole spec list and the index of the spec being placed
 Pins = frozenset  # of (spec index, parameter URI): values a move set and the repair must keep
 NO_PINS: Pins = Pins()
 REPAIR_LIMIT = 400  # binding combinations tried for one spec before it is dropped
 # Readings of the steps so far kept (four cans picked before anyone is served fit 4! ways, and the
-# interpreter's cost grows with them); a later step that needed a dropped one is repaired or dropped.
-MAX_READINGS = 32
+# interpreter's cost grows with them: 4x12 party 33 s a replay with 32, 18 s with 8). Those the specs
+# still to come can finish are kept first; a later step that needed a dropped one is repaired or dropped.
+MAX_READINGS = 8
+LATE = 2 ** 40  # the start given to specs still to come when readings are judged by them
+COMPLETE_WIDTH, COMPLETE_NODES = 3, 40  # appended steps tried per point, and in all, before a replay is stuck
 
 
 @dataclass(frozen=True)
@@ -68,6 +74,7 @@ class Decoded:
     points: list[Point] = field(default_factory=list)  # before each step, and after the last
     origin: list[int] = field(default_factory=list)  # the spec each step came from, -1 if appended
     others: list[tuple[Waiting, ...]] = field(default_factory=list)  # Performs of its process then
+    performs: list[str] = field(default_factory=list)  # the URI of the Perform each step matched
     plan: Plan = field(default_factory=Plan)
     dropped: int = 0
     completed: int = 0
@@ -75,7 +82,13 @@ class Decoded:
     def prefix(self, keep: int) -> Decoded:
         """The first `keep` steps, to go on from."""
         return Decoded(self.steps[:keep], self.links[:keep], self.marks[:keep], self.points[:keep + 1],
-                       self.origin[:keep], self.others[:keep])
+                       self.origin[:keep], self.others[:keep], self.performs[:keep])
+
+    def pop(self) -> None:
+        """Take back the last placed step."""
+        for part in (self.steps, self.links, self.marks, self.points, self.origin, self.others,
+                     self.performs):
+            part.pop()
 
     def append(self, hit: Hit, origin: int) -> None:
         """Record a placed step (origin: its spec's index, -1 if appended)."""
@@ -85,6 +98,7 @@ class Decoded:
         self.points.append(hit.after)
         self.origin.append(origin)
         self.others.append(hit.others)
+        self.performs.append(hit.perform.perform.uri)
 
 
 @dataclass
@@ -106,22 +120,27 @@ class Replayer:
         self.limit = self.limit or max(step_limit(self.model, self.goal), 2 * len(self.template.steps) + 10)
 
     def decode(self, specs: list[PlanStep], base: Decoded | None = None, keep: int = 0,
-               pins: Pins = NO_PINS) -> Decoded | None:
-        """Replay `specs`; the first `keep` are `base`'s own first steps (their points are reused)."""
+               pins: Pins = NO_PINS, forbid: frozenset[str] = frozenset()) -> Decoded | None:
+        """Replay `specs`; the first `keep` are `base`'s own first steps (their points are reused).
+
+        Appended steps match no Perform whose URI is in `forbid` (so a removed
+        Choice branch is rebuilt as another branch).
+        """
         self.replays += 1
         self.stuck = None
         keep = min(keep, len(base.steps)) if base is not None else 0
         out = base.prefix(keep) if base is not None and keep else Decoded(points=[self.start()])
         out.origin = list(range(keep))
         taken = {(u, v) for spec in specs for u, v in spec.args}
+        look = Lookahead(self.model, [replace(s, start=LATE) for s in specs])  # list order, not times
         for i in range(keep, len(specs)):
             if time.monotonic() > self.deadline:
                 return None
-            hit = self._place(out.points[-1], specs[i], {u for j, u in pins if j == i}, taken)
+            hit = self._place(out.points[-1], specs[i], {u for j, u in pins if j == i}, taken, (look, i))
             if hit is not None:
                 out.append(hit, i)
         placed = len(out.steps)
-        if not self._complete(out):
+        if not self._complete(out, forbid):
             log.debug("replay: stuck after %d of %d specs (%d dropped)", len(out.steps), len(specs),
                       len(specs) - placed)
             self.stuck = out
@@ -134,7 +153,7 @@ class Replayer:
         """The replay before any step."""
         return Point(initial_program(self.model, self.goal), ())
 
-    def _place(self, at: Point, spec: PlanStep, pinned: set[str], taken: set) -> Hit | None:
+    def _place(self, at: Point, spec: PlanStep, pinned: set[str], taken: set, ahead: Ahead) -> Hit | None:
         """The spec placed at its earliest start (repaired if needed) and the replay after it."""
         timeline = at.program.timeline()
         scheduler = self._scheduler(at, timeline)
@@ -145,9 +164,9 @@ class Replayer:
             if _fits(w, env, wanted, self.model.world):
                 once.setdefault((w.perform, w.ready.t), (w, env, wanted))
         exact = list(once.values())
-        hit = self._first(at, scheduler, exact, spec)
+        hit = self._first(at, scheduler, exact, spec, ahead)
         if hit is None:
-            hit = self._first(at, scheduler, self._repairs(options, wanted, pinned, taken), spec)
+            hit = self._first(at, scheduler, self._repairs(options, wanted, pinned, taken), spec, ahead)
         return replace(hit, others=tuple(w for w, _ in options)) if hit is not None else None
 
     def _scheduler(self, at: Point, timeline) -> Scheduler:
@@ -157,8 +176,13 @@ class Replayer:
         ends = tuple((f"end:{i}", s.end, s.end) for i, s in enumerate(steps))
         return Scheduler(self.model, timeline, at.held + ends, floor)
 
-    def _first(self, at: Point, scheduler: Scheduler, tries, spec: PlanStep, enough: int = 8) -> Hit | None:
-        """The earliest placement among `tries` (the first `enough` that fit) the interpreter accepts."""
+    def _first(self, at: Point, scheduler: Scheduler, tries, spec: PlanStep, ahead: Ahead) -> Hit | None:
+        """The earliest placement among `tries` (the first 8 that fit) the interpreter accepts."""
+        return next(self._hits(at, scheduler, tries, spec, 8, ahead), None)
+
+    def _hits(self, at: Point, scheduler: Scheduler, tries, spec: PlanStep, enough: int,
+              ahead: Ahead = None) -> Iterator[Hit]:
+        """Placements among `tries` (the first `enough` that fit) the interpreter accepts, earliest first."""
         placed: list[tuple[Placed, Waiting]] = []
         for w, _env, args in tries:
             hit = scheduler.earliest(w, args)
@@ -176,10 +200,20 @@ class Replayer:
             if not program.configs:  # e.g. a tray run given to a robot without a tray
                 continue
             if len(program.configs) > self.max_readings:
-                program = replace(program, configs=program.configs[:self.max_readings])
+                program = replace(program, configs=self._cap(program.configs, ahead))
             held = at.held + tuple((r, step.start, step.end) for r in items)
-            return Hit(step, w, Point(program, held), (w,))
-        return None
+            yield Hit(step, w, Point(program, held), (w,))
+
+    def _cap(self, configs: tuple, ahead: Ahead) -> tuple:
+        """The first max_readings readings, those the specs still to come can finish first.
+
+        On big parties the readings of which guest a PickUp serves outgrow the
+        cap long before a Deliver settles it; cutting blindly loses the true one.
+        """
+        if ahead is not None:
+            look, i = ahead
+            configs = tuple(sorted(configs, key=lambda c: look.doomed(c, i)))  # stable: the rest keep order
+        return configs[:int(self.max_readings)]
 
     def _repairs(self, options, wanted: dict[str, m.Const], pinned: set[str], taken: set):
         """Other bindings of the spec's Performs: pinned values kept, no taken value, fewest changes first."""
@@ -207,35 +241,47 @@ class Replayer:
                 for env in [dict(cfg[1])] if is_done(replace(program, configs=(cfg,)), timeline)]
         if not done:
             return d
-        links, marks = list(d.links), list(d.marks)
+        links, marks, performs = list(d.links), list(d.marks), list(d.performs)
         for k, step in enumerate(d.steps):
             w = next((w for w in d.others[k] if _read_by(w, step, done[0])), None)
             if w is not None:
-                links[k], marks[k] = w.perform.args, w.ready
-        return replace(d, links=links, marks=marks)
+                links[k], marks[k], performs[k] = w.perform.args, w.ready, w.perform.uri
+        return replace(d, links=links, marks=marks, performs=performs)
 
-    def _complete(self, out: Decoded) -> bool:
-        """Append the steps the program still needs, earliest first; False when stuck."""
-        while not is_done(out.points[-1].program, out.points[-1].program.timeline()):
-            if len(out.steps) >= self.limit or time.monotonic() > self.deadline:
-                return False
-            hit = self._greedy(out.points[-1])
-            if hit is None:
-                return False
+    def _complete(self, out: Decoded, forbid: frozenset[str] = frozenset()) -> bool:
+        """Append the steps the program still needs, earliest first; False when stuck.
+
+        A choice that leads nowhere (a tray robot sent where no can stands) is
+        taken back: up to COMPLETE_WIDTH steps are tried at each point, within
+        COMPLETE_NODES placements in all.
+        """
+        return self._extend(out, forbid, [COMPLETE_NODES])
+
+    def _extend(self, out: Decoded, forbid: frozenset[str], budget: list[int]) -> bool:
+        at = out.points[-1]
+        if is_done(at.program, at.program.timeline()):
+            return True
+        if len(out.steps) >= self.limit or time.monotonic() > self.deadline:
+            return False
+        for n, hit in enumerate(self._greedy(at, forbid)):
+            if n >= COMPLETE_WIDTH or budget[0] <= 0:
+                break
+            budget[0] -= 1
             out.append(hit, -1)
-        return True
+            if self._extend(out, forbid, budget):
+                return True
+            out.pop()
+        return False
 
-    def _greedy(self, at: Point) -> Hit | None:
-        """The earliest step any Perform allowed next can take, with any binding."""
+    def _greedy(self, at: Point, forbid: frozenset[str] = frozenset()) -> Iterator[Hit]:
+        """The steps any Perform allowed next (and not forbidden) can take, any binding, earliest first."""
         timeline = at.program.timeline()
         scheduler = self._scheduler(at, timeline)
-        found = frontier(at.program, timeline)
+        found = [(w, env) for w, env in frontier(at.program, timeline) if w.perform.uri not in forbid]
         tries = [(w, env, args) for w, env in found
                  for n, args in enumerate(bindings(w, env, self.model)) if n < REPAIR_LIMIT]
-        hit = self._first(at, scheduler, tries, PlanStep(0, 0, "", ()), enough=len(tries))
-        if hit is None:
-            return None
-        return replace(hit, others=tuple(w for w, _ in found if w.perform.process == hit.step.process))
+        for hit in self._hits(at, scheduler, tries, PlanStep(0, 0, "", ()), enough=len(tries)):
+            yield replace(hit, others=tuple(w for w, _ in found if w.perform.process == hit.step.process))
 
 
 def _fits(w: Waiting, env: dict[m.Var, m.Const], args: dict[str, m.Const], world: m.World) -> bool:

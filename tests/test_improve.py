@@ -17,8 +17,11 @@ from runtime.baseline import objective, plan_model
 from runtime.improve import consolidate_robots, improve_plan
 from runtime.improve_estimate import Estimator, objective_of
 from runtime.improve_replay import Replayer, specs_of
+from runtime.improve_ruin import instance
+from runtime.improve_scopes import scopes_of
 from runtime.journal import step_from
-from runtime.plan import Plan
+from runtime.plan import Plan, PlanStep
+from runtime.program import local
 from runtime.validate import validate
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -183,3 +186,79 @@ def test_consolidate_robots_still_merges() -> None:
     merged = consolidate_robots(two, model, goal)
     assert validate(merged, model, goal).ok
     assert len(merged.robots) == 1 and merged.makespan == two.makespan
+
+
+# ------------------------------------------------ changing the step set ----
+def dearer_b3() -> tuple[m.ProcessModel, m.Goal, Plan, Plan]:
+    """B3 (a Choice of three procedures) with a plan taking procedure 1 (20 s; procedure 2 takes 6 s)."""
+    model, goal, best = folder("B3")
+    robot = sorted(model.world.robots)[0]
+    steps = [_step(model, "Arbitrary_Action_1", robot, 0), _step(model, "Arbitrary_Action_2", robot, 100)]
+    return model, goal, Plan(steps, best.tick, best.encoding, best.planner), best
+
+
+def _step(model: m.ProcessModel, name: str, robot: str, start: int) -> PlanStep:
+    proc = next(p for p in model.atomic if p.name == name)
+    args = ((proc.parameters[0].uri, m.Const(robot)),)
+    return PlanStep(start, 100, proc.uri, args, robot=robot)
+
+
+def test_scopes_name_the_choice_branches_of_the_party() -> None:
+    model, goal = party()
+    table = scopes_of(model, goal.process)
+    pick = next(uri for uri in table if uri.endswith("ServeByArm_pick"))
+    branches = [s for s in table[pick] if s.is_branch]
+    assert len(branches) == 1 and branches[0].uri.endswith("ServeDrink_choice") and branches[0].branch == 0
+    assert sorted(local(u) for u in branches[0].forbid) == ["ServeByArm_hand_over", "ServeByArm_pick"]
+    assert all(s.uri != goal.process for scopes in table.values() for s in scopes)  # the goal is no scope
+
+
+def test_a_take_order_instance_is_one_guest_s_find_and_ask() -> None:
+    model, goal = party()
+    decoded, _, _ = party_replayed()
+    table = scopes_of(model, goal.process)
+    k = next(k for k, uri in enumerate(decoded.performs) if uri.endswith("TakeOrder_find"))
+    scope = next(s for s in table[decoded.performs[k]] if s.uri.endswith("#TakeOrder"))
+    group = instance(decoded, k, scope)
+    assert sorted(local(decoded.steps[j].process) for j in group) == ["AskOrder", "FindGuest"]
+    guests = {v for j in group for _, v in decoded.steps[j].args if "guest" in str(v.value)}
+    assert len(guests) == 1
+
+
+@pytest.mark.parametrize(("forbidden", "taken"), [
+    (["procedure_B3_1_perform1"], ["Arbitrary_Action_3", "Arbitrary_Action_4"]),  # the earliest end next
+    (["procedure_B3_1_perform1", "procedure_B3_2_perform1"], ["Arbitrary_Action_5", "Arbitrary_Action_6"]),
+])
+def test_a_rebuild_without_a_branch_takes_another(forbidden: list[str], taken: list[str]) -> None:
+    """The replay's repair, forbidden the Performs of some branches of B3's Choice, completes with another."""
+    model, goal, dear, _ = dearer_b3()
+    table = scopes_of(model, goal.process)
+    forbid = frozenset().union(*(next(s for s in table[uri] if s.is_branch).forbid
+                                 for uri in table if uri.rsplit("#", 1)[-1] in forbidden))
+    again = Replayer(model, goal, dear).decode([], forbid=forbid)
+    assert again is not None and [local(s.process) for s in again.steps] == taken
+    assert validate(again.plan, model, goal).ok
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_search_switches_to_the_cheaper_branch(seed: int) -> None:
+    model, goal, dear, best = dearer_b3()
+    assert validate(dear, model, goal).ok and dear.makespan == 200
+    better = improve_plan(dear, model, goal, SECONDS, seed=seed, max_rounds=12)
+    assert validate(better, model, goal).ok
+    assert better.makespan == best.makespan == 60
+    assert {local(s.process) for s in better.steps} == {"Arbitrary_Action_3", "Arbitrary_Action_4"}
+
+
+def test_branch_switches_are_reproducible() -> None:
+    model, goal, dear, _ = dearer_b3()
+    runs = [improve_plan(dear, model, goal, SECONDS, seed=3, max_rounds=6) for _ in range(2)]
+    assert runs[0].steps == runs[1].steps
+
+
+def test_rebuilt_party_plans_stay_valid_and_no_worse() -> None:
+    """Many rounds with rebuilds on the party: whatever the search tries, the answer validates."""
+    model, goal = party()
+    start = party_replayed()[0].plan
+    better = improve_plan(start, model, goal, SECONDS, seed=5, max_rounds=6)
+    assert validate(better, model, goal).ok and objective(better) <= objective(start)
