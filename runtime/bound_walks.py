@@ -23,15 +23,29 @@ MAX_STATES = 20_000  # (visits made, place) pairs: a few tens of milliseconds
 def ordered_walk_ticks(world: m.World, robot: m.Robot, visits: dict[Hashable, frozenset[str]],
                        before: set[tuple[Hashable, Hashable]]) -> int | None:
     """Least travel from the robot's start making every visit after those `before` it (None: too big)."""
-    names = sorted(visits, key=repr)
+    before = {(a, b) for a, b in before if a in visits and b in visits}
+    same = _twins(visits, before)
+    names = sorted(set(same.values()), key=repr)
     index = {v: i for i, v in enumerate(names)}
     preds = [0] * len(names)
     for a, b in before:
-        if a in index and b in index:
-            preds[index[b]] |= 1 << index[a]
+        preds[index[same[b]]] |= 1 << index[same[a]]
     groups = [visits[v] for v in names]
     walk = _Walk(world, robot, groups, preds)
     return walk.least()
+
+
+def _twins(visits: dict[Hashable, frozenset[str]], before: set[tuple[Hashable, Hashable]]) -> dict:
+    """Each visit's stand-in: visits with the same places, predecessors and successors are always made
+    together (at the first such place once their predecessors are made), so one stands for all."""
+    preds: dict[Hashable, set] = {v: set() for v in visits}
+    succs: dict[Hashable, set] = {v: set() for v in visits}
+    for a, b in before:
+        preds[b].add(a)
+        succs[a].add(b)
+    first: dict[tuple, Hashable] = {}
+    return {v: first.setdefault((visits[v], frozenset(preds[v]), frozenset(succs[v])), v)
+            for v in sorted(visits, key=repr)}
 
 
 class _Walk:

@@ -84,6 +84,24 @@ def test_a_robot_walks_through_its_visits_in_the_order_of_a_sequence() -> None:
     assert lower_bound(model, goal).ticks == 40 + 20 + 50 + 20
 
 
+def test_too_many_fillings_are_shared_by_water_filling_among_the_robots_that_can() -> None:
+    from builders import AMIGO_KIT, location, robot
+
+    grab = action("Grab", 3, requires=("Arm",), travel=True)  # the whole robot, at a spot by the start
+    body = lambda a: m.SplitJoin(EX + "sj", tuple(perform(a[0], f"g{i}", to=m.Const(EX + f"spot{i}"))  # noqa: E731
+                                                  for i in range(9)))
+    model, goal = single_model(body, [grab])
+    for i in range(9):
+        spot = location(f"spot{i}", 0, 0)
+        model.world.locations[spot.uri] = spot
+    twin = robot("AMIGO2", AMIGO_KIT)
+    model.world.robots[twin.uri] = twin
+    # 2^9 fillings are too many to time one by one; only the two arm robots can grab: 27 s over two
+    # (all bodies over all three robots: 9 s); the best plan grabs 5 times on one robot, 15 s
+    bound = lower_bound(model, goal)
+    assert (bound.ticks, bound.term) == (135, "share")
+
+
 @pytest.mark.parametrize("visits, before, ticks", [
     ({"a": {"far"}, "b": {"near"}}, {("a", "b")}, 40 + 50),  # far, then near
     ({"a": {"far"}, "b": {"near"}}, set(), 30 + 50),  # either order: near first is shorter
