@@ -119,6 +119,63 @@ def test_ordered_walk_makes_each_visit_after_those_before_it(visits: dict, befor
     assert ordered_walk_ticks(world, amigo, groups, before) == ticks
 
 
+def _walk_by_brute_force(world, robot, groups: dict[str, frozenset], before: set) -> int | None:
+    """The least walk over every order of the visits that keeps `before`, and every choice of places."""
+    import itertools
+
+    best = None
+    for order in itertools.permutations(groups):
+        if any(order.index(a) > order.index(b) for a, b in before):
+            continue
+        for places in itertools.product(*(sorted(groups[v]) for v in order)):
+            legs = zip((robot.location, *places[:-1]), places, strict=True)
+            ticks = sum(world.travel_ticks(robot.uri, a, b) for a, b in legs)
+            best = ticks if best is None else min(best, ticks)
+    return best
+
+
+def test_ordered_walk_is_the_best_order_of_all() -> None:
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from runtime.bound_walks import ordered_walk_ticks
+
+    world = default_world(1)
+    amigo = next(iter(world.robots.values()))
+    place = st.sampled_from([EX + p for p in ("start", "near", "far")])
+    groups = st.lists(st.frozensets(place, min_size=1, max_size=2), min_size=1, max_size=4)
+
+    def check(found: list[frozenset], pairs: list[tuple[int, int]]) -> None:
+        visits = {f"v{i}": g for i, g in enumerate(found)}
+        before = {(f"v{a}", f"v{b}") for a, b in pairs if a < b < len(found)}  # earlier to later: no cycle
+        brute = _walk_by_brute_force(world, amigo, visits, before)
+        assert ordered_walk_ticks(world, amigo, visits, before) == brute
+    pairs = st.lists(st.tuples(st.integers(0, 3), st.integers(0, 3)), max_size=4)
+    settings(max_examples=60, deadline=None)(given(groups, pairs)(check))()
+
+
+def test_split_is_the_least_busiest_robot_over_all_fillings() -> None:
+    import itertools
+
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from runtime.bound_split import Flexible, Load, split
+
+    robots = ["r1", "r2", "r3"]
+    job = st.tuples(st.integers(1, 9), st.frozensets(st.sampled_from(robots), min_size=1))
+
+    def check(own_ticks: list[int], jobs: list[tuple[int, frozenset]]) -> None:
+        own = {r: Load(whole=t) for r, t in zip(robots, own_ticks, strict=True)}
+        flexible = [Flexible(Load(whole=t), who, i) for i, (t, who) in enumerate(jobs)]
+        walk = lambda robot, load, exact: len(load.groups)  # noqa: E731
+        best = min(max(own[r].whole + sum(t for (t, _), pick in zip(jobs, fill, strict=True) if pick == r)
+                       for r in robots) for fill in itertools.product(*(sorted(who) for _, who in jobs)))
+        assert split(own, flexible, walk) == best
+    settings(max_examples=60, deadline=None)(given(st.lists(st.integers(0, 9), min_size=3, max_size=3),
+                                                   st.lists(job, max_size=5))(check))()
+
+
 @pytest.mark.parametrize("floors, amount, level", [
     ([10, 50], 20, 30),  # all of it above the lower floor
     ([10, 50], 60, 60),  # 40 up to the higher floor, then 10 each
