@@ -17,12 +17,15 @@ option and at a `Look` over the plan so far:
 - end-shared: the end, plus the step's length when it takes the robot with
   the most work no other can do although another could do it (the one arm
   robot should not take orders that the tray robot can take);
-- balance (and balance-1...): a weighted sum of the end, the idle time the
-  step forces on other robots, the follow-up work, and the step's length when
-  a robot with less scarce work could do it (runtime.greedy_rank_blend); the
-  seeded variants add rank noise, so that each pass gives another plan.
+- balance: a weighted sum of the end, the idle time the step forces on other
+  robots (more for robots with scarce work), the follow-up work, and the
+  step's length when a robot with less scarce work could do it
+  (runtime.greedy_rank_blend); balance-tail also takes steps with much work
+  behind them first (runtime.greedy_rank_tail), and balance-1... add seeded
+  rank noise, so that each pass gives another plan and the cheapest wins.
 Steps that destroy a fact a waiting step needs now (runtime.greedy_deadends)
-are flagged; the search skips or postpones them. Rules are registered in RULES.
+are flagged; the search skips or postpones them. Rules are registered in RULES;
+ORDER is the pass order measured best (runtime.greedy runs passes in turn).
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from runtime.greedy_deadends import clobbers, needed_now
 from runtime.greedy_musts import Musts
 from runtime.greedy_rank_blend import Blend
 from runtime.greedy_rank_load import Loads, loads_of
+from runtime.greedy_rank_tail import tails_of
 from runtime.greedy_static import Statics
 from runtime.greedy_steps import Option
 from runtime.timeline import Timeline, step_env
@@ -58,10 +62,12 @@ class Look:
     _partners: dict[tuple, tuple[tuple[m.Var, ...], dict[tuple, int], int]] = field(default_factory=dict)
     _wait: dict[int, int] = field(default_factory=dict)
     loads: Loads = field(init=False)
+    tails: dict[str, int] = field(init=False)  # Perform URI -> ticks behind it (runtime.greedy_rank_tail)
     _firsts: dict[str, int] | None = None  # robot -> earliest start of any of its options
 
     def __post_init__(self) -> None:
         self.loads = loads_of(self.model)
+        self.tails = tails_of(self.model)
         self.robot_rank = {uri: i for i, uri in enumerate(self.model.world.robots)}
         for o in self.found:
             self.by_perform.setdefault((id(o.config), o.waiting.perform), []).append(o)
@@ -171,7 +177,7 @@ Feature = Callable[[Option, Look], float | bool]
 
 # measured on the default party and generated 2x4 and 4x12 parties (runtime.greedy_rank_blend)
 BALANCE = Blend(idle=0.5, idle_scarce=4.0, follow=1.0, spare=0.25)
-NOISE, SEEDS = 0.3, (1, 2, 3, 4)
+TAIL, NOISE, SEEDS = 0.5, 0.3, (1, 2, 3, 4)
 
 FEATURES: dict[str, Feature] = {
     "leads": lambda o, look: o.waiting.perform.uri in look.statics.positioning and look.fresh(o),
@@ -181,11 +187,13 @@ FEATURES: dict[str, Feature] = {
     "fresh": lambda o, look: look.fresh(o),
     "follow": lambda o, look: look.statics.follow.get(o.waiting.perform.uri, 0),
     "balance": BALANCE,
+    "balance-tail": replace(BALANCE, tail=TAIL),
     **{f"balance-{seed}": replace(BALANCE, noise=NOISE, seed=seed) for seed in SEEDS},
 }
 
 RULES: dict[str, tuple[str, ...]] = {
     "balance": ("balance", "fresh", "start"),
+    "balance-tail": ("balance-tail", "fresh", "start"),
     **{f"balance-{seed}": (f"balance-{seed}", "fresh", "start") for seed in SEEDS},
     "start-follow": ("leads", "start", "fresh", "end", "follow"),
     "start": ("leads", "start", "fresh", "end"),
@@ -194,6 +202,14 @@ RULES: dict[str, tuple[str, ...]] = {
     "end-shared": ("end-shared", "fresh", "start"),
     "start-follow-any": ("start", "fresh", "end", "follow"),
 }
+
+# (rule, strict) best first, measured on the default party, generated 2x4 and 4x12 parties and the hospital
+# (balance: 155.7 / 179.1 / 290.0 / 199.9 s, where end-shared gives 209.8 / 199.2 / 425.5 / 215.5 s);
+# the old rules stay as fallbacks, the permissive pass last catches programs that must undo a waiting need
+ORDER: tuple[tuple[str, bool], ...] = (
+    ("balance", True), ("balance-tail", True), *((f"balance-{seed}", True) for seed in SEEDS),
+    ("end-shared", True), ("start-follow-any", True), ("start-follow-any", False),
+)
 
 
 def _tail(o: Option, look: Look) -> tuple:

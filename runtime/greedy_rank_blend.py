@@ -38,6 +38,7 @@ class Blend:
     idle_scarce: float = 0.0
     follow: float = 0.0
     spare: float = 0.0
+    tail: float = 0.0  # subtracted: long tails first (runtime.greedy_rank_tail)
     noise: float = 0.0
     seed: int = 0
 
@@ -47,6 +48,8 @@ class Blend:
             key += self.idle * look.idle(o) + self.idle_scarce * look.idle(o, scarce=True)
         if self.spare:
             key += self.spare * look.spare(o)
+        if self.tail:
+            key -= self.tail * look.tails.get(o.waiting.perform.uri, 0)
         if self.noise:
             key += self.noise * o.step.duration * noise(self.seed, o)
         return key

@@ -13,9 +13,10 @@ from compiler import model as m
 from compiler.load import load
 from compiler.pipeline import resolve_goal
 from runtime.greedy import construct
-from runtime.greedy_rank import RULES, SEEDS
+from runtime.greedy_rank import ORDER, RULES, SEEDS
 from runtime.greedy_rank_blend import noise
 from runtime.greedy_rank_load import loads, loads_of
+from runtime.greedy_rank_tail import tails_of
 from runtime.greedy_steps import Grounder, options
 from runtime.greedy_timeline import GrowingTimeline
 from runtime.plan import Plan
@@ -24,7 +25,7 @@ from runtime.validate import validate
 
 ROOT = Path(__file__).resolve().parent.parent
 TIMEOUT = 60.0  # a loaded machine is slow, not wrong
-BALANCING = ["balance", *(f"balance-{s}" for s in SEEDS)]
+BALANCING = ["balance", "balance-tail", *(f"balance-{s}" for s in SEEDS)]
 
 
 @functools.cache
@@ -98,6 +99,27 @@ def test_idle_keeps_the_scarce_robot_from_being_pushed_later() -> None:
     assert _plan(model, goal, "balance").makespan == 50
 
 
+def test_tail_starts_the_step_with_work_behind_it_first() -> None:
+    """AMIGO alone can do Early and Later; PICO's Carry must follow Later. Later first: 15 s, else 20 s."""
+    early, later = action("Early", 5.0, ("Arm", "Base")), action("Later", 5.0, ("Arm", "Base"))
+    carry = action("Carry", 10.0, ("Tray", "Base"))
+    model, goal = single_model(
+        lambda a: _split_join(m.Sequence(EX + "seq", (perform(a[1], "later"), perform(a[2], "carry"))),
+                              perform(a[0], "early")),
+        [early, later, carry])
+    assert tails_of(model)[EX + "later"] == 100 and tails_of(model)[EX + "early"] == 0
+    assert _plan(model, goal, "balance").makespan == 200  # the tie goes to Early by name
+    assert _plan(model, goal, "balance-tail").makespan == 150
+
+
+def test_party_tails_follow_the_program() -> None:
+    """An order has the guest's serving behind it, finding the guest the order too; disposing has nothing."""
+    model, _ = party()
+    t = tails_of(model)
+    assert t[CP + "CleanupDrink_dispose"] == 0 < t[CP + "TakeOrder_ask"] < t[CP + "TakeOrder_find"]
+    assert t[CP + "CleanupDrink_pick"] > 0
+
+
 def test_loads_spare_the_party_arm_robot_from_orders_not_from_picking() -> None:
     model, _ = party()
     shares = loads_of(model)
@@ -116,5 +138,7 @@ def test_rank_noise_is_deterministic_in_range_and_seeded() -> None:
     assert draws[1] != draws[2] and len(set(draws[1])) > len(found) // 2
 
 
-def test_every_balancing_rule_is_registered() -> None:
+def test_every_balancing_rule_is_registered_and_ordered() -> None:
     assert all(RULES[name][0] == name for name in BALANCING)
+    assert ORDER[0] == ("balance", True) and all(name in RULES for name, _ in ORDER)
+    assert {name for name, _ in ORDER} >= set(BALANCING) and any(not strict for _, strict in ORDER)
