@@ -44,6 +44,7 @@ UPHILL, UPHILL_RATE = 0.05, 0.02  # walks take a move up to 5 % longer one time 
 STALL, KICK = 3, 4  # after 3 rounds without gain, 4 random moves shake the draft
 BATCH = 4  # improving rounds between replays: the estimate is rarely wrong, a replay costs ~3 walks
 RUIN_RATE = 0.5  # share of stalls met by rebuilding a scope instance (two replays) rather than a kick
+RUIN_SLACK = 0.1  # a rebuilt list estimated more than 10 % longer than the current one is not walked on
 
 
 def _key(step: PlanStep) -> tuple:
@@ -119,10 +120,11 @@ class Search:
         """
         ruin = pick_ruin(self.current, self.scopes, self.rng)
         draft = self.rebuilder.rebuild(self.current, self.ids, ruin) if ruin is not None else None
-        if draft is None:
+        value = score(draft.specs, list(draft.slots)) if draft is not None else None
+        if value is None or value[0] > self.estimate[0] * (1 + RUIN_SLACK):
             return False
         self.ruins, self.stalled = self.ruins + 1, 0
-        self.draft, self.score = draft, score(draft.specs, list(draft.slots))
+        self.draft, self.score = draft, value
         return True
 
     def kick(self) -> None:

@@ -27,14 +27,14 @@ from compiler import model as m
 from runtime.baseline import step_limit
 from runtime.baseline_prune import Pruner
 from runtime.baseline_steps import Held, Placed, Scheduler, bindings, frontier, is_done
-from runtime.lookahead import Lookahead
+from runtime.improve_ahead import Ahead
 from runtime.plan import Plan, PlanStep
 from runtime.program import Mark, Program, ProgressError, Waiting, initial_program, progress, type_ok
 from runtime.timeline import same_value
 
 log = logging.getLogger(__name__)
 
-Ahead = tuple[Lookahead, int] | None  # the whole spec list and the index of the spec being placed
+Judge = tuple[Ahead, int] | None  # the whole spec list and the index of the spec being placed
 Pins = frozenset  # of (spec index, parameter URI): values a move set and the repair must keep
 NO_PINS: Pins = Pins()
 REPAIR_LIMIT = 400  # binding combinations tried for one spec before it is dropped
@@ -42,7 +42,6 @@ REPAIR_LIMIT = 400  # binding combinations tried for one spec before it is dropp
 # interpreter's cost grows with them: 4x12 party 33 s a replay with 32, 18 s with 8). Those the specs
 # still to come can finish are kept first; a later step that needed a dropped one is repaired or dropped.
 MAX_READINGS = 8
-LATE = 2 ** 40  # the start given to specs still to come when readings are judged by them
 COMPLETE_WIDTH, COMPLETE_NODES = 3, 40  # appended steps tried per point, and in all, before a replay is stuck
 
 
@@ -120,11 +119,13 @@ class Replayer:
         self.limit = self.limit or max(step_limit(self.model, self.goal), 2 * len(self.template.steps) + 10)
 
     def decode(self, specs: list[PlanStep], base: Decoded | None = None, keep: int = 0,
-               pins: Pins = NO_PINS, forbid: frozenset[str] = frozenset()) -> Decoded | None:
+               pins: Pins = NO_PINS, forbid: frozenset[str] = frozenset(),
+               excused: frozenset[str] = frozenset()) -> Decoded | None:
         """Replay `specs`; the first `keep` are `base`'s own first steps (their points are reused).
 
         Appended steps match no Perform whose URI is in `forbid` (so a removed
-        Choice branch is rebuilt as another branch).
+        Choice branch is rebuilt as another branch); `excused` names the
+        Performs whose steps were removed for the repair to rebuild.
         """
         self.replays += 1
         self.stuck = None
@@ -132,7 +133,7 @@ class Replayer:
         out = base.prefix(keep) if base is not None and keep else Decoded(points=[self.start()])
         out.origin = list(range(keep))
         taken = {(u, v) for spec in specs for u, v in spec.args}
-        look = Lookahead(self.model, [replace(s, start=LATE) for s in specs])  # list order, not times
+        look = Ahead.of(self.model, specs, excused)
         for i in range(keep, len(specs)):
             if time.monotonic() > self.deadline:
                 return None
@@ -153,7 +154,7 @@ class Replayer:
         """The replay before any step."""
         return Point(initial_program(self.model, self.goal), ())
 
-    def _place(self, at: Point, spec: PlanStep, pinned: set[str], taken: set, ahead: Ahead) -> Hit | None:
+    def _place(self, at: Point, spec: PlanStep, pinned: set[str], taken: set, ahead: Judge) -> Hit | None:
         """The spec placed at its earliest start (repaired if needed) and the replay after it."""
         timeline = at.program.timeline()
         scheduler = self._scheduler(at, timeline)
@@ -176,12 +177,12 @@ class Replayer:
         ends = tuple((f"end:{i}", s.end, s.end) for i, s in enumerate(steps))
         return Scheduler(self.model, timeline, at.held + ends, floor)
 
-    def _first(self, at: Point, scheduler: Scheduler, tries, spec: PlanStep, ahead: Ahead) -> Hit | None:
+    def _first(self, at: Point, scheduler: Scheduler, tries, spec: PlanStep, ahead: Judge) -> Hit | None:
         """The earliest placement among `tries` (the first 8 that fit) the interpreter accepts."""
         return next(self._hits(at, scheduler, tries, spec, 8, ahead), None)
 
     def _hits(self, at: Point, scheduler: Scheduler, tries, spec: PlanStep, enough: int,
-              ahead: Ahead = None) -> Iterator[Hit]:
+              ahead: Judge = None) -> Iterator[Hit]:
         """Placements among `tries` (the first `enough` that fit) the interpreter accepts, earliest first."""
         placed: list[tuple[Placed, Waiting]] = []
         for w, _env, args in tries:
@@ -204,15 +205,14 @@ class Replayer:
             held = at.held + tuple((r, step.start, step.end) for r in items)
             yield Hit(step, w, Point(program, held), (w,))
 
-    def _cap(self, configs: tuple, ahead: Ahead) -> tuple:
+    def _cap(self, configs: tuple, ahead: Judge) -> tuple:
         """The first max_readings readings, those the specs still to come can finish first.
 
         On big parties the readings of which guest a PickUp serves outgrow the
         cap long before a Deliver settles it; cutting blindly loses the true one.
         """
         if ahead is not None:
-            look, i = ahead
-            configs = tuple(sorted(configs, key=lambda c: look.doomed(c, i)))  # stable: the rest keep order
+            configs = ahead[0].rank(configs, ahead[1])
         return configs[:int(self.max_readings)]
 
     def _repairs(self, options, wanted: dict[str, m.Const], pinned: set[str], taken: set):

@@ -35,6 +35,7 @@ class Ruin:
 
     remove: frozenset[int]
     forbid: frozenset[str] = frozenset()
+    excused: frozenset[str] = frozenset()  # Performs of the scope (all of a Choice's children)
 
 
 def pick_ruin(d: Decoded, table: Table, rng: random.Random) -> Ruin | None:
@@ -50,7 +51,7 @@ def pick_ruin(d: Decoded, table: Table, rng: random.Random) -> Ruin | None:
         rest = [j for j in range(len(d.steps)) if j not in group and d.performs[j] in scope.performs]
         if rest:
             group |= instance(d, rng.choice(rest), scope)
-    return Ruin(frozenset(group), scope.forbid)
+    return Ruin(frozenset(group), scope.forbid, scope.performs | scope.others)
 
 
 def _pick_scope(scopes: tuple[Scope, ...], rng: random.Random) -> Scope:
@@ -94,7 +95,8 @@ class Rebuilder:
         if len(kept) == len(current.steps):
             return None
         first = min(ruin.remove)
-        d = self.replayer.decode([current.steps[j] for j in kept], current, first, forbid=ruin.forbid)
+        d = self.replayer.decode([current.steps[j] for j in kept], current, first, forbid=ruin.forbid,
+                                 excused=ruin.excused)
         if d is None or not d.completed:
             return None
         new_ids = [ids[kept[o]] if o >= 0 else self.fresh() for o in d.origin]

@@ -16,8 +16,9 @@ from compiler.pipeline import resolve_goal
 from runtime.baseline import objective, plan_model
 from runtime.improve import consolidate_robots, improve_plan
 from runtime.improve_estimate import Estimator, objective_of
+from runtime.improve_moves import Context
 from runtime.improve_replay import Replayer, specs_of
-from runtime.improve_ruin import instance
+from runtime.improve_ruin import Rebuilder, Ruin, instance
 from runtime.improve_scopes import scopes_of
 from runtime.journal import step_from
 from runtime.plan import Plan, PlanStep
@@ -262,3 +263,26 @@ def test_rebuilt_party_plans_stay_valid_and_no_worse() -> None:
     start = party_replayed()[0].plan
     better = improve_plan(start, model, goal, SECONDS, seed=5, max_rounds=6)
     assert validate(better, model, goal).ok and objective(better) <= objective(start)
+
+
+def test_a_rebuilt_party_guest_is_served_by_arm() -> None:
+    """The aries plan serves every guest by tray; ruining the last guest's tray run brings a HandOver."""
+    model, goal = party()
+    decoded, ids, _ = party_replayed()
+    estimator = Estimator(model)  # its own: the rebuild teaches it the new steps
+    estimator.learn(decoded, ids, current=True)
+    replayer = Replayer(model, goal, party_plan())
+    last = max(range(len(decoded.steps)), key=lambda k: decoded.steps[k].end)
+    scope = next(s for s in scopes_of(model, goal.process)[decoded.performs[last]] if s.is_branch)
+    group = instance(decoded, last, scope)
+    assert sorted(local(decoded.steps[k].process) for k in group) == \
+        ["Deliver", "DriveTo", "PickUp", "PlaceOnTray"]
+    guest = next(v for _, v in decoded.steps[last].args if "guest" in str(v.value))
+    fresh = iter(range(1000, 2000))
+    rebuilder = Rebuilder(replayer, estimator, Context(model, estimator.preds), lambda: next(fresh))
+    ruin = Ruin(frozenset(group), scope.forbid, scope.performs | scope.others)
+    draft = rebuilder.rebuild(decoded, ids, ruin)
+    assert draft is not None
+    again = replayer.decode(list(draft.specs))
+    assert again is not None and validate(again.plan, model, goal).ok
+    assert any(local(s.process) == "HandOver" and guest in dict(s.args).values() for s in again.steps)
