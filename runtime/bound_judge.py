@@ -169,7 +169,8 @@ class Judge:
         before = frozenset(p for p in self.before if p[0] in load.visits and p[1] in load.visits)
         key = (uri, load.visits, before)
         if key not in self.tours:
-            walk = ordered_walk_ticks(self.world, robot, {v: v[1] for v in load.visits}, before)
+            places, capacity = {v: v[1] for v in load.visits}, {v: v[3] for v in load.visits}
+            walk = ordered_walk_ticks(self.world, robot, places, before, capacity)
             self.tours[key] = self._tour(robot, load.groups, False) if walk is None else walk
         return self.tours[key]
 

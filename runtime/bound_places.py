@@ -11,6 +11,8 @@ from compiler import model as m
 from compiler.world import AT
 from runtime.bound_guards import bind, plain
 
+Capacity = tuple[tuple[str, int], ...] | None  # sorted (place, how often a step may run there); None: any
+
 
 def conjuncts(c: m.Condition) -> list[m.Atom]:
     """The positive atoms a condition needs in every case (top-level conjunction)."""
@@ -37,9 +39,11 @@ class Places:
         added = [e.atom for p in model.atomic for r in p.results for e in r.effects if e.positive]
         for atom in [*initial_atoms(model.world), *added]:
             self.possible.setdefault(atom.predicate, []).append(atom)
+        self.added_at = [a for a in added if a.predicate == AT and len(a.args) == 2]
         self._members: dict[str, frozenset[str]] = {}
         self._of: dict[tuple, list[str]] = {}  # one party asks the same of every guest's steps
         self._reach: dict[tuple, int] = {}
+        self._capacity: dict[tuple, Capacity] = {}
 
     def members(self, cls: str) -> frozenset[str]:
         """URIs of the individuals of a class (cached: asked once per atom and step)."""
@@ -53,6 +57,39 @@ class Places:
         if key not in self._of:
             self._of[key] = self._find(proc, args)
         return self._of[key]
+
+    def capacity(self, proc: m.AtomicProcess, args: dict[str, m.Term]) -> Capacity:
+        """How often the step can run at each of its places, when it takes away an object standing
+        there (PickUp deletes at(drink, location)) that nothing can bring back: once per object of the
+        object's class that stands there at the start. None when that is not known to be bounded."""
+        key = (proc.uri, frozenset((uri, plain(t)) for uri, t in args.items()))
+        if key not in self._capacity:
+            self._capacity[key] = self._capacity_of(proc, args)
+        return self._capacity[key]
+
+    def _capacity_of(self, proc: m.AtomicProcess, args: dict[str, m.Term]) -> Capacity:
+        """`capacity`, uncached."""
+        target = proc.duration.travel_to
+        deleted = {e.atom for r in proc.results if r.condition == m.TRUE for e in r.effects if not e.positive}
+        for atom in conjuncts(proc.preconditions):
+            where = atom.args[1] if atom.predicate == AT and len(atom.args) == 2 else None
+            if isinstance(where, m.Var) and where.id == target and atom in deleted:
+                thing = bind(atom.args[0], args)
+                if isinstance(thing, m.Var) and self.members(thing.type):
+                    return self._counts(thing.type, self.of(proc, args))
+        return None
+
+    def _counts(self, cls: str, places: list[str]) -> Capacity:
+        """Objects of `cls` standing at each place at the start; None if an effect may put one there."""
+        for atom in self.added_at:
+            thing, where = atom.args
+            if self._unifies(thing, m.Var("", cls)) and (self._values(where) or set(places)) & set(places):
+                return None  # an effect may bring an object of the class back to one of the places
+        members, counts = self.members(cls), dict.fromkeys(places, 0)
+        for atom in initial_atoms(self.world):
+            if atom.predicate == AT and atom.args[1].value in counts and atom.args[0].value in members:
+                counts[str(atom.args[1].value)] += 1
+        return tuple(sorted(counts.items()))
 
     def reach(self, robots: list[m.Robot], places: list[str]) -> int:
         """`release` of a step (cached per robots and places)."""

@@ -13,16 +13,23 @@ triangle inequality a shortest walk goes straight from one visit to the next.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Hashable
 
 from compiler import model as m
 
 MAX_STATES = 20_000  # (visits made, place) pairs: a few tens of milliseconds
+MAX_COVER = 8  # places of a group whose subsets are tried
 
 
 def ordered_walk_ticks(world: m.World, robot: m.Robot, visits: dict[Hashable, frozenset[str]],
-                       before: set[tuple[Hashable, Hashable]]) -> int | None:
-    """Least travel from the robot's start making every visit after those `before` it (None: too big)."""
+                       before: set[tuple[Hashable, Hashable]], capacity: dict | None = None) -> int | None:
+    """Least travel from the robot's start making every visit after those `before` it (None: too big).
+
+    `capacity` may give a visit's (place, how often it can be made there) pairs (runtime.bound_places):
+    visits to one group beyond what any one place takes must go to several of its places.
+    """
+    visits = {**visits, **_covers(visits, capacity or {})}
     before = {(a, b) for a, b in before if a in visits and b in visits}
     same = _twins(visits, before)
     names = sorted(set(same.values()), key=repr)
@@ -33,6 +40,31 @@ def ordered_walk_ticks(world: m.World, robot: m.Robot, visits: dict[Hashable, fr
     groups = [visits[v] for v in names]
     walk = _Walk(world, robot, groups, preds)
     return walk.least()
+
+
+def _covers(visits: dict[Hashable, frozenset[str]], capacity: dict) -> dict[Hashable, frozenset[str]]:
+    """Extra visits (in no order) to every place that all the ways of spreading some visits over their
+    group's places, no place taking more than its capacity, have to use."""
+    counts: dict[tuple, int] = {}
+    for v, group in visits.items():
+        if capacity.get(v):
+            counts[group, capacity[v]] = counts.get((group, capacity[v]), 0) + 1
+    extra = {}
+    for (group, caps), k in counts.items():
+        for place in _needed_places(dict(caps), k):
+            extra["cover", group, caps, place] = frozenset({place})
+    return extra
+
+
+def _needed_places(caps: dict[str, int], k: int) -> set[str]:
+    """Places in every smallest-by-inclusion set of places whose capacities add up to `k` (MAX_COVER)."""
+    places = sorted(caps)
+    if len(places) > MAX_COVER:
+        return set()
+    covers = [set(c) for n in range(1, len(places) + 1) for c in itertools.combinations(places, n)
+              if sum(caps[p] for p in c) >= k]
+    least = [c for c in covers if not any(d < c for d in covers)]
+    return set.intersection(*least) if least else set()
 
 
 def _twins(visits: dict[Hashable, frozenset[str]], before: set[tuple[Hashable, Hashable]]) -> dict:

@@ -57,7 +57,7 @@ from runtime.bound_supply import adds, agents, consumes, supplies
 # Work keys: see runtime.bound_judge.
 log = logging.getLogger(__name__)
 Path = tuple[str, ...]
-Step = tuple[list[m.Robot], list[str], Path]  # a step's capable robots, places and path
+Step = tuple[list[m.Robot], list[str], Path, tuple | None]  # a step's robots, places, path, capacity
 MAX_DETAIL_STEPS = 80  # larger programs have too many fillings for `split`: no detail is noted for it
 
 
@@ -165,25 +165,27 @@ class _Bounder:
         for pred in produces:
             work["produce", pred] += 1
         whole = bool(proc.agent) and (bool(proc.duration.travel_to) or not proc.requires)
+        capacity = self.places.capacity(proc, args) if self.detail and len(places) > 1 else None
         if whole and not produces:  # producers are charged once, in _supplied
             work["bodies",] += ticks
         if self.detail and proc.agent:
             self.steps.append((start, args.get(proc.agent), [r.uri for r in robots]))
             if isinstance(args.get(proc.agent), m.Var):  # the robot filling it can run this
                 work["able", args[proc.agent], frozenset(r.uri for r in robots)] = 1
+        step = (robots, places, path, capacity)
         if proc.agent and len(robots) == 1:  # producers are charged once, in _supplied
-            self._charge(work, proc, robots[0].uri, (robots, places, path), start, counted=not produces)
+            self._charge(work, proc, robots[0].uri, step, start, counted=not produces)
         elif proc.agent and robots and isinstance(args.get(proc.agent), m.Var):
             self.shared.setdefault(args[proc.agent], set()).update(r.uri for r in robots)
-            self._charge(work, proc, args[proc.agent], (robots, places, path), start)
+            self._charge(work, proc, args[proc.agent], step, start)
         return work
 
     def _charge(self, work: Work, proc: m.AtomicProcess, who: Who, step: Step, start: int,
                 counted: bool = True) -> None:
-        """Charge a step (its robots, places, path) to the one robot (or robot variable) running it: all of
-        it, or its items' share; and its drive as a visit."""
+        """Charge a step (its robots, places, path, capacity) to the one robot (or robot variable) running
+        it: all of it, or its items' share; and its drive as a visit."""
         whole, part, visit = KINDS[isinstance(who, m.Var)]
-        robots, places, path = step
+        robots, places, path, capacity = step
         ticks = proc.duration.ticks
         if proc.duration.travel_to or not proc.requires:
             self._starts((whole, who), start)
@@ -192,7 +194,7 @@ class _Bounder:
             if proc.duration.travel_to and places:
                 work[visit, who, frozenset(places)] = 1
                 if self.detail:
-                    work["node", who, frozenset(places), path] = 1
+                    work["node", who, frozenset(places), path, capacity] = 1
             return
         for cls in dict.fromkeys(proc.requires):
             self._starts((part, who, cls), start)

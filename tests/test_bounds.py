@@ -119,6 +119,34 @@ def test_ordered_walk_makes_each_visit_after_those_before_it(visits: dict, befor
     assert ordered_walk_ticks(world, amigo, groups, before) == ticks
 
 
+@pytest.mark.parametrize("caps, ticks", [
+    ({"near": 1, "far": 1}, 30 + 50),  # two pick-ups, one can at each place: both places
+    ({"near": 2, "far": 1}, 30),  # both cans near
+    ({"near": 1, "far": 0}, 30),  # two pick-ups where only one can stands: no way, so no place is added
+])
+def test_visits_beyond_a_places_capacity_go_to_several_places(caps: dict[str, int], ticks: int) -> None:
+    from runtime.bound_walks import ordered_walk_ticks
+
+    world = default_world(1)
+    amigo = next(iter(world.robots.values()))
+    group = frozenset({EX + "near", EX + "far"})
+    capacity = tuple(sorted((EX + p, c) for p, c in caps.items()))
+    both = {"a": capacity, "b": capacity}
+    assert ordered_walk_ticks(world, amigo, {"a": group, "b": group}, set(), both) == ticks
+
+
+def test_a_pick_up_runs_at_a_place_at_most_once_per_can_standing_there() -> None:
+    from compiler.load import load
+    from runtime.bound_places import Places
+
+    model = load([PARTY])
+    pick = model.process(PARTY_NS + "PickUp")
+    args = {p.uri: p.var for p in pick.parameters}
+    drink = m.Var(PARTY_NS + "ServeByArm_drink", PARTY_NS + "FullDrink")
+    assert Places(model).capacity(pick, {**args, PARTY_NS + "PickUp_drink": drink}) == (
+        (PARTY_NS + "bar", 3), (PARTY_NS + "fridge", 3))  # nothing brings a full drink back to storage
+
+
 def _walk_by_brute_force(world, robot, groups: dict[str, frozenset], before: set) -> int | None:
     """The least walk over every order of the visits that keeps `before`, and every choice of places."""
     import itertools
@@ -411,6 +439,7 @@ def test_bound_meets_the_seed_optimum_and_never_exceeds_it(folder: str) -> None:
 
 VALID_PLANS = sorted(CATALOGUE.glob("*/plans/valid-*.plan"))
 PARTY = Path(__file__).resolve().parent.parent / "domains" / "cocktail_party"
+PARTY_NS = "http://owlsplan.org/domains/cocktail_party#"
 PARTY_PLANS = sorted((Path(__file__).resolve().parent / "data" / "party").glob("valid-*.plan"))
 
 
@@ -439,12 +468,13 @@ def test_party_bound_splits_the_work_anyone_can_do_and_walks_in_order() -> None:
 
     model = load([PARTY])
     bound = lower_bound(model, resolve_goal(model, None))
-    # the least way serves every guest by tray: AMIGO, the only arm robot, picks 6 drinks, disposes of 2
-    # and loads 4 on its two arms (80 s); PICO drives to a storage location and delivers, 4 times (24 s).
-    # Someone takes the 4 orders (15 s each) and spots the 2 empties (5 s each): the best filling gives
-    # AMIGO the spotting, 90 s and a 30.9 s walk from the dock that visits in Sequence order (each
-    # empty's table before the bin); left without them, AMIGO would wait 11.3 s for the first empty
-    assert (bound.work, bound.term) == (1209, "split")
+    # the least way serves one guest by arm, three by tray: AMIGO, the only arm robot, picks 6 drinks,
+    # disposes of 2, hands 1 over and loads 3 on its two arms (82.5 s); PICO drives to a storage location
+    # and delivers, 3 times (18 s). Someone takes the 4 orders (15 s each) and spots the 2 empties (5 s
+    # each): the best filling gives AMIGO one spotting, 87.5 s and a 33.5 s walk from the dock in
+    # Sequence order (a table before the bin, a drink's storage before its guest's seat) through the bar
+    # and the fridge (4 full drinks to pick, 3 at each); without a spotting AMIGO would wait 11.3 s
+    assert (bound.work, bound.term) == (1210, "split")
     assert bound.work > 1120  # the bound before the split: AMIGO alone
 
 
