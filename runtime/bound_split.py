@@ -4,8 +4,10 @@ A robot variable of one composite run (TakeOrder_robot of one guest, the
 robot of one FindEmptyDrink loop) is filled by one robot, which then runs
 every step naming it. So for each way the program runs, the makespan is at
 least, over all ways of filling the variables with capable robots, the least
-of the largest robot time: its own steps, the steps of the variables it
-fills, and its shortest walk through all their places. Two terms:
+of the latest robot end: the earliest start of a step it may run (robots
+move only in their own steps), its own steps, the steps of the variables it
+fills, and its shortest walk from its start through all their places. Two
+terms:
 
 - `split`: that minimum exactly, when the fillings are few (MAX_LEAVES):
   every filling is timed with a cheap walk bound (a spanning tree, below the
