@@ -149,15 +149,15 @@ def test_a_pick_up_runs_at_a_place_at_most_once_per_can_standing_there() -> None
 
 def _walk_by_brute_force(world, robot, groups: dict[str, frozenset], before: set) -> int | None:
     """The least walk over every order of the visits that keeps `before`, and every choice of places."""
+    import functools
     import itertools
 
-    best = None
+    best, leg = None, functools.cache(lambda a, b: world.travel_ticks(robot.uri, a, b))
     for order in itertools.permutations(groups):
         if any(order.index(a) > order.index(b) for a, b in before):
             continue
         for places in itertools.product(*(sorted(groups[v]) for v in order)):
-            legs = zip((robot.location, *places[:-1]), places, strict=True)
-            ticks = sum(world.travel_ticks(robot.uri, a, b) for a, b in legs)
+            ticks = sum(leg(a, b) for a, b in zip((robot.location, *places[:-1]), places, strict=True))
             best = ticks if best is None else min(best, ticks)
     return best
 
