@@ -36,6 +36,7 @@ from runtime.baseline_steps import Held, is_done
 from runtime.feasibility import no_plan_reason
 from runtime.greedy_deadends import DeadEnds
 from runtime.greedy_rank import RULES, Ranked, rank
+from runtime.greedy_sift import Sifter
 from runtime.greedy_static import Statics, statics
 from runtime.greedy_steps import Grounder, Option, options
 from runtime.greedy_timeline import GrowingTimeline, advance
@@ -51,8 +52,6 @@ PLANNER_NAME = "greedy"
 WIDTH = 3  # live alternatives tried per step before backtracking further up
 NODE_FACTOR = 4  # node budget of one rule: this many times the depth bound
 MAX_CONFIGS = 8  # readings kept per node (twins and all-constant Performs stay ambiguous)
-TWINS = 2  # options kept per Perform, robot, start and end
-KEEP = 3  # live options kept per Perform and robot, by end and by start (runtime.greedy.Search.sift)
 
 
 @dataclass
@@ -72,12 +71,14 @@ class Known:
     deadends: DeadEnds
     statics: Statics
     twins: Twins
+    sifter: Sifter
 
 
 def know(model: m.ProcessModel) -> Known:
     """The shared facts of a model, computed once for all passes."""
     grounder = Grounder(model)
-    return Known(grounder, DeadEnds(model, grounder), statics(model), Twins(model))
+    deadends, facts = DeadEnds(model, grounder), statics(model)
+    return Known(grounder, deadends, facts, Twins(model), Sifter(model, deadends, facts))
 
 
 # (rule, strict) in the order tried (measured on parties, hospital, fleet and nested instances);
@@ -139,49 +140,8 @@ class Search:
         return _Frame(program, held, timeline, iter(ranked))
 
     def sift(self, found: list[Option], timeline: GrowingTimeline) -> list[Option]:
-        """The options not doomed at once (runtime.greedy_deadends), a few per Perform and robot.
-
-        Options of one Perform with the same robot, start and end (another can of the
-        same kind, say) rank alike: at most TWINS of them are kept. Of one Perform's
-        options for one robot only the KEEP earliest-ending and the KEEP earliest-starting
-        live ones are kept (the rules order those by end or by start; on a big party the
-        rest are dozens of drinks in far storage places); positioning Performs keep all,
-        as their rank also counts the wait for their partners.
-        """
-        self.known.deadends.forget()
-        groups: dict[tuple, list[Option]] = {}
-        for o in found:
-            groups.setdefault((id(o.config), o.waiting, o.step.robot), []).append(o)
-        outlooks: dict[int, dict] = {}
-        kept: set[int] = set()
-        for group in groups.values():
-            kept |= self._live(group, timeline, outlooks)
-        return [o for o in found if id(o) in kept]
-
-    def _live(self, group: list[Option], timeline: GrowingTimeline, outlooks: dict[int, dict]) -> set[int]:
-        """The ids of the options kept of one Perform's options for one robot (see `sift`)."""
-        o = group[0]
-        if id(o.config) not in outlooks:
-            outlooks[id(o.config)] = self.known.deadends.outlook(o.config[0], dict(o.config[1]))
-        outlook, verdicts = outlooks[id(o.config)], {}
-        limit = None if o.waiting.perform.uri in self.known.statics.positioning else KEEP
-        kept: set[int] = set()
-        for order in (_by_end, _by_start) if limit else (None,):
-            timings: dict[tuple, int] = {}
-            live = 0
-            for o in sorted(group, key=order) if order else group:
-                timing = (o.step.start, o.step.end)
-                if timings.get(timing, 0) >= TWINS or (limit and live >= limit):
-                    continue
-                if id(o) not in verdicts:
-                    now = [timeline.state_at(o.step.start)]
-                    verdicts[id(o)] = self.known.deadends.doomed(outlook, dict(o.config[1]), o.entered,
-                                                                 _values(o), now)
-                if not verdicts[id(o)]:
-                    timings[timing] = timings.get(timing, 0) + 1
-                    live += 1
-                    kept.add(id(o))
-        return kept
+        """The options worth ranking: live ones, a few per Perform and robot (runtime.greedy_sift)."""
+        return self.known.sifter.sift(found, timeline)
 
     def commit(self, program: Program, option: Option, timeline: GrowingTimeline) -> Program | None:
         """The program after the option's step, read as the option's Perform; None if dead.
@@ -195,20 +155,6 @@ class Search:
         states = _future_states(timeline, option.step.start)
         live = tuple(c for c in mine or nxt.configs if not self.known.deadends.dead(c[0], dict(c[1]), states))
         return replace(nxt, configs=live[:MAX_CONFIGS]) if live else None
-
-
-def _values(option: Option) -> dict[m.Var, m.Const]:
-    """The values the option's step gives its Perform's variables."""
-    args = dict(option.step.args)
-    return {t: args[u] for u, t in option.waiting.perform.args if isinstance(t, m.Var) and u in args}
-
-
-def _by_end(o: Option) -> tuple:
-    return o.step.end, o.step.start, repr(o.step.args)
-
-
-def _by_start(o: Option) -> tuple:
-    return o.step.start, o.step.end, repr(o.step.args)
 
 
 def _binds(env: frozenset, option: Option) -> bool:

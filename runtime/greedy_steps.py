@@ -26,6 +26,7 @@ from runtime.timeline import State, Timeline, solutions
 from runtime.validate import Demand, demands
 
 Env = dict[m.Var, m.Const]
+MAX_FOUND = 4096  # answers `Grounder.candidates` keeps (one state's facts each)
 Classes = Callable[[int], Classer]  # time -> twin class of a value then
 THING = "http://www.w3.org/2002/07/owl#Thing"
 
@@ -97,6 +98,7 @@ class Grounder:
     robot_needs: dict[str, frozenset[str]] = field(init=False)  # composite parameter -> hardware
     needs: dict[str, m.Condition] = field(default_factory=dict)  # process URI -> positive conjuncts
     demands: dict[tuple, list[Demand]] = field(default_factory=dict)  # (process, args) -> demands
+    found: dict[tuple, tuple[frozenset, list]] = field(default_factory=dict)  # see `candidates`
 
     def __post_init__(self) -> None:
         self.types = {i.uri: i.types for i in self.model.world.individuals()}
@@ -195,19 +197,55 @@ class Grounder:
 
     def _fresh(self, proc: m.AtomicProcess, w: Waiting, env: Env, state: State, done: dict,
                cls: Classer | None) -> Iterator[tuple[tuple, dict[str, m.Const]]]:
-        """Assignments whose positive preconditions hold in `state`, not placed yet; one per twin class."""
-        reps: dict[tuple, tuple[tuple, dict[str, m.Const]]] = {}
-        for values in solutions(self.need(proc), state, _param_env(proc, w, env)):
-            if not self.fits(proc, w, values):
-                continue
-            for args in self.complete(proc, w, values):
-                key = tuple((k, v.value) for k, v in args.items())
-                if done.get(key) is not None:
-                    continue
-                twin = tuple((k, cls(v)) for k, v in args.items()) if cls else key
-                if twin not in reps or _order(key) < _order(reps[twin][0]):
+        """Assignments whose positive preconditions hold in `state`, not placed yet; one per twin class.
+
+        A class one of whose members was placed at an earlier time is skipped: its
+        other members (the colas standing next to the one picked) would only be
+        the same step later.
+        """
+        reps: dict[tuple, tuple[tuple, dict[str, m.Const]] | None] = {}
+        for key, args in self.candidates(proc, w, env, state):
+            twin = tuple((k, cls(v)) for k, v in args.items()) if cls else key
+            if done.get(key) is not None:
+                reps[twin] = None
+            elif twin not in reps:
+                reps[twin] = (key, args)
+            else:
+                rep = reps[twin]
+                if rep is not None and _order(key) < _order(rep[0]):
                     reps[twin] = (key, args)  # the least by name: the same one in every run
-        return iter(reps.values())
+        return (rep for rep in reps.values() if rep is not None)
+
+    def shape(self, term: m.Term, env: Env) -> object:
+        """What a Perform's term means to `candidates`: its value, else its type and hardware needs."""
+        if isinstance(term, m.Var):
+            value = env.get(term)
+            if value is not None:
+                return value
+            return term.type, self.robot_needs.get(term.id.split(INSTANCE, 1)[0], frozenset())
+        return term
+
+    def candidates(self, proc: m.AtomicProcess, w: Waiting, env: Env,
+                   state: State) -> list[tuple[tuple, dict[str, m.Const]]]:
+        """Full assignments whose positive preconditions hold in `state` (remembered per state).
+
+        They depend on the Perform only through the values `env` gives its terms and
+        the types (and pools) of its open ones, so the PickUps of a dozen guests'
+        instances share one answer.
+        """
+        key = (proc.uri, id(state.facts), tuple((uri, self.shape(t, env)) for uri, t in w.perform.args))
+        hit = self.found.get(key)
+        if hit is not None and hit[0] is state.facts:
+            return hit[1]
+        out = []
+        for values in solutions(self.need(proc), state, _param_env(proc, w, env)):
+            if self.fits(proc, w, values):
+                out += [(tuple((k, v.value) for k, v in args.items()), args)
+                        for args in self.complete(proc, w, values)]
+        if len(self.found) > MAX_FOUND:
+            self.found.clear()
+        self.found[key] = (state.facts, out)
+        return out
 
 
 def _order(key: tuple) -> tuple[str, ...]:
