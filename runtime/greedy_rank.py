@@ -20,9 +20,9 @@ option and at a `Look` over the plan so far:
 - balance: a weighted sum of the end, the idle time the step forces on other
   robots (more for robots with scarce work), the follow-up work, and the
   step's length when a robot with less scarce work could do it
-  (runtime.greedy_rank_blend); balance-tail also takes steps with much work
-  behind them first (runtime.greedy_rank_tail), and balance-1... add seeded
-  rank noise, so that each pass gives another plan and the cheapest wins.
+  (runtime.greedy_rank_blend); balance-open also delays steps that open a
+  new part, balance-tail takes steps with much work behind them first
+  (runtime.greedy_rank_tail): each wins on some instance, so passes differ.
 Steps that destroy a fact a waiting step needs now (runtime.greedy_deadends)
 are flagged; the search skips or postpones them. Rules are registered in RULES;
 ORDER is the pass order measured best (runtime.greedy runs passes in turn).
@@ -177,7 +177,7 @@ Feature = Callable[[Option, Look], float | bool]
 
 # measured on the default party and generated 2x4 and 4x12 parties (runtime.greedy_rank_blend)
 BALANCE = Blend(idle=0.5, idle_scarce=4.0, follow=1.0, spare=0.25)
-TAIL, NOISE, SEEDS = 0.5, 0.3, (1, 2, 3, 4)
+OPENING, TAIL = 0.5, 0.5
 
 FEATURES: dict[str, Feature] = {
     "leads": lambda o, look: o.waiting.perform.uri in look.statics.positioning and look.fresh(o),
@@ -187,14 +187,14 @@ FEATURES: dict[str, Feature] = {
     "fresh": lambda o, look: look.fresh(o),
     "follow": lambda o, look: look.statics.follow.get(o.waiting.perform.uri, 0),
     "balance": BALANCE,
+    "balance-open": replace(BALANCE, opening=OPENING),
     "balance-tail": replace(BALANCE, tail=TAIL),
-    **{f"balance-{seed}": replace(BALANCE, noise=NOISE, seed=seed) for seed in SEEDS},
 }
 
 RULES: dict[str, tuple[str, ...]] = {
     "balance": ("balance", "fresh", "start"),
+    "balance-open": ("balance-open", "fresh", "start"),
     "balance-tail": ("balance-tail", "fresh", "start"),
-    **{f"balance-{seed}": (f"balance-{seed}", "fresh", "start") for seed in SEEDS},
     "start-follow": ("leads", "start", "fresh", "end", "follow"),
     "start": ("leads", "start", "fresh", "end"),
     "end-follow": ("leads", "end", "fresh", "follow", "start"),
@@ -207,7 +207,7 @@ RULES: dict[str, tuple[str, ...]] = {
 # (balance: 155.7 / 179.1 / 290.0 / 199.9 s, where end-shared gives 209.8 / 199.2 / 425.5 / 215.5 s);
 # the old rules stay as fallbacks, the permissive pass last catches programs that must undo a waiting need
 ORDER: tuple[tuple[str, bool], ...] = (
-    ("balance", True), ("balance-tail", True), *((f"balance-{seed}", True) for seed in SEEDS),
+    ("balance", True), ("balance-tail", True), ("balance-open", True),
     ("end-shared", True), ("start-follow-any", True), ("start-follow-any", False),
 )
 

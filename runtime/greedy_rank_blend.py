@@ -12,15 +12,20 @@ almost every step; the parties need several costs traded against each other:
 - follow: the work the step's robot owes the same body (runtime.greedy_static;
   it picks ServeByTray's reading of a PickUp over ServeByArm's HandOver drive);
 - spare: the step's time if a robot with less scarce work could do it;
-- noise: a seeded pseudo-random share of the step's time (GRASP): passes with
-  different seeds give different plans, and the cheapest wins.
-The weights in runtime.greedy_rank were measured on the default party and the
-generated 2x4 and 4x12 parties.
+- opening: a share of the step's time if it begins a part nothing of which
+  has run (a robot that asks the guest it found before finding the next one
+  gets the order out sooner);
+- tail: subtracted, the work that must follow the step in sequence
+  (runtime.greedy_rank_tail): long chains first, as list scheduling by
+  critical path does.
+The weights in runtime.greedy_rank were measured on the default party, the
+generated 2x4 and 4x12 parties and the hospital. Seeded rank noise (GRASP:
+0.2-0.5 of the step's time, four seeds) never beat these deterministic blends
+there, so no rule uses it.
 """
 
 from __future__ import annotations
 
-import zlib
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -38,9 +43,8 @@ class Blend:
     idle_scarce: float = 0.0
     follow: float = 0.0
     spare: float = 0.0
+    opening: float = 0.0  # times the step's ticks, when it begins a part nothing of which has run
     tail: float = 0.0  # subtracted: long tails first (runtime.greedy_rank_tail)
-    noise: float = 0.0
-    seed: int = 0
 
     def __call__(self, o: Option, look: Look) -> float:
         key = o.step.end + look.wait(o) + self.follow * look.statics.follow.get(o.waiting.perform.uri, 0)
@@ -48,14 +52,8 @@ class Blend:
             key += self.idle * look.idle(o) + self.idle_scarce * look.idle(o, scarce=True)
         if self.spare:
             key += self.spare * look.spare(o)
+        if self.opening and look.fresh(o):
+            key += self.opening * o.step.duration
         if self.tail:
             key -= self.tail * look.tails.get(o.waiting.perform.uri, 0)
-        if self.noise:
-            key += self.noise * o.step.duration * noise(self.seed, o)
         return key
-
-
-def noise(seed: int, o: Option) -> float:
-    """A pseudo-random number in [0, 1) per seed and step, the same in every run (no hash salt)."""
-    text = f"{seed}|{o.step.process}|{o.step.robot}|{o.waiting.perform.uri}|{o.step.args!r}"
-    return zlib.crc32(text.encode()) / 2**32

@@ -6,26 +6,22 @@ import functools
 from pathlib import Path
 
 import pytest
-from builders import EX, action, perform, single_model
+from builders import EX, action, location, perform, single_model
 from party_model import CP, party
 
 from compiler import model as m
 from compiler.load import load
 from compiler.pipeline import resolve_goal
 from runtime.greedy import construct
-from runtime.greedy_rank import ORDER, RULES, SEEDS
-from runtime.greedy_rank_blend import noise
+from runtime.greedy_rank import ORDER, RULES
 from runtime.greedy_rank_load import loads, loads_of
 from runtime.greedy_rank_tail import tails_of
-from runtime.greedy_steps import Grounder, options
-from runtime.greedy_timeline import GrowingTimeline
 from runtime.plan import Plan
-from runtime.program import initial_program
 from runtime.validate import validate
 
 ROOT = Path(__file__).resolve().parent.parent
 TIMEOUT = 60.0  # a loaded machine is slow, not wrong
-BALANCING = ["balance", "balance-tail", *(f"balance-{s}" for s in SEEDS)]
+BALANCING = ["balance", "balance-open", "balance-tail"]
 
 
 @functools.cache
@@ -43,7 +39,7 @@ def party_plan(rule: str) -> Plan:
     return plan
 
 
-@pytest.mark.parametrize("rule", ["balance", "balance-1"])
+@pytest.mark.parametrize("rule", ["balance", "balance-open"])
 def test_balancing_rules_plan_the_party_validly(rule: str) -> None:
     model, goal = party()
     assert validate(party_plan(rule), model, goal).ok
@@ -99,6 +95,29 @@ def test_idle_keeps_the_scarce_robot_from_being_pushed_later() -> None:
     assert _plan(model, goal, "balance").makespan == 50
 
 
+def test_opening_finishes_a_begun_part_before_the_next() -> None:
+    """AMIGO finds (driving) and asks twice, each pair on one robot; PICO serves after each ask.
+
+    The follow-up work counts the sunk Find against the Ask, and the second guest stands
+    0.5 m from the first (less than the mean drive): 'balance' finds both first, so the
+    first order is out at 25.5 s, not 15 s, and the plan takes 45.5 s, not 37.5 s.
+    """
+    find, ask = action("Find", 10.0, ("Arm", "Base"), travel=True), action("Ask", 2.0, ("Arm", "Base"))
+    serve = action("Serve", 10.0, ("Tray", "Base"))
+
+    def guest(i: int, where: str) -> m.Sequence:
+        who = m.Var(f"{EX}who{i}", find.parameters[0].type)
+        steps = (perform(find, f"find{i}", robot=who, to=m.Const(EX + where)),
+                 perform(ask, f"ask{i}", robot=who), perform(serve, f"serve{i}"))
+        return m.Sequence(EX + f"guest{i}", steps)
+
+    model, goal = single_model(lambda a: _split_join(guest(1, "near"), guest(2, "next")), [find, ask, serve])
+    nearby = location("next", 3.5, 0)
+    model.world.locations[nearby.uri] = nearby
+    assert _plan(model, goal, "balance").makespan == 455
+    assert _plan(model, goal, "balance-open").makespan == 375
+
+
 def test_tail_starts_the_step_with_work_behind_it_first() -> None:
     """AMIGO alone can do Early and Later; PICO's Carry must follow Later. Later first: 15 s, else 20 s."""
     early, later = action("Early", 5.0, ("Arm", "Base")), action("Later", 5.0, ("Arm", "Base"))
@@ -127,15 +146,6 @@ def test_loads_spare_the_party_arm_robot_from_orders_not_from_picking() -> None:
     assert not shares.spared(CP + "AMIGO", CP + "PickUp")
     assert shares.weight(CP + "AMIGO") == 1.0 > shares.weight(CP + "PICO")
     assert loads_of(model) is shares and loads(model) == shares  # computed once per model
-
-
-def test_rank_noise_is_deterministic_in_range_and_seeded() -> None:
-    model, goal = party()
-    found = options(initial_program(model, goal), (), GrowingTimeline(model, ()), Grounder(model))
-    draws = {seed: [noise(seed, o) for o in found] for seed in (1, 2)}
-    assert len(found) > 4 and all(0.0 <= x < 1.0 for xs in draws.values() for x in xs)
-    assert draws[1] == [noise(1, o) for o in found]
-    assert draws[1] != draws[2] and len(set(draws[1])) > len(found) // 2
 
 
 def test_every_balancing_rule_is_registered_and_ordered() -> None:
