@@ -22,6 +22,7 @@ from runtime.bounds import lower_bound
 from runtime.greedy import PASSES, Search, construct, know
 from runtime.greedy_needs import robot_needs
 from runtime.greedy_rank import RULES
+from runtime.greedy_sift import KEEP
 from runtime.greedy_steps import options
 from runtime.greedy_timeline import GrowingTimeline
 from runtime.plan import Plan
@@ -210,3 +211,78 @@ def test_sifting_drops_drinks_of_the_wrong_kind_before_ranking() -> None:
             if o.step.process == CP + "PickUp"}
     assert {CP + "water_1", CP + "juice_1"} <= drinks
     assert kept and not kept & {CP + "water_1", CP + "juice_1"}
+
+
+def test_colas_standing_together_are_twins_and_a_named_one_is_not() -> None:
+    """Same kind, same place: one class; another place or kind, or a pinned cola: a class of its own."""
+    model = party()[0]
+    twins = know(model).twins
+    facts = frozenset(model.world.facts)
+    cls = twins.classer(facts, frozenset({CP + "cola_4"}))
+    drink = {name: cls(m.Const(CP + name)) for name in ("cola_1", "cola_2", "water_1", "cola_3", "cola_4")}
+    assert drink["cola_1"] == drink["cola_2"]
+    assert len({drink[n] for n in ("cola_1", "water_1", "cola_3")}) == 3
+    assert drink["cola_4"] == m.Const(CP + "cola_4") != drink["cola_3"]
+    assert cls(m.Const(CP + "AMIGO")) == m.Const(CP + "AMIGO")  # robots are never twins
+
+
+def test_twins_offer_one_pickup_per_class_and_the_search_still_plans() -> None:
+    """After the first order: the PickUps offered with twins are those without, one per class of colas."""
+    search, program = _party_after_first_order()
+    timeline = GrowingTimeline(search.model, program.steps)
+    known = search.known
+    plain = options(program, (), timeline, known.grounder)
+    paired = options(program, (), timeline, known.grounder, known.twins, search.named)
+
+    def picks(found: list) -> set[tuple]:
+        return {(o.waiting.perform.uri, o.step.robot, o.step.start, o.step.end,
+                 str(o.step.arg(CP + "PickUp_location").value))
+                for o in found if o.step.process == CP + "PickUp"}
+
+    assert picks(paired) == picks(plain)  # the same timings and places are offered
+    drinks = {str(o.step.arg(CP + "PickUp_drink").value) for o in paired if o.step.process == CP + "PickUp"}
+    assert not {CP + "cola_2", CP + "cola_4"} & drinks  # cola_1 and cola_3 stand for their twins
+    assert len(paired) < len(plain)
+
+
+def test_readings_are_shared_by_instances_alike() -> None:
+    """The dead-end reading of a Perform is remembered under its shape, not its instance's variable names."""
+    model = party()[0]
+    deadends = know(model).deadends
+    pick = next(p for p in m.walk(model.processes[CP + "ServeByArm"].body) if isinstance(p, m.Perform)
+                and p.process == CP + "PickUp")
+    renamed = dataclasses.replace(pick, args=tuple(
+        (u, m.Var(t.id + "@@other", t.type) if isinstance(t, m.Var) else t) for u, t in pick.args))
+    first = deadends.reading(pick, {})
+    assert deadends.reading(renamed, {}) is first and len(deadends.readings) == 1
+    robot = next(t for u, t in pick.args if u == CP + "PickUp_robot")
+    assert deadends.reading(pick, {robot: m.Const(CP + "PICO")})[0]  # PICO has no arm: dead
+    assert not first[0]
+
+
+def test_sifting_keeps_a_few_live_options_per_perform_and_robot(tmp_path: Path) -> None:
+    """A 2x6 party mid-way: every group keeps at most 2 x KEEP options, and its earliest-ending live one."""
+    write_party(tmp_path, robots=2, guests=6, seed=1)
+    model = load([tmp_path / "world.ttl", ROOT / "domains" / "cocktail_party"])
+    goal = resolve_goal(model, None)
+    plan = construct(model, goal, timeout=TIMEOUT, check=False)
+    assert plan is not None
+    search = Search(model, goal, RULES["end-shared"], True, time.monotonic() + TIMEOUT, know(model))
+    steps = sorted(plan.steps, key=lambda s: (s.start, s.end, s.process))
+    program = progress(initial_program(model, goal), steps[:len(steps) // 3])
+    timeline = GrowingTimeline(model, program.steps)
+    found = options(program, (), timeline, search.known.grounder, search.known.twins, search.named)
+    kept = search.sift(found, timeline)
+    assert kept
+    groups: dict[tuple, list] = {}
+    for o in found:
+        groups.setdefault((id(o.config), id(o.waiting), o.step.robot), []).append(o)
+    kept_ids = {id(o) for o in kept}
+    sifter = search.known.sifter
+    for group in groups.values():
+        mine = [o for o in group if id(o) in kept_ids]
+        assert len(mine) <= 2 * KEEP
+        if group[0].waiting.perform.uri not in search.known.statics.positioning and mine:
+            assert min(o.step.end for o in mine) == min(
+                o.step.end for o in group if not sifter._doomed(o, timeline, sifter.deadends.outlook(
+                    o.config[0], dict(o.config[1])), {}))
