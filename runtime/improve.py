@@ -43,7 +43,7 @@ WALK = 300  # estimated moves per round (about 1 ms each on the party) before it
 UPHILL, UPHILL_RATE = 0.05, 0.02  # walks take a move up to 5 % longer one time in 50
 STALL, KICK = 3, 4  # after 3 rounds without gain, 4 random moves shake the draft
 BATCH = 4  # improving rounds between replays: the estimate is rarely wrong, a replay costs ~3 walks
-RUIN_RATE = 0.5  # share of stalls met by rebuilding a scope instance (two replays) rather than a kick
+RUIN_RATE = 0.3  # share of stalls met by rebuilding a scope instance (two replays) rather than a kick
 RUIN_SLACK = 0.1  # a rebuilt list estimated more than 10 % longer than the current one is not walked on
 
 

@@ -24,9 +24,10 @@ from runtime.improve_estimate import Estimator, score
 from runtime.improve_moves import Context, Draft, critical_chain, window
 from runtime.improve_replay import Decoded, Replayer
 from runtime.improve_scopes import Scope, Table
+from runtime.program import INSTANCE
 
 PAIR_SHARE = 0.5  # how often a branch switch takes a second instance of the same branch along
-BRANCH_SHARE = 0.6  # how often the scope is a Choice branch (when the step has one) rather than a run
+BRANCH_SHARE = 0.5  # how often the ruin switches a Choice branch (when the plan has one) rather than a run
 
 
 @dataclass(frozen=True)
@@ -39,13 +40,17 @@ class Ruin:
 
 
 def pick_ruin(d: Decoded, table: Table, rng: random.Random) -> Ruin | None:
-    """A scope instance of a step (from the critical chain half the time) to remove, or None."""
-    chain = critical_chain(tuple((s.start, s.duration) for s in d.steps))
-    k = rng.choice(chain) if chain and rng.random() < 0.5 else rng.randrange(len(d.steps))
-    scopes = table.get(d.performs[k], ())
-    if not scopes:
-        return None
-    scope = _pick_scope(scopes, rng)
+    """A scope instance to remove: mostly a Choice branch to switch, else any step's run; None if none."""
+    scopes = [table.get(uri, ()) for uri in d.performs]
+    switchable = [k for k, own in enumerate(scopes) if any(s.is_branch and s.forbid for s in own)]
+    if switchable and rng.random() < BRANCH_SHARE:
+        k = _pick_step(d, switchable, rng)
+        scope = rng.choice([s for s in scopes[k] if s.is_branch and s.forbid])
+    else:
+        k = _pick_step(d, [k for k, own in enumerate(scopes) if own], rng)
+        if k < 0:
+            return None
+        scope = rng.choice(scopes[k])
     group = instance(d, k, scope)
     if scope.is_branch and rng.random() < PAIR_SHARE:
         rest = [j for j in range(len(d.steps)) if j not in group and d.performs[j] in scope.performs]
@@ -54,30 +59,48 @@ def pick_ruin(d: Decoded, table: Table, rng: random.Random) -> Ruin | None:
     return Ruin(frozenset(group), scope.forbid, scope.performs | scope.others)
 
 
-def _pick_scope(scopes: tuple[Scope, ...], rng: random.Random) -> Scope:
-    branches = [s for s in scopes if s.is_branch and s.forbid]
-    if branches and rng.random() < BRANCH_SHARE:
-        return rng.choice(branches)
-    return rng.choice(scopes)
+def _pick_step(d: Decoded, among: list[int], rng: random.Random) -> int:
+    """One of `among`: from the critical chain half the time (when it has one); -1 if none."""
+    if not among:
+        return -1
+    chain = set(critical_chain(tuple((s.start, s.duration) for s in d.steps))) & set(among)
+    if chain and rng.random() < 0.5:
+        return rng.choice(sorted(chain))
+    return rng.choice(among)
 
 
 def instance(d: Decoded, k: int, scope: Scope) -> set[int]:
-    """Step k and the steps of the scope linked to it through variables they share."""
+    """Step k and the steps of the scope linked to it through the variables or instance tags they share.
+
+    A variable's id carries the tags of the instances that renamed it (the
+    interpreter's INSTANCE suffixes), so two steps of one composite run share
+    a tag even when they share no variable (B3's procedures).
+    """
     inside = [j for j, uri in enumerate(d.performs) if uri in scope.performs]
-    users: dict[m.Var, list[int]] = {}
+    keys = {j: _keys(d.links[j]) for j in inside}
+    users: dict[object, list[int]] = {}
     for j in inside:
-        for _, term in d.links[j]:
-            if isinstance(term, m.Var):
-                users.setdefault(term, []).append(j)
+        for key in keys[j]:
+            users.setdefault(key, []).append(j)
     group, todo = {k}, [k]
     while todo:
         j = todo.pop()
-        for _, term in d.links[j]:
-            for other in users.get(term, []) if isinstance(term, m.Var) else []:
+        for key in keys.get(j, _keys(d.links[j])):
+            for other in users.get(key, []):
                 if other not in group:
                     group.add(other)
                     todo.append(other)
     return group
+
+
+def _keys(terms: tuple[tuple[str, m.Term], ...]) -> set[object]:
+    """The variables of a step's matched terms and the instance tags in their ids."""
+    out: set[object] = set()
+    for _, term in terms:
+        if isinstance(term, m.Var):
+            out.add(term)
+            out.update(("tag", tag) for tag in term.id.split(INSTANCE)[1:])
+    return out
 
 
 @dataclass

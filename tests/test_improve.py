@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import json
+import logging
 from dataclasses import replace
 from pathlib import Path
 
@@ -13,6 +14,7 @@ from party_model import party
 from compiler import model as m
 from compiler.load import load
 from compiler.pipeline import resolve_goal
+from runtime import improve
 from runtime.baseline import objective, plan_model
 from runtime.improve import consolidate_robots, improve_plan
 from runtime.improve_estimate import Estimator, objective_of
@@ -245,7 +247,7 @@ def test_a_rebuild_without_a_branch_takes_another(forbidden: list[str], taken: l
 def test_search_switches_to_the_cheaper_branch(seed: int) -> None:
     model, goal, dear, best = dearer_b3()
     assert validate(dear, model, goal).ok and dear.makespan == 200
-    better = improve_plan(dear, model, goal, SECONDS, seed=seed, max_rounds=12)
+    better = improve_plan(dear, model, goal, SECONDS, seed=seed, max_rounds=30)
     assert validate(better, model, goal).ok
     assert better.makespan == best.makespan == 60
     assert {local(s.process) for s in better.steps} == {"Arbitrary_Action_3", "Arbitrary_Action_4"}
@@ -257,12 +259,18 @@ def test_branch_switches_are_reproducible() -> None:
     assert runs[0].steps == runs[1].steps
 
 
-def test_rebuilt_party_plans_stay_valid_and_no_worse() -> None:
-    """Many rounds with rebuilds on the party: whatever the search tries, the answer validates."""
+def test_rebuilt_party_plans_stay_valid_and_no_worse(monkeypatch, caplog) -> None:
+    """A rebuild after every round on the party, however long the rebuilt list: the answer validates."""
+    monkeypatch.setattr(improve, "STALL", 0)
+    monkeypatch.setattr(improve, "RUIN_RATE", 1.0)
+    monkeypatch.setattr(improve, "RUIN_SLACK", 10.0)  # walk on from every rebuilt list, however long
     model, goal = party()
     start = party_replayed()[0].plan
-    better = improve_plan(start, model, goal, SECONDS, seed=5, max_rounds=6)
+    with caplog.at_level(logging.INFO, logger="runtime.improve"):
+        better = improve_plan(start, model, goal, SECONDS, seed=5, max_rounds=4)
     assert validate(better, model, goal).ok and objective(better) <= objective(start)
+    done = next(r.getMessage() for r in caplog.records if "rebuilds" in r.getMessage())
+    assert int(done.split(" moves, ")[1].split(" rebuilds")[0]) >= 1
 
 
 def test_a_rebuilt_party_guest_is_served_by_arm() -> None:
