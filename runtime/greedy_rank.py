@@ -203,12 +203,14 @@ RULES: dict[str, tuple[str, ...]] = {
     "start-follow-any": ("start", "fresh", "end", "follow"),
 }
 
-# (rule, strict) best first, measured on the default party, generated 2x4 and 4x12 parties and the hospital
-# (balance: 155.7 / 179.1 / 290.0 / 199.9 s, where end-shared gives 209.8 / 199.2 / 425.5 / 215.5 s);
-# the old rules stay as fallbacks, the permissive pass last catches programs that must undo a waiting need
+# (rule, strict) best first. Makespans (s) on the default party, generated parties 2x4 and 4x12 (seed 1)
+# and the hospital: balance 155.7 / 179.1 / 290.0 / 199.9, balance-tail 159.4 / 163.9 / 310.9 / 199.9,
+# balance-open 148.7 / 177.6 / 299.5 / 206.2; end-shared (first before) 209.8 / 199.2 / 425.5 / 215.5.
+# start-follow-any wins a nested instance (depth 4, seed 1: 12.3 s, balance 18.0 s); end-shared won
+# nothing measured but stays a fallback; the permissive pass last catches programs that must undo a need
 ORDER: tuple[tuple[str, bool], ...] = (
-    ("balance", True), ("balance-tail", True), ("balance-open", True),
-    ("end-shared", True), ("start-follow-any", True), ("start-follow-any", False),
+    ("balance", True), ("balance-tail", True), ("balance-open", True), ("start-follow-any", True),
+    ("end-shared", True), ("start-follow-any", False),
 )
 
 
