@@ -17,6 +17,7 @@ import itertools
 from collections.abc import Hashable
 
 from compiler import model as m
+from runtime.bound_sources import SOURCE
 
 MAX_STATES = 20_000  # (visits made, place) pairs: a few tens of milliseconds
 MAX_COVER = 8  # places of a group whose subsets are tried
@@ -45,15 +46,22 @@ def ordered_walk_ticks(world: m.World, robot: m.Robot, visits: dict[Hashable, fr
 def _covers(visits: dict[Hashable, frozenset[str]], capacity: dict) -> dict[Hashable, frozenset[str]]:
     """Extra visits (in no order) to every place that all the ways of spreading some visits over their
     group's places, no place taking more than its capacity, have to use."""
-    counts: dict[tuple, int] = {}
+    counts: dict[tuple, list[int]] = {}  # (group, capacity) -> [visits, sources]
     for v, group in visits.items():
         if capacity.get(v):
-            counts[group, capacity[v]] = counts.get((group, capacity[v]), 0) + 1
+            counts.setdefault((group, capacity[v]), [0, 0])[_is_source(v)] += 1
     extra = {}
-    for (group, caps), k in counts.items():
+    for (group, caps), made in counts.items():
+        k = max(made)  # each count alone takes that many objects away: a source may be one of the visits
         for place in _needed_places(dict(caps), k):
             extra["cover", group, caps, place] = frozenset({place})
     return extra
+
+
+def _is_source(visit: Hashable) -> int:
+    """1 for a visit where a used-up fact was made (runtime.bound_sources), else 0."""
+    return int(isinstance(visit, tuple) and len(visit) > 2 and isinstance(visit[2], tuple)
+               and visit[2][-1:] == (SOURCE,))
 
 
 def _needed_places(caps: dict[str, int], k: int) -> set[str]:

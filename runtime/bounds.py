@@ -52,6 +52,7 @@ from runtime.bound_judge import KINDS, Judge, Who
 from runtime.bound_options import Ways, Work
 from runtime.bound_order import ordered
 from runtime.bound_places import Places, initial_atoms
+from runtime.bound_sources import SOURCE, source_places
 from runtime.bound_supply import adds, agents, consumes, supplies
 
 # Work keys: see runtime.bound_judge.
@@ -175,10 +176,24 @@ class _Bounder:
         step = (robots, places, path, capacity)
         if proc.agent and len(robots) == 1:  # producers are charged once, in _supplied
             self._charge(work, proc, robots[0].uri, step, start, counted=not produces)
+            self._sources(work, proc, args, robots[0].uri, step)
         elif proc.agent and robots and isinstance(args.get(proc.agent), m.Var):
             self.shared.setdefault(args[proc.agent], set()).update(r.uri for r in robots)
             self._charge(work, proc, args[proc.agent], step, start)
+            self._sources(work, proc, args, args[proc.agent], step)
         return work
+
+    def _sources(self, work: Work, proc: m.AtomicProcess, args: dict[str, m.Term], who: Who,
+                 step: Step) -> None:
+        """Visits where the step's robot made the facts it uses up, before the step's own drive."""
+        if not self.detail:
+            return
+        _, places, path, capacity = step
+        for group, capacity_there in source_places(self.model, self.places, self.supplies, proc, args):
+            source = (who, group, path + (SOURCE,), capacity_there)
+            work[("node", *source)] = 1
+            if proc.duration.travel_to and places:
+                work["before", source, (who, frozenset(places), path, capacity)] = 1
 
     def _charge(self, work: Work, proc: m.AtomicProcess, who: Who, step: Step, start: int,
                 counted: bool = True) -> None:

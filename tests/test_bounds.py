@@ -468,14 +468,32 @@ def test_party_bound_splits_the_work_anyone_can_do_and_walks_in_order() -> None:
 
     model = load([PARTY])
     bound = lower_bound(model, resolve_goal(model, None))
-    # the least way serves one guest by arm, three by tray: AMIGO, the only arm robot, picks 6 drinks,
-    # disposes of 2, hands 1 over and loads 3 on its two arms (82.5 s); PICO drives to a storage location
-    # and delivers, 3 times (18 s). Someone takes the 4 orders (15 s each) and spots the 2 empties (5 s
-    # each): the best filling gives AMIGO one spotting, 87.5 s and a 33.5 s walk from the dock in
-    # Sequence order (a table before the bin, a drink's storage before its guest's seat) through the bar
-    # and the fridge (4 full drinks to pick, 3 at each); without a spotting AMIGO would wait 11.3 s
-    assert (bound.work, bound.term) == (1210, "split")
+    # the least way serves every guest by tray: AMIGO, the only arm robot, picks 6 drinks, disposes of 2
+    # and loads 4 on its two arms (80 s); PICO drives to a storage location and delivers, 4 times (24 s).
+    # Someone takes the 4 orders (15 s each) and spots the 2 empties (5 s each): at best AMIGO spots both,
+    # 90 s and a 32.6 s walk from the dock in Sequence order (a table before the bin) through the bar and
+    # the fridge (4 full drinks to pick, 3 at each). A way that hands a drink over without its own PickUp
+    # (ServeByArm picks up only when not holding) still visits a storage before the seat
+    assert (bound.work, bound.term) == (1226, "split")
     assert bound.work > 1120  # the bound before the split: AMIGO alone
+
+
+def test_a_hand_over_needs_its_robot_at_a_drinks_storage_before() -> None:
+    from compiler.load import load
+    from runtime.bound_places import Places
+    from runtime.bound_sources import source_places
+    from runtime.bound_supply import supplies
+
+    model = load([PARTY])
+    hand = model.process(PARTY_NS + "HandOver")
+    args = {p.uri: p.var for p in hand.parameters}
+    args[PARTY_NS + "HandOver_drink"] = m.Var(PARTY_NS + "ServeByArm_drink", PARTY_NS + "FullDrink")
+    storage = ((PARTY_NS + "bar", 3), (PARTY_NS + "fridge", 3))
+    # only PickUp makes holding true, driving its own robot to where a full drink stands
+    assert source_places(model, Places(model), supplies(model), hand, args) == [
+        (frozenset(p for p, _ in storage), storage)]
+    deliver = model.process(PARTY_NS + "Deliver")  # uses up onTray, which PlaceOnTray makes without a drive
+    assert source_places(model, Places(model), supplies(model), deliver, {}) == []
 
 
 BOUND_PLANS = sorted((Path(__file__).resolve().parent / "data" / "bounds").glob("*.json"))
