@@ -27,8 +27,11 @@ Two bounds, the larger wins:
     fill them, the least over fillings of the busiest robot's end: the
     earliest start of any step it may run (it stands at its start until
     then), its load, and its walk from the start through its visits in the
-    order Sequences impose (runtime.bound_split, bound_order, bound_walks;
-    on programs of at most MAX_DETAIL_STEPS steps, with few fillings);
+    order Sequences impose, where the makers of the facts its steps use up
+    drove it (bound_sources), and through several places where one cannot
+    supply all its pick-ups (Places.capacity) (runtime.bound_split,
+    bound_order, bound_walks; on programs of at most MAX_DETAIL_STEPS steps,
+    with few fillings);
   * share: the same work poured over the robots by water filling (any size).
   Producers of used-up facts are counted per use (runtime.bound_supply).
 The term that gives the bound is reported (LowerBound.term, logged at debug).
