@@ -12,18 +12,32 @@ take long tails first, as list scheduling by critical path does.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 from compiler import model as m
 from runtime.greedy_static import mean_travel
 
-PARALLEL = (m.SplitJoin, m.Split)
-SUMMED = (m.Sequence, m.AnyOrder)
+
+def _least(parts: list[int]) -> int:
+    return min(parts, default=0)
+
+
+def _longest(parts: list[int]) -> int:
+    return max(parts, default=0)
+
+
+# how a construct's length follows from its parts' (a loop's body counts once); If-Then-Else: _least
+COMBINE: dict[type, Callable[[list[int]], int]] = {
+    m.Sequence: sum, m.AnyOrder: sum, m.SplitJoin: _longest, m.Split: _longest, m.Choice: _least,
+    m.IfThenElse: _least, m.RepeatWhile: sum, m.RepeatUntil: sum,
+}
 
 
 @dataclass
 class _Tails:
+    """The walk over every composite body: lengths of constructs, ticks after each Perform."""
+
     model: m.ProcessModel
     drive: int
     lengths: dict[str, int] = field(default_factory=dict)  # composite URI -> ticks of its body
@@ -39,13 +53,9 @@ class _Tails:
         if isinstance(c, m.Perform):
             return self.perform_length(c)
         parts = [self.length(x) for x in m.children(c)]
-        if isinstance(c, SUMMED):
-            return sum(parts)
-        if isinstance(c, PARALLEL):
-            return max(parts, default=0)
-        if isinstance(c, (m.Choice, m.IfThenElse)):
-            return min(parts, default=0) if isinstance(c, m.Choice) or c.orelse is not None else 0
-        return sum(parts)  # a loop: its body once
+        if isinstance(c, m.IfThenElse) and None in (c.then, c.orelse):
+            parts.append(0)  # the condition may skip the only branch
+        return COMBINE.get(type(c), sum)(parts)
 
     def perform_length(self, p: m.Perform) -> int:
         proc = self.model.processes.get(p.process)
