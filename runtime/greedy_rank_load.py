@@ -4,10 +4,11 @@ Every atomic process names the hardware it needs, so each has a set of
 capable robots. A robot's share is the fixed work of the processes it can do
 that not every robot can, each split evenly over its capable robots (AMIGO,
 the one arm robot of the default party, owns all picking; in a 4x12 party
-two arm robots share it). A step that any less loaded robot could do costs
-the busy one its own step's time: the rules (runtime.greedy_rank) add it, so
-the robot with the most unavoidable work starts that work first and leaves
-orders and searches to the others.
+two arm robots share it). The balancing rules (runtime.greedy_rank_blend)
+charge a step a share of its time when a less loaded robot could do it, and
+count a robot's forced idle time more the larger its share, so the robot
+with the most unavoidable work starts that work first and leaves orders and
+searches to the others.
 """
 
 from __future__ import annotations
