@@ -69,7 +69,7 @@ class DeadEnds:
     overlap: dict[tuple[str, str], bool] = field(default_factory=dict)
     uses: dict[str, set[tuple[str, int]]] = field(default_factory=dict)
     made: dict[m.Atom, bool] = field(default_factory=dict)
-    parts: dict[int, tuple[pg.Node, list[m.Perform]]] = field(default_factory=dict)
+    parts: dict[int, tuple[pg.Node, dict[m.Var, list[m.Perform]]]] = field(default_factory=dict)
     seen: dict[tuple, bool] = field(default_factory=dict)
     readings: dict[tuple, tuple[bool, list[m.Atom]]] = field(default_factory=dict)
 
@@ -123,7 +123,10 @@ class DeadEnds:
         return self.seen[key]
 
     def reading(self, p: m.Perform, env: Env) -> tuple[bool, list[m.Atom]]:
-        """Whether the Perform can never start under `env` (runtime.baseline_prune), and its needs.
+        """Whether the Perform can never start under `env` (runtime.baseline_prune), and its rigid needs.
+
+        Rigid needs are the positive preconditions no step can make true (they must
+        hold already).
 
         Both depend only on the process, the values `env` gives the Perform's terms
         and the types of the open ones, so they are remembered across search nodes
@@ -140,7 +143,8 @@ class DeadEnds:
             proc = self.model.processes[p.process]
             canon = replace(p, args=args)
             atoms = perform_atoms(proc, canon, {}) if isinstance(proc, m.AtomicProcess) else []
-            self.readings[key] = (self.pruner.dead(canon, {}), atoms)
+            rigid = [a for a in atoms if not self.producible(a)]
+            self.readings[key] = (self.pruner.dead(canon, {}), rigid)
         return self.readings[key]
 
     def dead(self, node: pg.Node, env: Env, states: list[State]) -> bool:
@@ -167,10 +171,17 @@ class DeadEnds:
                     index.setdefault(t, []).append(p)
         return index
 
-    def inside(self, node: pg.Node, env: Env) -> list[m.Perform]:
-        """The must-run Performs of an entered part (remembered until `forget`: many options share parts)."""
+    def inside(self, node: pg.Node, env: Env) -> dict[m.Var, list[m.Perform]]:
+        """An entered part's must-run Performs by the variables they name.
+
+        Remembered until `forget`: many options of one node share parts.
+        """
         if id(node) not in self.parts:
-            self.parts[id(node)] = (node, list(self.musts.of(node, env)))
+            index: dict[m.Var, list[m.Perform]] = {}
+            for p in self.musts.of(node, env):
+                for v in {t for _, t in p.args if isinstance(t, m.Var)}:
+                    index.setdefault(v, []).append(p)
+            self.parts[id(node)] = (node, index)
         return self.parts[id(node)][1]
 
     def forget(self) -> None:
@@ -193,12 +204,11 @@ class DeadEnds:
         both = {**env, **fresh}
         touched = {id(p): p for v in fresh for p in outlook.get(v, ())}
         for node in entered:
-            touched.update({id(p): p for p in self.inside(node, env) if any(t in fresh for _, t in p.args)})
+            index = self.inside(node, env)
+            touched.update({id(p): p for v in fresh for p in index.get(v, ())})
         for p in touched.values():
-            dead, atoms = self.reading(p, both)
-            if dead:
-                return True
-            if any(not self.producible(a) and not self.available(a, states) for a in atoms):
+            dead, rigid = self.reading(p, both)
+            if dead or any(not self.available(a, states) for a in rigid):
                 return True
         return False
 

@@ -25,6 +25,7 @@ from runtime.timeline import Timeline
 
 TWINS = 2  # options kept per Perform, robot, start and end
 KEEP = 3  # live options kept per Perform and robot, by each order
+Env = dict[m.Var, m.Const]
 NEVER = 1 << 60  # the meeting time when the partner cannot reach the place now
 # (configuration, place term) -> place -> Perform -> earliest end there
 Meets = dict[tuple[int, m.Var], dict[m.Const, dict[str, int]]]
@@ -52,7 +53,7 @@ class Sifter:
         for o in found:
             groups.setdefault((id(o.config), id(o.waiting), o.step.robot), []).append(o)
         meets = self._meets(found)
-        outlooks: dict[int, dict] = {}
+        outlooks: dict[int, tuple[dict, Env]] = {}
         kept: set[int] = set()
         for group in groups.values():
             kept |= self._live(group, timeline, outlooks, meets)
@@ -90,12 +91,13 @@ class Sifter:
         partner = min((e for u, e in by_place.get(place[1], {}).items() if u != uri), default=NEVER)
         return max(o.step.end, partner)
 
-    def _live(self, group: list[Option], timeline: Timeline, outlooks: dict[int, dict],
+    def _live(self, group: list[Option], timeline: Timeline, outlooks: dict[int, tuple[dict, Env]],
               meets: Meets) -> set[int]:
         """The ids of the options kept of one Perform's options for one robot."""
         first = group[0]
         if id(first.config) not in outlooks:
-            outlooks[id(first.config)] = self.deadends.outlook(first.config[0], dict(first.config[1]))
+            env = dict(first.config[1])
+            outlooks[id(first.config)] = (self.deadends.outlook(first.config[0], env), env)
         outlook, verdicts, kept = outlooks[id(first.config)], {}, set()
         meet = {id(o): self._meet(o, meets) for o in group}
         orders = (lambda o: (meet[id(o)], o.step.end, o.step.start, repr(o.step.args)),
@@ -113,9 +115,10 @@ class Sifter:
                     kept.add(id(o))
         return kept
 
-    def _doomed(self, o: Option, timeline: Timeline, outlook: dict, verdicts: dict[int, bool]) -> bool:
-        """runtime.greedy_deadends' doom test of the option (once per option)."""
+    def _doomed(self, o: Option, timeline: Timeline, outlook: tuple[dict, Env],
+                verdicts: dict[int, bool]) -> bool:
+        """runtime.greedy_deadends' doom test of the option (once per option); `outlook` with its env."""
         if id(o) not in verdicts:
             now = [timeline.state_at(o.step.start)]
-            verdicts[id(o)] = self.deadends.doomed(outlook, dict(o.config[1]), o.entered, values(o), now)
+            verdicts[id(o)] = self.deadends.doomed(outlook[0], outlook[1], o.entered, values(o), now)
         return verdicts[id(o)]

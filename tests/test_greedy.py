@@ -22,7 +22,7 @@ from runtime.bounds import lower_bound
 from runtime.greedy import PASSES, Search, construct, know
 from runtime.greedy_needs import robot_needs
 from runtime.greedy_rank import RULES
-from runtime.greedy_sift import KEEP
+from runtime.greedy_sift import KEEP, values
 from runtime.greedy_steps import options
 from runtime.greedy_timeline import GrowingTimeline
 from runtime.plan import Plan
@@ -278,11 +278,13 @@ def test_sifting_keeps_a_few_live_options_per_perform_and_robot(tmp_path: Path) 
     for o in found:
         groups.setdefault((id(o.config), id(o.waiting), o.step.robot), []).append(o)
     kept_ids = {id(o) for o in kept}
-    sifter = search.known.sifter
+    deadends = search.known.deadends
     for group in groups.values():
         mine = [o for o in group if id(o) in kept_ids]
         assert len(mine) <= 2 * KEEP
         if group[0].waiting.perform.uri not in search.known.statics.positioning and mine:
-            assert min(o.step.end for o in mine) == min(
-                o.step.end for o in group if not sifter._doomed(o, timeline, sifter.deadends.outlook(
-                    o.config[0], dict(o.config[1])), {}))
+            env = dict(group[0].config[1])
+            outlook = deadends.outlook(group[0].config[0], env)
+            live = [o for o in group if not deadends.doomed(outlook, env, o.entered, values(o),
+                                                            [timeline.state_at(o.step.start)])]
+            assert min(o.step.end for o in mine) == min(o.step.end for o in live)
