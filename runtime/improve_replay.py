@@ -13,7 +13,14 @@ A spec whose values no longer fit is repaired: values the move did not pin
 are re-chosen, fewest changes first, but never to a value another spec gives
 the same parameter (that would take another group's can or place). A spec that fits
 nowhere is dropped, and steps the program still needs are appended greedily
-(earliest start first), so every list decodes to a complete plan or to None.
+(earliest start first, a few alternatives tried where that leads nowhere),
+so every list decodes to a complete plan or to None. Appended steps may be
+forbidden some Performs: that is how a ruined Choice branch comes back as
+another (runtime.improve_ruin).
+
+The readings kept per step are capped; those the specs still to come can
+finish are kept first (runtime.improve_ahead), else a big party's replay
+loses the reading of which guest each PickUp serves and gets stuck.
 """
 
 from __future__ import annotations
