@@ -102,6 +102,12 @@ def _moved(items: tuple, i: int, j: int) -> tuple:
     return tuple(out)
 
 
+def moved(d: Draft, i: int, j: int) -> Draft:
+    """The draft with step i moved to index j (of the list without it)."""
+    return replace(d, specs=_moved(d.specs, i, j), links=_moved(d.links, i, j), ids=_moved(d.ids, i, j),
+                   slots=_moved(d.slots, i, j))
+
+
 def relocate(d: Draft, ctx: Context, rng: random.Random) -> Draft | None:
     """Move one step to another position in the list, after its predecessors and before its successors."""
     if len(d.specs) < 2:
@@ -111,9 +117,7 @@ def relocate(d: Draft, ctx: Context, rng: random.Random) -> Draft | None:
     places = [j for j in range(lo, hi + 1) if j != i]
     if not places:
         return None
-    j = rng.choice(places)
-    return replace(d, specs=_moved(d.specs, i, j), links=_moved(d.links, i, j), ids=_moved(d.ids, i, j),
-                   slots=_moved(d.slots, i, j))
+    return moved(d, i, rng.choice(places))
 
 
 def window(d: Draft, i: int, ctx: Context) -> tuple[int, int]:
@@ -325,8 +329,7 @@ def rebind_and_relocate(d: Draft, ctx: Context, rng: random.Random) -> Draft | N
         lo, hi = window(new, i, ctx)
         j = rng.randint(lo, hi) if lo <= hi else i  # lo > hi: learnt orders contradict, stay
         if j != i:
-            new = replace(new, specs=_moved(new.specs, i, j), links=_moved(new.links, i, j),
-                          ids=_moved(new.ids, i, j), slots=_moved(new.slots, i, j))
+            new = moved(new, i, j)
     return new
 
 

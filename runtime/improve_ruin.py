@@ -17,11 +17,11 @@ from __future__ import annotations
 
 import random
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 from compiler import model as m
 from runtime.improve_estimate import Estimator, score
-from runtime.improve_moves import Context, Draft, critical_chain, window
+from runtime.improve_moves import Context, Draft, critical_chain, moved, window
 from runtime.improve_replay import Decoded, Replayer
 from runtime.improve_scopes import Scope, Table
 from runtime.program import INSTANCE
@@ -136,7 +136,7 @@ class Rebuilder:
         lo, hi = window(draft, i, self.context)
         best: tuple[tuple, Draft] | None = None
         for j in range(lo, hi + 1):
-            candidate = _moved(draft, i, j)
+            candidate = moved(draft, i, j)
             slots = self.estimator.schedule(candidate.specs, candidate.ids)
             if slots is None:
                 continue
@@ -144,11 +144,3 @@ class Rebuilder:
             if best is None or value < best[0]:
                 best = (value, candidate.with_slots(slots))
         return best[1] if best is not None else draft
-
-
-def _moved(d: Draft, i: int, j: int) -> Draft:
-    def move(items: tuple) -> tuple:
-        out = list(items)
-        out.insert(j, out.pop(i))
-        return tuple(out)
-    return replace(d, specs=move(d.specs), links=move(d.links), ids=move(d.ids), slots=move(d.slots))
