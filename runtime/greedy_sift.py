@@ -100,8 +100,9 @@ class Sifter:
             outlooks[id(first.config)] = (self.deadends.outlook(first.config[0], env), env)
         outlook, verdicts, kept = outlooks[id(first.config)], {}, set()
         meet = {id(o): self._meet(o, meets) for o in group}
-        orders = (lambda o: (meet[id(o)], o.step.end, o.step.start, repr(o.step.args)),
-                  lambda o: (o.step.start, meet[id(o)], o.step.end, repr(o.step.args)))
+        name = {id(o): tuple(str(v.value) for _, v in o.step.args) for o in group}  # a tie-break
+        orders = (lambda o: (meet[id(o)], o.step.end, o.step.start, name[id(o)]),
+                  lambda o: (o.step.start, meet[id(o)], o.step.end, name[id(o)]))
         for order in orders:
             timings: dict[tuple[int, int], int] = {}
             live = 0

@@ -217,13 +217,17 @@ class Grounder:
         return (rep for rep in reps.values() if rep is not None)
 
     def shape(self, term: m.Term, env: Env) -> object:
-        """What a Perform's term means to `candidates`: its value, else its type and hardware needs."""
+        """What a Perform's term means to `placed`: its type and value, or type and hardware needs if open."""
         if isinstance(term, m.Var):
             value = env.get(term)
             if value is not None:
-                return value
+                return term.type, value
             return term.type, self.robot_needs.get(term.id.split(INSTANCE, 1)[0], frozenset())
         return term
+
+    def alike(self, w: Waiting, env: Env) -> tuple:
+        """What `placed` reads of a Perform: Performs with the same key get the same steps."""
+        return w.perform.uri, w.perform.process, tuple((uri, self.shape(t, env)) for uri, t in w.perform.args)
 
     def candidates(self, proc: m.AtomicProcess, w: Waiting, env: Env,
                    state: State) -> list[tuple[tuple, dict[str, m.Const]]]:
@@ -233,7 +237,7 @@ class Grounder:
         the types (and pools) of its open ones, so the PickUps of a dozen guests'
         instances share one answer.
         """
-        key = (proc.uri, id(state.facts), tuple((uri, self.shape(t, env)) for uri, t in w.perform.args))
+        key = (id(state.facts), self.alike(w, env))
         hit = self.found.get(key)
         if hit is not None and hit[0] is state.facts:
             return hit[1]
@@ -264,12 +268,17 @@ def options(program: Program, held: Held, timeline: Timeline, grounder: Grounder
     classes = _classes(twins, sched, program, timeline, floor, named) if twins else None
     ends = sorted({e for _, _, e in live})
     out: dict[tuple, Option] = {}
+    steps: dict[tuple, list[Placed]] = {}  # the steps of Performs alike (a dozen guests' PickUps)
     for cfg in program.configs:
         for w, env, entered in frontier(replace(program, configs=(cfg,)), timeline):
             t0 = max(floor, w.ready.t)
-            for step, items in grounder.placed(w, env, sched, [t0] + [e for e in ends if e > t0], classes):
+            times = [t0] + [e for e in ends if e > t0]
+            key = (tuple(times), grounder.alike(w, env))
+            if key not in steps:
+                steps[key] = grounder.placed(w, env, sched, times, classes)
+            for step, items in steps[key]:
                 option = Option(step, items, cfg, w, env, entered)
-                out.setdefault((w, step.start, repr(step.args), id(cfg)), option)
+                out.setdefault((id(w), step.start, step.args, id(cfg)), option)
     return list(out.values())
 
 
