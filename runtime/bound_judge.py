@@ -10,9 +10,11 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Callable
+from fractions import Fraction
 from typing import Protocol
 
 from compiler import model as m
+from runtime.bound_classes import charge, class_ticks
 from runtime.bound_options import Ways, Work
 from runtime.bound_split import Flexible, Load, share, split
 from runtime.bound_supply import Supply
@@ -40,6 +42,8 @@ class Walk(Protocol):
     cut: float  # earliest start of a recursive perform
     shared: dict[m.Var, set[str]]  # robot variable -> robots that may fill it
     steps: list[tuple[int, m.Term | None, list[str]]]  # earliest start, agent, capable robots
+    classes: tuple[str, ...]  # item classes some step holds without its whole robot
+    sets: list[frozenset[str]]  # robot sets judged by runtime.bound_classes
 
 
 class Judge:
@@ -49,6 +53,7 @@ class Judge:
         self.b, self.world = b, b.model.world
         self.tours: dict[tuple[str, frozenset, bool], int] = {}
         self.fleet: dict[frozenset[str], int] = {}
+        self.fleets: dict[tuple[frozenset[str], frozenset[str]], int] = {}
         self.before: set[tuple[tuple, tuple]] = set()  # the precedences of the way being judged
         self.indexed: tuple[Work, dict[Who, Load]] | None = None
         self.legs: dict[str, dict[tuple[str, str], int]] = {}
@@ -65,7 +70,18 @@ class Judge:
                 out["bodies",] += need
             if sup.robot:
                 out["robot", sup.robot] += need
+            if sup.robots:
+                charge(out, self.b.sets, sup.robots, self._per_class(sup, need), None)
         return out
+
+    def _per_class(self, sup: Supply, need: int) -> dict[str | None, Fraction | int]:
+        """The producers' ticks per item class for runtime.bound_classes: all of them for whole-robot
+        producers, else over the most items of each class they hold a capable robot has."""
+        if sup.whole:
+            return dict.fromkeys((None, *self.b.classes), need)
+        robots = [self.world.robots[r] for r in sup.robots]
+        return {cls: Fraction(need, max(1, max(sum(1 for h in r.hardware if cls in h.types) for r in robots)))
+                for cls in sup.classes}
 
     def cheap(self, work: Work) -> int:
         """The bound of one way without travel (a lower bound of `full`)."""
@@ -95,6 +111,7 @@ class Judge:
         if self.world.robots:
             travel = max(sum(tours.values()), self._fleet(frozenset(k[1] for k in work if k[0] == "loc")))
             terms["bodies"] = math.ceil((work["bodies",] + travel) / len(self.world.robots))
+        terms["classes"] = class_ticks(work, self._fleet_of)
         # exact only between the other terms and the best way so far: all that can change the least
         terms["split"] = split(own, flexible, self._walk, max(terms.values()), cutoff, self._head)
         term = max(terms, key=lambda t: terms[t])
@@ -189,6 +206,13 @@ class Judge:
                 free = min(self._tour(r, groups, True) for r in robots)
                 best = max(best, math.ceil(start + work[whole, who] + ticks + free))
         return best, tour
+
+    def _fleet_of(self, robots: frozenset[str], places: frozenset[str]) -> int:
+        """`fleet_travel_ticks` of some robots, cached per robots and targets."""
+        key = (robots, places)
+        if key not in self.fleets:
+            self.fleets[key] = fleet_travel_ticks(self.world, places, robots)
+        return self.fleets[key]
 
     def _fleet(self, places: frozenset[str]) -> int:
         """`fleet_travel_ticks`, cached per set of targets."""

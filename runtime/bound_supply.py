@@ -55,7 +55,8 @@ class Supply:
     start state or one of the `per_step` atoms a producer step adds. So
     producers >= (consumers - initial atoms) / per_step, and each of them
     holds for at least `ticks`: one item of every class in `classes`, a whole
-    robot when `whole`, and `robot` itself when only that robot can produce.
+    robot when `whole`, and `robot` itself when only that robot can produce;
+    each producer runs on one of `robots`.
     """
 
     predicate: str
@@ -65,6 +66,7 @@ class Supply:
     classes: tuple[str, ...] = ()
     whole: bool = False
     robot: str | None = None
+    robots: frozenset[str] = frozenset()  # every robot able to run a producer
 
     def producers(self, consumers: int) -> int:
         """Producer steps that `consumers` uses of the predicate need at least."""
@@ -78,7 +80,7 @@ def _supply(world: m.World, pred: str, adders: list[m.AtomicProcess], initial: i
     classes = set.intersection(*(set(a.requires) for a in adders))
     per_step = max(_add_count(a, pred) for a in adders)
     return Supply(pred, min(a.duration.ticks for a in adders), initial, per_step, tuple(sorted(classes)),
-                  whole, robots.pop() if whole and len(robots) == 1 else None)
+                  whole, next(iter(robots)) if whole and len(robots) == 1 else None, frozenset(robots))
 
 
 def supplies(model: m.ProcessModel) -> dict[str, Supply]:

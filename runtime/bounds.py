@@ -50,6 +50,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from compiler import model as m
+from runtime.bound_classes import capable_sets, charge
 from runtime.bound_guards import Guards, occurrences, scoped
 from runtime.bound_judge import KINDS, Judge, Who
 from runtime.bound_options import Ways, Work
@@ -96,6 +97,8 @@ class _Bounder:
         self.stack: list[str] = []
         self.scopes = [""]  # the composite run being walked: its own variables are named apart
         self.shared: dict[m.Var, set[str]] = {}  # robot variable -> robots that may fill it
+        self.classes = part_classes(model)  # item classes some step holds without its whole robot
+        self.sets = capable_sets(model)  # robot sets judged by runtime.bound_classes
 
     def end(self, c: m.Construct | None, start: int, env: dict[str, m.Term], path: Path) -> Walked:
         """Earliest end of construct `c` started at `start`, and the work it surely needs."""
@@ -176,6 +179,8 @@ class _Bounder:
             self.steps.append((start, args.get(proc.agent), [r.uri for r in robots]))
             if isinstance(args.get(proc.agent), m.Var):  # the robot filling it can run this
                 work["able", args[proc.agent], frozenset(r.uri for r in robots)] = 1
+        if proc.agent and robots and not produces:  # producers: _supplied
+            self._capable(work, proc, frozenset(r.uri for r in robots), places, whole)
         step = (robots, places, path, capacity)
         if proc.agent and len(robots) == 1:  # producers are charged once, in _supplied
             self._charge(work, proc, robots[0].uri, step, start, counted=not produces)
@@ -185,6 +190,18 @@ class _Bounder:
             self._charge(work, proc, args[proc.agent], step, start)
             self._sources(work, proc, args, args[proc.agent], step)
         return work
+
+    def _capable(self, work: Work, proc: m.AtomicProcess, robots: frozenset[str], places: list[str],
+                 whole: bool) -> None:
+        """A step's ticks and place on the sets of robots holding its capable set (runtime.bound_classes)."""
+        ticks = proc.duration.ticks
+        world = self.model.world
+        per: dict = {cls: ticks for cls in (None, *self.classes)} if whole else {
+            cls: Fraction(ticks, max(1, max(sum(1 for h in world.robots[r].hardware if cls in h.types)
+                                             for r in robots)))
+            for cls in dict.fromkeys(proc.requires)}
+        place = places[0] if proc.duration.travel_to and len(places) == 1 else None
+        charge(work, self.sets, robots, per, place)
 
     def _sources(self, work: Work, proc: m.AtomicProcess, args: dict[str, m.Term], who: Who,
                  step: Step) -> None:
@@ -222,6 +239,12 @@ class _Bounder:
     def _starts(self, key: tuple, start: int) -> None:
         """Note the earliest start of a step adding to a load key."""
         self.first[key] = min(self.first.get(key, start), start)
+
+
+def part_classes(model: m.ProcessModel) -> tuple[str, ...]:
+    """Item classes of the steps that hold part of a robot (no drive, some hardware needed)."""
+    return tuple(sorted({c for p in model.atomic if p.agent and p.requires and not p.duration.travel_to
+                         for c in p.requires}))
 
 
 def _if(b: _Bounder, c: m.IfThenElse, start: int, env, path: Path) -> Walked:
