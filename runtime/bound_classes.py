@@ -12,7 +12,8 @@ ranges over the unions of the capable sets that occur (arm robots, tray
 robots, both, everyone), at most MAX_UNIONS of them.
 
 A step is charged to its capable set and to every judged set holding it
-(`charge`), per item class c: whole-robot steps count for every c, a step
+(`charge`), per item class c (one count, None, when no step holds part of a
+robot): whole-robot steps count for every c, a step
 holding items of c its ticks over the robot's items of c; per robot, its
 whole-robot steps and its steps on one class never overlap, so each class's
 count is a floor of U's busy time.

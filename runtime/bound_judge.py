@@ -78,7 +78,7 @@ class Judge:
         """The producers' ticks per item class for runtime.bound_classes: all of them for whole-robot
         producers, else over the most items of each class they hold a capable robot has."""
         if sup.whole:
-            return dict.fromkeys((None, *self.b.classes), need)
+            return dict.fromkeys(self.b.classes or (None,), need)
         robots = [self.world.robots[r] for r in sup.robots]
         return {cls: Fraction(need, max(1, max(sum(1 for h in r.hardware if cls in h.types) for r in robots)))
                 for cls in sup.classes}

@@ -196,7 +196,7 @@ class _Bounder:
         """A step's ticks and place on the sets of robots holding its capable set (runtime.bound_classes)."""
         ticks = proc.duration.ticks
         world = self.model.world
-        per: dict = {cls: ticks for cls in (None, *self.classes)} if whole else {
+        per: dict = dict.fromkeys(self.classes or (None,), ticks) if whole else {
             cls: Fraction(ticks, max(1, max(sum(1 for h in world.robots[r].hardware if cls in h.types)
                                              for r in robots)))
             for cls in dict.fromkeys(proc.requires)}

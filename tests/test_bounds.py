@@ -570,3 +570,58 @@ def test_ways_merged_down_still_cover_every_way(monkeypatch) -> None:
     option = st.dictionaries(st.sampled_from("abcdefgh"), st.integers(1, 5), max_size=4)
     parts = st.lists(st.lists(option, min_size=1, max_size=3), min_size=1, max_size=6)
     settings(max_examples=60, deadline=None)(given(parts)(_cover_check))()
+
+
+def _arm_choices(choices: int, apart: float):
+    """`choices` Choices between two arm-only grabs (fresh robot variables) at spot i, `apart` * (i + 1) m
+    from the start; AMIGO, a twin and PICO."""
+    from builders import AMIGO_KIT, location, robot
+
+    grab = action("Grab", 10, requires=("Arm",), travel=True)
+    pick = lambda a, i: m.Choice(EX + f"c{i}", tuple(perform(a[0], f"{t}{i}", to=m.Const(EX + f"spot{i}"))  # noqa: E731
+                                                     for t in "xy"))
+    model, goal = single_model(lambda a: m.SplitJoin(EX + "sj", tuple(pick(a, i) for i in range(choices))),
+                               [grab])
+    for i in range(choices):
+        spot = location(f"spot{i}", apart * (i + 1), 0)
+        model.world.locations[spot.uri] = spot
+    twin = robot("AMIGO2", AMIGO_KIT)
+    model.world.robots[twin.uri] = twin
+    return model, goal
+
+
+@pytest.mark.parametrize("apart, ticks", [
+    (0, 400),  # eight 10 s grabs, only the two arm robots: 40 s (bodies over three robots: 26.7 s)
+    (1, 440),  # and a tree from the start through spots 1 m apart, 8 m at 1 m/s, over the two: 44 s
+])
+def test_work_only_some_robots_can_do_is_over_those_robots_even_when_choices_are_merged(
+        monkeypatch, apart: float, ticks: int) -> None:
+    import runtime.bounds
+
+    monkeypatch.setattr(runtime.bounds, "MAX_DETAIL_STEPS", 0)  # as on a big program
+    model, goal = _arm_choices(8, apart)  # 2^8 ways: merged, no way keeps a robot variable's work
+    bound = lower_bound(model, goal)
+    assert (bound.ticks, bound.term) == (ticks, "classes")
+
+
+@pytest.mark.parametrize("sets, found", [
+    ([{"a"}, {"b"}], [{"a"}, {"b"}, {"a", "b"}]),
+    ([{"a", "b"}, {"a"}], [{"a"}, {"a", "b"}]),
+    ([{"a"}, {"b"}, {"c"}], [{"a"}, {"b"}, {"c"}, {"a", "b"}, {"a", "c"}, {"b", "c"}, {"a", "b", "c"}]),
+])
+def test_capable_sets_are_closed_under_union(sets, found) -> None:
+    from runtime.bound_classes import unions
+
+    assert unions(frozenset(s) for s in sets) == [frozenset(s) for s in found]
+
+
+def test_a_set_of_robots_takes_the_busiest_class_of_its_work() -> None:
+    from collections import Counter
+
+    from runtime.bound_classes import KEY, LOC, class_ticks
+
+    arms, everyone = frozenset({"a", "b"}), frozenset({"a", "b", "c"})
+    work = Counter({(KEY, arms, "Arm"): 100, (KEY, arms, "Camera"): 40, (KEY, everyone, "Arm"): 120,
+                    (LOC, arms, "p"): 1})
+    # arms: 100 ticks + 30 ticks of travel to p, over two robots; everyone: 120 over three
+    assert class_ticks(work, lambda robots, places: 30 if places else 0) == 65
