@@ -625,3 +625,32 @@ def test_a_set_of_robots_takes_the_busiest_class_of_its_work() -> None:
                     (LOC, arms, "p"): 1})
     # arms: 100 ticks + 30 ticks of travel to p, over two robots; everyone: 120 over three
     assert class_ticks(work, lambda robots, places: 30 if places else 0) == 65
+
+
+def _classes_against_brute_force(steps: list[tuple[frozenset, int]]) -> None:
+    """The classes term of whole-robot steps never exceeds the best assignment's busiest robot."""
+    import itertools
+    from collections import Counter
+
+    from runtime.bound_classes import charge, class_ticks, unions
+
+    sets, work = unions(s for s, _ in steps), Counter()
+    for robots, ticks in steps:
+        charge(work, sets, robots, {None: ticks}, None)
+    loads = []
+    for pick in itertools.product(*(sorted(s) for s, _ in steps)):
+        load = Counter()
+        for robot, (_, ticks) in zip(pick, steps, strict=True):
+            load[robot] += ticks
+        loads.append(max(load.values(), default=0))
+    best = min(loads, default=0)
+    assert class_ticks(work, lambda robots, places: 0) <= best
+
+
+def test_classes_never_exceed_the_best_assignment() -> None:
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    capable = st.frozensets(st.sampled_from("abc"), min_size=1)
+    steps = st.lists(st.tuples(capable, st.integers(1, 9)), max_size=6)
+    settings(max_examples=80, deadline=None)(given(steps)(_classes_against_brute_force))()
