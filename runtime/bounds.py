@@ -32,7 +32,10 @@ Two bounds, the larger wins:
     supply all its pick-ups (Places.capacity) (runtime.bound_split,
     bound_order, bound_walks; on programs of at most MAX_DETAIL_STEPS steps,
     with few fillings);
-  * share: the same work poured over the robots by water filling (any size).
+  * share: the same work poured over the robots by water filling (any size);
+  * classes: per set U of robots (unions of the steps' capable sets), the
+    steps only robots of U can run, with U's fleet travel, over |U| robots
+    (runtime.bound_classes; any size, and kept per set when ways merge).
   Producers of used-up facts are counted per use (runtime.bound_supply).
 The term that gives the bound is reported (LowerBound.term, logged at debug).
 A branch whose guard no earlier step can make true is left out, and a
