@@ -24,7 +24,7 @@ from runtime.greedy_steps import Option
 from runtime.timeline import Timeline
 
 TWINS = 2  # options kept per Perform, robot, start and end
-KEEP = 3  # live options kept per Perform and robot, by each order
+KEEP = 2  # live options kept per Perform and robot, by each order
 Env = dict[m.Var, m.Const]
 NEVER = 1 << 60  # the meeting time when the partner cannot reach the place now
 # (configuration, place term) -> place -> Perform -> earliest end there
