@@ -22,7 +22,9 @@ option and at a `Look` over the plan so far:
   step's length when a robot with less scarce work could do it
   (runtime.greedy_rank_blend); balance-open also delays steps that open a
   new part, balance-tail takes steps with much work behind them first
-  (runtime.greedy_rank_tail): each wins on some instance, so passes differ.
+  (runtime.greedy_rank_tail), balance-free spares only steps whose robot
+  the part has not fixed yet (a robot that found a guest asks the order
+  before it opens more): each wins on some instance, so passes differ.
 Steps that destroy a fact a waiting step needs now (runtime.greedy_deadends)
 are flagged; the search skips or postpones them. Rules are registered in RULES;
 ORDER is the pass order measured best (runtime.greedy runs passes in turn).
@@ -117,12 +119,16 @@ class Look:
             self._wait[id(o)] = max(0, self.partners_end(o) - o.step.end)
         return self._wait[id(o)]
 
-    def fresh(self, o: Option) -> bool:
-        """Whether nothing of the option's part has run yet (no variable of its Perform is bound)."""
+    def bound(self, o: Option) -> set[m.Var]:
+        """The variables the option's configuration has bound (computed once per configuration)."""
         env = o.config[1]
         if id(env) not in self._bound:
             self._bound[id(env)] = {v for v, _ in env}
-        bound = self._bound[id(env)]
+        return self._bound[id(env)]
+
+    def fresh(self, o: Option) -> bool:
+        """Whether nothing of the option's part has run yet (no variable of its Perform is bound)."""
+        bound = self.bound(o)
         return not any(isinstance(t, m.Var) and t in bound for _, t in o.waiting.perform.args)
 
     def hogs(self, o: Option) -> int:
@@ -157,9 +163,20 @@ class Look:
                     self._firsts[robot] = min(self._firsts.get(robot, start), start)
         return self._firsts
 
-    def spare(self, o: Option) -> int:
-        """The step's ticks if a robot with less scarce work could do it (runtime.greedy_rank_load)."""
+    def spare(self, o: Option, free_only: bool = False) -> int:
+        """The step's ticks if a robot with less scarce work could do it (runtime.greedy_rank_load).
+
+        With `free_only`, nothing when the part already fixed the step's robot (no other robot may do it).
+        """
+        if free_only and self.bound_robot(o):
+            return 0
         return o.step.duration if self.loads.spared(o.step.robot, o.step.process) else 0
+
+    def bound_robot(self, o: Option) -> bool:
+        """Whether the option's robot was fixed before it: a constant, or a variable its part has bound."""
+        proc = self.model.processes[o.step.process]
+        term = dict(o.waiting.perform.args).get(proc.agent) if isinstance(proc, m.AtomicProcess) else None
+        return term in self.bound(o) if isinstance(term, m.Var) else term is not None
 
     def clobbers(self, o: Option) -> bool:
         """Whether the option destroys a fact another must-run step needs now (runtime.greedy_deadends)."""
@@ -177,7 +194,7 @@ Feature = Callable[[Option, Look], float | bool]
 
 # measured on the default party and generated 2x4 and 4x12 parties (runtime.greedy_rank_blend)
 BALANCE = Blend(idle=0.5, idle_scarce=4.0, follow=1.0, spare=0.25)
-OPENING, TAIL = 0.5, 0.5
+OPENING, TAIL, FREE_SPARE = 0.5, 0.5, 0.5
 
 FEATURES: dict[str, Feature] = {
     "leads": lambda o, look: o.waiting.perform.uri in look.statics.positioning and look.fresh(o),
@@ -189,12 +206,14 @@ FEATURES: dict[str, Feature] = {
     "balance": BALANCE,
     "balance-open": replace(BALANCE, opening=OPENING),
     "balance-tail": replace(BALANCE, tail=TAIL),
+    "balance-free": replace(BALANCE, spare=FREE_SPARE, free=True),
 }
 
 RULES: dict[str, tuple[str, ...]] = {
     "balance": ("balance", "fresh", "start"),
     "balance-open": ("balance-open", "fresh", "start"),
     "balance-tail": ("balance-tail", "fresh", "start"),
+    "balance-free": ("balance-free", "fresh", "start"),
     "start-follow": ("leads", "start", "fresh", "end", "follow"),
     "start": ("leads", "start", "fresh", "end"),
     "end-follow": ("leads", "end", "fresh", "follow", "start"),
@@ -205,11 +224,13 @@ RULES: dict[str, tuple[str, ...]] = {
 
 # (rule, strict) best first. Makespans (s) on the default party, generated parties 2x4 and 4x12 (seed 1)
 # and the hospital: balance 155.7 / 179.1 / 290.0 / 199.9, balance-tail 159.4 / 163.9 / 310.9 / 199.9,
-# balance-open 148.7 / 177.6 / 299.5 / 206.2; end-shared (first before) 209.8 / 199.2 / 425.5 / 215.5.
+# balance-open 148.7 / 177.6 / 299.5 / 206.2, balance-free 155.7 / 185.3 / 268.6 / 220.0;
+# end-shared (first before) 209.8 / 199.2 / 425.5 / 215.5.
 # start-follow-any wins a nested instance (depth 4, seed 1: 12.3 s, balance 18.0 s); end-shared won
 # nothing measured but stays a fallback; the permissive pass last catches programs that must undo a need
 ORDER: tuple[tuple[str, bool], ...] = (
-    ("balance", True), ("balance-tail", True), ("balance-open", True), ("start-follow-any", True),
+    ("balance", True), ("balance-free", True), ("balance-tail", True), ("balance-open", True),
+    ("start-follow-any", True),
     ("end-shared", True), ("start-follow-any", False),
 )
 

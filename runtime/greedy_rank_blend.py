@@ -12,6 +12,10 @@ almost every step; the parties need several costs traded against each other:
 - follow: the work the step's robot owes the same body (runtime.greedy_static;
   it picks ServeByTray's reading of a PickUp over ServeByArm's HandOver drive);
 - spare: the step's time if a robot with less scarce work could do it;
+  with `free`, only while the step's robot is still open: once a part has
+  bound its robot (the robot that found a guest must ask the order), no
+  other robot may do the step, and charging it only pushes the scarce robot
+  to open further parts first, leaving its orders open (the 4x12 party);
 - opening: a share of the step's time if it begins a part nothing of which
   has run (a robot that asks the guest it found before finding the next one
   gets the order out sooner);
@@ -45,13 +49,14 @@ class Blend:
     spare: float = 0.0
     opening: float = 0.0  # times the step's ticks, when it begins a part nothing of which has run
     tail: float = 0.0  # subtracted: long tails first (runtime.greedy_rank_tail)
+    free: bool = False  # spare only steps whose robot the part has not fixed yet
 
     def __call__(self, o: Option, look: Look) -> float:
         key = o.step.end + look.wait(o) + self.follow * look.statics.follow.get(o.waiting.perform.uri, 0)
         if self.idle or self.idle_scarce:
             key += self.idle * look.idle(o) + self.idle_scarce * look.idle(o, scarce=True)
         if self.spare:
-            key += self.spare * look.spare(o)
+            key += self.spare * look.spare(o, free_only=self.free)
         if self.opening and look.fresh(o):
             key += self.opening * o.step.duration
         if self.tail:

@@ -21,7 +21,7 @@ from runtime.validate import validate
 
 ROOT = Path(__file__).resolve().parent.parent
 TIMEOUT = 60.0  # a loaded machine is slow, not wrong
-BALANCING = ["balance", "balance-open", "balance-tail"]
+BALANCING = ["balance", "balance-open", "balance-tail", "balance-free"]
 
 
 @functools.cache
@@ -116,6 +116,29 @@ def test_opening_finishes_a_begun_part_before_the_next() -> None:
     model.world.locations[nearby.uri] = nearby
     assert _plan(model, goal, "balance").makespan == 455
     assert _plan(model, goal, "balance-open").makespan == 375
+
+
+def test_free_spare_lets_the_scarce_robot_ask_the_guest_it_found() -> None:
+    """Either robot finds (2 s plus the drive) and asks (20 s); the finder asks; only AMIGO picks after.
+
+    'balance' charges AMIGO's Ask as work PICO could do, though no robot but the finder may ask:
+    AMIGO picks for PICO's guest first and asks its own guest only at 35 s (plan 65 s);
+    'balance-free' asks at 6 s, right after finding (plan 46 s).
+    """
+    find, ask = action("Find", 2.0, ("Kinect", "Base"), travel=True), action("Ask", 20.0, ("Kinect", "Base"))
+    pick = action("Pick", 10.0, ("Arm", "Base"))
+
+    def guest(i: int, where: str) -> m.Sequence:
+        who = m.Var(f"{EX}who{i}", find.parameters[0].type)
+        steps = (perform(find, f"find{i}", robot=who, to=m.Const(EX + where)),
+                 perform(ask, f"ask{i}", robot=who), perform(pick, f"pick{i}"))
+        return m.Sequence(EX + f"guest{i}", steps)
+
+    model, goal = single_model(lambda a: _split_join(guest(1, "near"), guest(2, "far")), [find, ask, pick])
+    asks = {r: [(s.robot, s.start) for s in _plan(model, goal, r).steps if s.process == ask.uri]
+            for r in ("balance", "balance-free")}
+    assert _plan(model, goal, "balance").makespan == 650 and (EX + "AMIGO", 350) in asks["balance"]
+    assert _plan(model, goal, "balance-free").makespan == 460 and (EX + "AMIGO", 60) in asks["balance-free"]
 
 
 def test_tail_starts_the_step_with_work_behind_it_first() -> None:
