@@ -11,9 +11,10 @@ atoms for where robots stand (nowhere while they drive, as in the encodings).
 
 from __future__ import annotations
 
-from bisect import bisect_right
+from bisect import bisect_left, bisect_right
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
+from functools import lru_cache
 from itertools import groupby
 
 from compiler import model as m
@@ -38,8 +39,8 @@ class State:
 
     def candidates(self, atom: m.Atom) -> Iterator[m.Atom]:
         """Facts that may match `atom`: same predicate, robot positions, or class instances."""
-        for fact in self.facts:
-            if fact.predicate == atom.predicate and not self._moved(fact):
+        for fact in by_predicate(self.facts).get(atom.predicate, ()):
+            if not self._moved(fact):
                 yield fact
         if atom.predicate == AT:
             yield from self.positions or ()
@@ -55,6 +56,15 @@ class State:
     def holds(self, cond: m.Condition, env: dict[m.Var, m.Const]) -> bool:
         """Whether `cond` holds; unbound variables are read existentially."""
         return next(solutions(cond, self, env), None) is not None
+
+
+@lru_cache(maxsize=1024)
+def by_predicate(facts: frozenset[m.Atom]) -> dict[str, tuple[m.Atom, ...]]:
+    """The facts grouped by predicate, in the set's own order (matching scans every fact otherwise)."""
+    out: dict[str, list[m.Atom]] = {}
+    for fact in facts:
+        out.setdefault(fact.predicate, []).append(fact)
+    return {p: tuple(fs) for p, fs in out.items()}
 
 
 def _unify(term: m.Term, value: m.Const, env: dict) -> dict | None:
@@ -154,19 +164,34 @@ def apply_step(facts: set[m.Atom], process: m.AtomicProcess, step: PlanStep, wor
 
 
 Event = tuple[int, int, PlanStep]  # time, 0 for an end and 1 for a start, the step
+Drives = tuple[list[int], list[str | None]]  # one robot's travel ends (in step order) and targets
+
+
+def _end_order(s: PlanStep) -> tuple[int, int, str]:
+    return s.end, s.start, s.process
 
 
 class Timeline:
-    """The world over time implied by executed steps: facts and robot locations."""
+    """The world over time implied by executed steps: facts and robot locations.
+
+    A timeline never changes once built: `extended` makes a new one that keeps
+    the states before the new steps, and states, positions and change times are
+    derived once (the interpreter asks for the same ones again and again).
+    """
 
     def __init__(self, model: m.ProcessModel, steps: Iterable[PlanStep]):
         self.world = model.world
-        self.steps = sorted(steps, key=lambda s: (s.end, s.start, s.process))
+        self._model = model
+        self.steps = sorted(steps, key=_end_order)
         self._travel = {s: model.processes.get(s.process) for s in self.steps}
         self._times: list[tuple[int, int]] = []
         self._states: list[frozenset[m.Atom]] = []
-        facts = set(self.world.facts)
-        for when, group in groupby(self._events(), key=lambda e: e[:2]):
+        self._initial = frozenset(self.world.facts)
+        self._replay(set(self.world.facts), self._events())
+
+    def _replay(self, facts: set[m.Atom], events: list[Event]) -> None:
+        """Apply `events` (sorted) to `facts`, recording the state after each moment."""
+        for when, group in groupby(events, key=lambda e: e[:2]):
             for _, start, s in group:
                 proc = self._travel[s]
                 if isinstance(proc, m.AtomicProcess):
@@ -174,26 +199,57 @@ class Timeline:
                         facts -= consumed(proc, s)
                     else:
                         apply_step(facts, proc, s, self.world)
+            state = frozenset(facts)
+            if self._states and state == self._states[-1]:
+                state = self._states[-1]  # one object per fact set: caches keyed on it hit at once
             self._times.append(when)
-            self._states.append(frozenset(facts))
-        self._initial = frozenset(self.world.facts)
+            self._states.append(state)
+
+    def extended(self, steps: Iterable[PlanStep]) -> Timeline:
+        """This timeline plus `steps`: the states before their first start are kept, the rest replayed."""
+        added = list(steps)
+        new = object.__new__(Timeline)
+        new.world, new._model, new._initial = self.world, self._model, self._initial
+        new.steps = sorted([*self.steps, *added], key=_end_order)
+        new._travel = {**self._travel, **{s: self._model.processes.get(s.process) for s in added}}
+        split = (min((s.start for s in added), default=float("inf")), 0)  # no event before it changes
+        keep = bisect_left(self._times, split)
+        new._times, new._states = self._times[:keep], self._states[:keep]
+        new._replay(set(self._states[keep - 1] if keep else self._initial),
+                    [e for e in new._events() if e[:2] >= split])
+        new._state_memo = {t: s for t, s in self._memo().items() if t < split[0]}
+        return new
 
     def _events(self) -> list[Event]:
         ends = [(s.end, 0, s) for s in self.steps]
         starts = [(s.start, 1, s) for s in self.steps]
         return sorted(ends + starts, key=lambda e: (e[0], e[1], e[2].start, e[2].process))
 
+    def _memo(self) -> dict[float, State]:
+        """States already built, by time (made lazily: subclasses build timelines their own way)."""
+        if "_state_memo" not in self.__dict__:
+            self._state_memo: dict[float, State] = {}
+        return self._state_memo
+
     def state_at(self, t: float) -> State:
         """The state when steps start at `t`: ends up to `t`, starts before it; robot positions."""
-        i = bisect_right(self._times, (t, 0))
-        return State(self._states[i - 1] if i else self._initial, self.world, self._positions(t))
+        memo = self._memo()
+        state = memo.get(t)
+        if state is None:
+            i = bisect_right(self._times, (t, 0))
+            state = memo[t] = State(self._states[i - 1] if i else self._initial, self.world,
+                                    self._positions(t))
+        return state
 
     def changes(self, after: float, until: float) -> list[float]:
         """Times in (after, until] at which the state may change (step starts and ends)."""
-        return sorted({t for t, _ in self._times if after < t <= until})
+        if "_change_memo" not in self.__dict__:
+            self._change_memo = sorted({t for t, _ in self._times})
+        times = self._change_memo
+        return times[bisect_right(times, after):bisect_right(times, until)]
 
     def _positions(self, t: float) -> frozenset[m.Atom]:
-        moving = {s.robot for s in self.steps if s.start < t < s.end and self._drives(s)}
+        moving = {r for r, start, end in self._drive_spans() if start < t < end}
         out = set()
         for robot in self.world.robots:
             where = None if robot in moving else self.location_at(robot, t)
@@ -205,13 +261,30 @@ class Timeline:
         proc = self._travel[step]
         return isinstance(proc, m.AtomicProcess) and proc.duration.travel_to is not None
 
+    def _drive_spans(self) -> list[tuple[str | None, int, int]]:
+        """(robot, start, end) of every travel step, derived once."""
+        if "_span_memo" not in self.__dict__:
+            self._span_memo = [(s.robot, s.start, s.end) for s in self.steps if self._drives(s)]
+        return self._span_memo
+
+    def _drive_index(self) -> dict[str | None, Drives]:
+        """Per robot: the ends of its travel steps in step order and where each went, derived once."""
+        if "_drive_memo" not in self.__dict__:
+            index: dict[str | None, Drives] = {}
+            for s in self.steps:
+                if self._drives(s):
+                    target = dict(s.args).get(self._travel[s].duration.travel_to)  # type: ignore
+                    ends, targets = index.setdefault(s.robot, ([], []))
+                    ends.append(s.end)
+                    targets.append(str(target.value) if target is not None else None)
+            self._drive_memo = index
+        return self._drive_memo
+
     def location_at(self, robot: str, t: float) -> str | None:
         """Where `robot` stands at `t`: the target of its last travel ended by then."""
         where = self.world.robots[robot].location if robot in self.world.robots else None
-        for s in self.steps:
-            if s.end > t:
-                break
-            if s.robot == robot and self._drives(s):
-                target = dict(s.args).get(self._travel[s].duration.travel_to)  # type: ignore
-                where = str(target.value) if target is not None else where
+        ends, targets = self._drive_index().get(robot, ([], []))
+        for target in reversed(targets[:bisect_right(ends, t)]):
+            if target is not None:
+                return target
         return where
