@@ -93,6 +93,7 @@ class Pruner:
     statics: frozenset[str] = field(init=False)
     needs: dict[str, m.Condition] = field(init=False)  # process URI -> its static preconditions
     state: State = field(init=False)  # the static facts (the world's; they never change)
+    verdicts: dict[tuple, bool] = field(init=False, default_factory=dict)  # dead(), by its inputs
 
     def __post_init__(self) -> None:
         self.statics = static_predicates(self.model)
@@ -101,7 +102,14 @@ class Pruner:
         self.state = State(frozenset(self.model.world.facts), self.model.world)
 
     def dead(self, p: m.Perform, env: Env) -> bool:
-        """Whether this must-run Perform can never start under `env`."""
+        """Whether this must-run Perform can never start under `env` (asked once per process and values)."""
+        key = (p.process, tuple((uri, env.get(t) if isinstance(t, m.Var) else t) for uri, t in p.args))
+        verdict = self.verdicts.get(key)
+        if verdict is None:
+            verdict = self.verdicts[key] = self._dead(p, env)
+        return verdict
+
+    def _dead(self, p: m.Perform, env: Env) -> bool:
         if incapable(p, env, self.model):
             return True
         need = self.needs.get(p.process, m.TRUE)
@@ -109,9 +117,14 @@ class Pruner:
 
     def live(self, program: pg.Program) -> pg.Program:
         """The program without its dead configurations (possibly none left)."""
-        keep = tuple((node, env) for node, env in program.configs
-                     if not any(self.dead(p, dict(env)) for p in must_performs(node, self.model)))
+        keep = tuple(c for c in program.configs if not self._doomed(c))
         return program if len(keep) == len(program.configs) else replace(program, configs=keep)
+
+    def _doomed(self, config: pg.Config) -> bool:
+        """Whether some Perform the configuration must run is dead (its bindings made a dict once)."""
+        node, env = config
+        bound = dict(env)
+        return any(self.dead(p, bound) for p in must_performs(node, self.model))
 
 
 def _param_env(p: m.Perform, env: Env, model: m.ProcessModel) -> Env:

@@ -41,7 +41,8 @@ def frontier(program: Program, timeline: Timeline) -> list[tuple[Waiting, dict[m
     seen: dict[tuple, tuple[Waiting, dict[m.Var, m.Const]]] = {}
     for node, env in program.configs:
         for w in _frontier(node, env, ctx, program.now, NOTHING_SEEN):
-            seen.setdefault((w, env), (w, dict(env)))
+            if (w, env) not in seen:  # the bindings grow to hundreds: a dict only for new ones
+                seen[(w, env)] = (w, dict(env))
     return list(seen.values())
 
 

@@ -21,8 +21,10 @@ Conventions (see the report in DESIGN.md terms):
 from __future__ import annotations
 
 import logging
+import weakref
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 from compiler import model as m
 from compiler.errors import ModelError, OwlsError
@@ -104,6 +106,12 @@ def _condition_var_terms(c: m.Condition) -> set[m.Var]:
     return set().union(*(_condition_var_terms(a) for a in c.args))
 
 
+@lru_cache(maxsize=4096)
+def condition_vars(c: m.Condition) -> tuple[m.Var, ...]:
+    """The variables of a condition, found once per condition (tests repeat the same few)."""
+    return tuple(_condition_var_terms(c))
+
+
 def own_vars(c: m.Construct) -> set[str]:
     """Ids of the variables a construct mentions itself (not in sub-constructs)."""
     if isinstance(c, m.Perform):
@@ -129,6 +137,20 @@ class Static:
     labels: dict[str, str] = field(default_factory=dict)  # construct URI -> "Sequence seq"
     loop_locals: dict[str, frozenset[str]] = field(default_factory=dict)  # loop URI -> var ids
     single_use: set[str] = field(default_factory=set)  # var ids that link nothing
+    # (condition, its bindings, facts, positions) -> holds: one test per distinct state
+    verdicts: dict[tuple, bool] = field(default_factory=dict)
+    # steps consumed -> what enter() made of each node then: shared by every context of that count
+    entries: dict[int, dict] = field(default_factory=dict)
+    advanced: dict[int, tuple] = field(default_factory=dict)  # Seq id -> (Seq, the Seq moved on)
+
+    def entered(self, consumed: int) -> dict:
+        """The enter() results of contexts that have consumed `consumed` steps (a few counts kept)."""
+        table = self.entries.get(consumed)
+        if table is None:
+            if len(self.entries) >= MAX_ENTRY_TABLES:
+                del self.entries[next(iter(self.entries))]  # the oldest count
+            table = self.entries[consumed] = {}
+        return table
 
     def label(self, uri: str) -> str:
         """A construct for messages: "Sequence seq"."""
@@ -342,6 +364,7 @@ class Ctx:
     states: dict[float, State] = field(default_factory=dict)  # state_at is costly: once per time
     envs: dict[Bindings, dict] = field(default_factory=dict)  # bindings as dicts, built once
     entered: dict[tuple[int, Seen], tuple[Node, list[Node], Seen]] = field(default_factory=dict)
+    befores: dict[tuple, bool] = field(default_factory=dict)  # holds_before_now, once per question
 
     def miss(self, step: PlanStep | None, why: str, rank: int = 1) -> None:
         """Remember why a candidate did not fit; the first of the lowest rank is reported."""
@@ -356,9 +379,24 @@ class Ctx:
         return replace(self, misses=[])
 
     def holds(self, cond: m.Condition, t: int, env: Bindings) -> bool:
-        bound = self.env(env)  # only the condition's own: the solver copies what it gets
-        mine = {v: bound[v] for v in _condition_var_terms(cond) if v in bound}
-        return self.state_at(t).holds(cond, mine)
+        mine = self._own(cond, env)
+        return self._holds_in(cond, mine, frozenset(mine.items()), self.state_at(t))
+
+    def _own(self, cond: m.Condition, env: Bindings) -> dict:
+        """The bindings of the condition's own variables (the solver copies what it gets)."""
+        bound = self.env(env)
+        return {v: bound[v] for v in condition_vars(cond) if v in bound}
+
+    def _holds_in(self, cond: m.Condition, mine: dict, key: frozenset, state: State) -> bool:
+        """Whether `cond` holds in `state`, remembered per condition, bindings and state."""
+        memo = self.static.verdicts
+        full = (cond, key, state.facts, state.positions)
+        verdict = memo.get(full)
+        if verdict is None:
+            if len(memo) >= MAX_VERDICTS:
+                memo.clear()
+            verdict = memo[full] = state.holds(cond, mine)
+        return verdict
 
     def env(self, env: Bindings) -> dict:
         """The bindings as a dict (shared: do not change it); bindings grow to hundreds of pairs."""
@@ -380,14 +418,26 @@ class Ctx:
         A test with nothing to start after it (an empty branch, a loop exit) may be
         made at any moment between becoming ready and the next step, as planners do.
         """
-        times = [t] + self.timeline.changes(t, self.now)
-        return any(self.holds(cond, x, env) == expect for x in times)
+        mine = self._own(cond, env)
+        key = frozenset(mine.items())
+        question = (cond, t, key, expect)
+        answer = self.befores.get(question)
+        if answer is None:
+            times = [t] + self.timeline.changes(t, self.now)
+            answer = self.befores[question] = any(
+                self._holds_in(cond, mine, key, self.state_at(x)) == expect for x in times)
+        return answer
 
     def describe(self, step: PlanStep) -> str:
         """A step for messages: "a2 by PICO at t=50"."""
         by = f" by {local(step.robot)}" if step.robot else ""
         return f"{self.static.name(step.process)}{by} at t={step.start}"
 
+
+MAX_VERDICTS = 200_000  # remembered condition tests per interpreter run before starting afresh
+MAX_ENTRY_TABLES = 8  # step counts whose enter() results are kept (a replay goes back a few at most)
+MAX_ENTRIES = 100_000  # enter() results kept for one step count
+MAX_ADVANCED = 20_000  # Sequences whose next child is remembered
 
 Seen = frozenset  # loop instances entered on the current recursion path
 NOTHING_SEEN: Seen = frozenset()
@@ -488,14 +538,19 @@ _ENTER: dict[type, Callable[[Pending, Ctx], list[Node]]] = {
 def enter(p: Pending, ctx: Ctx, seen: Seen) -> tuple[list[Node], Seen]:
     """The nodes a pending construct may become; a loop re-entered without progress: none.
 
-    Readings share their untouched parts, so one step enters the same node
-    many times: the result is kept in `ctx` (it depends only on the step count).
+    Readings share their untouched parts, and the frontier and every candidate
+    step's progress enter the same nodes again: the result depends only on the
+    node's value and the step count, so it is kept per count for all contexts.
     """
-    hit = ctx.entered.get((id(p), seen))
-    if hit is not None and hit[0] is p:
+    table = ctx.static.entered(ctx.consumed)
+    key = (id(p.construct), p.tag, p.ready, seen)  # equal Pendings are made anew (Sequences advancing)
+    hit = table.get(key)
+    if hit is not None and hit[0] is p.construct:
         return hit[1], hit[2]
     nodes, after = _enter(p, ctx, seen)
-    ctx.entered[(id(p), seen)] = (p, nodes, after)  # keeps p alive: its id stays its own
+    if len(table) >= MAX_ENTRIES:
+        table.clear()  # a long search at one depth: start the table afresh
+    table[key] = (p.construct, nodes, after)  # keeps the construct alive: its id stays its own
     return nodes, after
 
 
@@ -579,9 +634,21 @@ def _trans_pending(p: Pending, env: Bindings, step: PlanStep, ctx: Ctx, seen: Se
 
 
 def _advance(node: Seq, ctx: Ctx) -> Seq | None:
-    """The Sequence moved on to its next child (a Split is released at once)."""
+    """The Sequence moved on to its next child (a Split is released at once), made once per node."""
     if not node.rest:
         return None
+    memo = ctx.static.advanced
+    hit = memo.get(id(node))
+    if hit is not None and hit[0] is node:
+        return hit[1]
+    if len(memo) >= MAX_ADVANCED:
+        memo.clear()
+    nxt = _advanced(node, ctx)
+    memo[id(node)] = (node, nxt)  # keeps the node alive: its id stays its own
+    return nxt
+
+
+def _advanced(node: Seq, ctx: Ctx) -> Seq:
     (child, tag), rest = node.rest[0], node.rest[1:]
     ready = relabel(end(node.current), ctx.static.label(node.uri))
     if isinstance(child, m.Split):
@@ -776,12 +843,22 @@ class Program:
     configs: tuple[Config, ...]
     steps: tuple[PlanStep, ...] = ()
 
+    def __post_init__(self) -> None:
+        known = _known_timeline(self.static.model, self.steps)  # e.g. a copy made by replace()
+        if known is not None:
+            object.__setattr__(self, "_timeline", known)
+
     @property
     def model(self) -> m.ProcessModel:
         return self.static.model
 
     def timeline(self) -> Timeline:
-        return Timeline(self.model, self.steps)
+        """The world over time after the steps, built once (timelines never change)."""
+        built = self.__dict__.get("_timeline")
+        if built is None:
+            built = _remember_timeline(self.model, self.steps, Timeline(self.model, self.steps))
+            object.__setattr__(self, "_timeline", built)
+        return built
 
     @property
     def now(self) -> int:
@@ -802,6 +879,25 @@ class Program:
         """Bindings every configuration agrees on (instance-renamed variables included)."""
         common = set.intersection(*(set(env) for _, env in self.configs)) if self.configs else set()
         return dict(common)
+
+
+# (model id, steps id) -> the timeline of those steps; an entry lives as long as some program holds it
+_TIMELINES: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
+
+
+def _known_timeline(model: m.ProcessModel, steps: tuple[PlanStep, ...]) -> Timeline | None:
+    """The timeline already built for exactly these steps of this model, if one is alive."""
+    found = _TIMELINES.get((id(model), id(steps)))
+    if found is None or found.source is not steps or found.source_model is not model:
+        return None
+    return found
+
+
+def _remember_timeline(model: m.ProcessModel, steps: tuple[PlanStep, ...], timeline: Timeline) -> Timeline:
+    """Register the timeline of `steps` (it keeps them alive, so their id stays theirs)."""
+    timeline.source, timeline.source_model = steps, model  # type: ignore[attr-defined]
+    _TIMELINES[(id(model), id(steps))] = timeline
+    return timeline
 
 
 def _goal_perform(model: m.ProcessModel, goal: m.Goal) -> m.Perform:
@@ -847,7 +943,8 @@ def progress(program: Program, executed: list[PlanStep], keep: Keep | None = Non
     consumption order), e.g. runtime.lookahead's for a plan known in full.
     """
     steps = sorted(executed, key=step_order)
-    timeline = Timeline(program.model, program.steps + tuple(steps))
+    after = program.steps + tuple(steps)
+    timeline = _remember_timeline(program.model, after, program.timeline().extended(steps))
     states: dict[float, State] = {}
     configs = program.configs
     for i, step in enumerate(steps):
@@ -858,7 +955,7 @@ def progress(program: Program, executed: list[PlanStep], keep: Keep | None = Non
             raise ProgressError(_stuck(ctx, step), step)
         configs = keep(tuple(following), i) if keep is not None else tuple(following)
     log.debug("%d steps progressed, %d configurations", len(steps), len(configs))
-    return replace(program, configs=configs, steps=program.steps + tuple(steps))
+    return replace(program, configs=configs, steps=after)
 
 
 def is_final(program: Program) -> tuple[bool, str]:
