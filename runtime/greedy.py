@@ -51,6 +51,7 @@ log = logging.getLogger(__name__)
 PLANNER_NAME = "greedy"
 WIDTH = 3  # live alternatives tried per step before backtracking further up
 NODE_FACTOR = 4  # node budget of one rule: this many times the depth bound
+ALIKE = 2  # Performs alike offered per node (runtime.greedy_steps.options; a dozen guests' PickUps)
 MAX_CONFIGS = 8  # readings kept per node (twins and all-constant Performs stay ambiguous)
 
 
@@ -134,8 +135,8 @@ class Search:
         self.nodes += 1
         if is_done(program, timeline):
             return _Frame(program, held, timeline, None)
-        found = self.sift(options(program, held, timeline, self.known.grounder, self.known.twins, self.named),
-                          timeline)
+        found = self.sift(options(program, held, timeline, self.known.grounder, self.known.twins, self.named,
+                                  ALIKE), timeline)
         ranked = rank(found, timeline, self.rule, self.known.statics, self.known.deadends.musts)
         return _Frame(program, held, timeline, iter(ranked))
 

@@ -256,11 +256,16 @@ def _order(key: tuple) -> tuple[str, ...]:
     return tuple(str(v) for _, v in key)
 
 def options(program: Program, held: Held, timeline: Timeline, grounder: Grounder,
-            twins: Twins | None = None, named: frozenset[str] = frozenset()) -> list[Option]:
+            twins: Twins | None = None, named: frozenset[str] = frozenset(),
+            alike: int | None = None) -> list[Option]:
     """Every next step the program allows, at its earliest start, from every configuration.
 
     With `twins`, steps alike up to interchangeable individuals are offered once
     (runtime.greedy_twins; `named`: individuals that are never twins, the goal's).
+    With `alike`, of Performs alike (`Grounder.alike`: the PickUps of a dozen
+    ordered guests that nothing of has run yet) only the first `alike` in frontier
+    order are offered: their steps are the same, and the rules give ties to the
+    first anyway; a begun instance has bound values and is alike no more.
     """
     floor = max((s.start for s in program.steps), default=0)
     live = tuple(h for h in held if h[2] > floor)  # nothing ending by the floor can block a step
@@ -269,11 +274,15 @@ def options(program: Program, held: Held, timeline: Timeline, grounder: Grounder
     ends = sorted({e for _, _, e in live})
     out: dict[tuple, Option] = {}
     steps: dict[tuple, list[Placed]] = {}  # the steps of Performs alike (a dozen guests' PickUps)
+    uses: dict[tuple, int] = {}
     for cfg in program.configs:
         for w, env, entered in frontier(replace(program, configs=(cfg,)), timeline):
             t0 = max(floor, w.ready.t)
             times = [t0] + [e for e in ends if e > t0]
             key = (tuple(times), grounder.alike(w, env))
+            uses[key] = uses.get(key, 0) + 1
+            if alike is not None and uses[key] > alike:
+                continue
             if key not in steps:
                 steps[key] = grounder.placed(w, env, sched, times, classes)
             for step, items in steps[key]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -260,17 +261,42 @@ def test_readings_are_shared_by_instances_alike() -> None:
     assert not first[0]
 
 
-def test_sifting_keeps_a_few_live_options_per_perform_and_robot(tmp_path: Path) -> None:
-    """A 2x6 party mid-way: every group keeps at most 2 x KEEP options, and its earliest-ending live one."""
-    write_party(tmp_path, robots=2, guests=6, seed=1)
-    model = load([tmp_path / "world.ttl", ROOT / "domains" / "cocktail_party"])
+@functools.cache
+def _party_2x6_midway() -> tuple[Search, Any]:
+    """A search on a generated 2x6 party, and its program a third of the way through its own plan."""
+    folder = Path(tempfile.mkdtemp(prefix="greedy-2x6-"))
+    write_party(folder, robots=2, guests=6, seed=1)
+    model = load([folder / "world.ttl", ROOT / "domains" / "cocktail_party"])
     goal = resolve_goal(model, None)
     plan = construct(model, goal, timeout=TIMEOUT, check=False)
     assert plan is not None
     search = Search(model, goal, RULES["end-shared"], True, time.monotonic() + TIMEOUT, know(model))
     steps = sorted(plan.steps, key=lambda s: (s.start, s.end, s.process))
-    program = progress(initial_program(model, goal), steps[:len(steps) // 3])
-    timeline = GrowingTimeline(model, program.steps)
+    return search, progress(initial_program(model, goal), steps[:len(steps) // 3])
+
+
+def test_performs_alike_are_offered_for_the_first_instances_only() -> None:
+    """Ordered guests' unbegun PickUps give the same steps: with alike=1 each step is offered once."""
+    search, program = _party_2x6_midway()
+    timeline = GrowingTimeline(search.model, program.steps)
+    known = search.known
+    every = options(program, (), timeline, known.grounder, known.twins, search.named)
+    first = options(program, (), timeline, known.grounder, known.twins, search.named, alike=1)
+
+    def offered(found: list) -> set[tuple]:
+        return {(o.waiting.perform.uri, o.step.start, o.step.args) for o in found}
+
+    assert offered(first) == offered(every)
+    def picking(found: list) -> int:
+        return len({id(o.waiting) for o in found if o.step.process == CP + "PickUp"})
+
+    assert picking(every) > picking(first)
+
+
+def test_sifting_keeps_a_few_live_options_per_perform_and_robot() -> None:
+    """A 2x6 party mid-way: every group keeps at most 2 x KEEP options, and its earliest-ending live one."""
+    search, program = _party_2x6_midway()
+    timeline = GrowingTimeline(search.model, program.steps)
     found = options(program, (), timeline, search.known.grounder, search.known.twins, search.named)
     kept = search.sift(found, timeline)
     assert kept
