@@ -57,9 +57,22 @@ class QuickScheduler(Scheduler):
             return None
         key = (t, proc.uri, tuple(args.items()))
         if key not in self.memo:
-            self.memo[key] = self._at(t, proc, args, robot, ())
+            blocked = self.blocked(t, proc, key[2], robot)
+            self.memo[key] = None if blocked else self._at(t, proc, args, robot, ())
         hit = self.memo[key]
         return (replace(hit[0], path=(perform,)), hit[1]) if hit is not None else None
+
+    def blocked(self, t: int, proc: m.AtomicProcess, args: tuple, robot: str | None) -> bool:
+        """Whether every item some demand of the step could take is held across `t` (so `assign` fails).
+
+        The cheap test first: a robot still driving is busy at the other robots'
+        ends, where the search asks again for all its steps.
+        """
+        key = (proc.uri, args)
+        if key not in self.known:
+            self.known[key] = demands(PlanStep(t, 0, proc.uri, args, robot, ()), self.model)
+        busy = {r for r, s, e in self.held if s < t < e}
+        return bool(busy) and any(all(r in busy for r in need.options) for need in self.known[key])
 
     def assign(self, step: PlanStep) -> tuple[str, ...] | None:
         """Free resources for each of the step's demands (as Scheduler.assign)."""
