@@ -20,6 +20,7 @@ Conventions (see the report in DESIGN.md terms):
 
 from __future__ import annotations
 
+import itertools
 import logging
 import weakref
 from collections.abc import Callable, Iterable, Iterator
@@ -715,11 +716,37 @@ def _trans_any_order(node: AnyOrd, env: Bindings, step: PlanStep, ctx: Ctx,
             return out
         lock = relabel(later(node.lock, end(node.current)), ctx.static.label(node.uri))
     children = (Pending(c, node.tag, lock) for c in node.pending)
+    instant = _instant(node.pending, node.tag, lock, env, ctx, seen)
     for i, child in distinct(children, ctx.static):
-        rest = node.pending[:i] + node.pending[i + 1:]
-        out += [(AnyOrd(node.uri, c, rest, node.tag, lock), e)
-                for c, e in _trans(child, env, step, ctx, seen)]
+        for rest in _rests(node.pending, i, instant):
+            out += [(AnyOrd(node.uri, c, rest, node.tag, lock), e)
+                    for c, e in _trans(child, env, step, ctx, seen)]
     return out
+
+
+MAX_INSTANT = 3  # instant children whose every subset is tried; beyond, all or one at a time
+
+
+def _instant(pending: tuple[m.Construct, ...], tag: str, lock: Mark, env: Bindings, ctx: Ctx,
+             seen: Seen) -> tuple[int, ...]:
+    """Pending children that may finish with no step at `lock` (an If whose branch there is empty)."""
+    return tuple(j for j, c in enumerate(pending) if _final(Pending(c, tag, lock), env, ctx.quiet(), seen))
+
+
+def _rests(pending: tuple[m.Construct, ...], i: int,
+           instant: tuple[int, ...]) -> list[tuple[m.Construct, ...]]:
+    """What stays pending once child `i` starts: all others, or without some that ran instantly before it.
+
+    An Any-Order runs one child at a time, so a child that needs no step at
+    this moment (its condition read now) may have run, taking no time, just
+    before child `i` starts; later its condition may read otherwise.
+    """
+    others = [j for j in instant if j != i]
+    if len(others) <= MAX_INSTANT:
+        drops = [set(d) for r in range(len(others) + 1) for d in itertools.combinations(others, r)]
+    else:
+        drops = [set(), set(others)] + [{j} for j in others]
+    return [tuple(c for j, c in enumerate(pending) if j != i and j not in d) for d in drops]
 
 
 def _branch_words(g: Guard) -> str:

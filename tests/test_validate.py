@@ -130,6 +130,23 @@ def test_an_empty_branch_may_be_tested_until_its_successor_starts(a3_start, ok):
     assert result.ok is ok
 
 
+@pytest.mark.parametrize("steps, ok", [
+    (("open",), True),  # the If ran first, instantly: the door was closed, its branch empty
+    (("open", "a1"), True),  # the If ran after the door opened: A1
+    (("a1", "open"), False),  # A1 while the door is still closed
+    (("a1",), False),  # the door never opens
+])
+def test_an_instant_any_order_child_may_run_before_the_others(steps, ok):
+    """Any-Order(open_door, If(open, a1, nothing)): the If reads the door when it runs."""
+    opener = _opener(ticks=100)
+    body = m.AnyOrder(EX + "any", (perform(opener, "p0"),
+                                    m.IfThenElse(EX + "if", OPEN, perform(A1, "p1"), None)))
+    mg = single_model(lambda _: body, [opener, A1])
+    made = {"open": lambda t: step(opener, t, "AMIGO"), "a1": lambda t: step(A1, t, "AMIGO")}
+    result = verdict(mg, *(made[name](100 * k) for k, name in enumerate(steps)))
+    assert result.ok is ok, result.reason
+
+
 @pytest.mark.parametrize("second_start, ok", [(50, False), (0, False), (100, True)])
 def test_a_fact_a_step_deletes_is_used_up_when_it_starts(second_start, ok):
     """Two takers of one open door: the second may not use it while the first still runs."""
