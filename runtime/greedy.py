@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 
 from compiler import model as m
@@ -35,7 +35,7 @@ from runtime.baseline import objective, step_limit
 from runtime.baseline_steps import Held, is_done
 from runtime.feasibility import no_plan_reason
 from runtime.greedy_deadends import DeadEnds
-from runtime.greedy_rank import RULES, Ranked, rank
+from runtime.greedy_rank import ORDER, RULES, Ranked, rank
 from runtime.greedy_sift import Sifter
 from runtime.greedy_static import Statics, statics
 from runtime.greedy_steps import Grounder, Option, options
@@ -82,12 +82,9 @@ def know(model: m.ProcessModel) -> Known:
     return Known(grounder, deadends, facts, Twins(model), Sifter(model, deadends, facts))
 
 
-# (rule, strict) in the order tried (measured on parties, hospital, fleet and nested instances);
-# the permissive pass last catches programs that must undo what a waiting step needs
-PASSES: tuple[tuple[str, bool], ...] = (
-    ("end-shared", True), ("end-any", True), ("start-follow-any", True), ("end-follow", True),
-    ("start-follow", True), ("start-follow-any", False),
-)
+# (rule, strict) in the order tried: runtime.greedy_rank.ORDER, measured on parties, hospital, fleet and
+# nested instances; its permissive pass last catches programs that must undo what a waiting step needs
+PASSES: tuple[tuple[str, bool], ...] = ORDER
 
 
 @dataclass
@@ -176,13 +173,16 @@ def _plan(program: Program, model: m.ProcessModel) -> Plan:
 
 
 def construct(model: m.ProcessModel, goal: m.Goal, timeout: float = 60.0, budget: float = 1.0,
-              passes: tuple[tuple[str, bool], ...] = PASSES, check: bool = True) -> Plan | None:
+              passes: tuple[tuple[str, bool], ...] = PASSES, check: bool = True,
+              stop: Callable[[], bool] | None = None) -> Plan | None:
     """A plan built by list scheduling, the cheapest of the passes run, or None.
 
     `passes` are (rule name, strict) pairs (runtime.greedy_rank.RULES), run in
     turn until one finds a plan; further passes run only while less than
     `budget` seconds have gone by. The plan is validated (runtime.validate)
     unless `check` is False, for a caller that validates every plan itself.
+    `stop()` turning true skips the passes not yet begun (a caller running
+    passes beside a planner stops when the planner is done).
     None means no pass finished within `timeout` seconds, or the cheap "no
     plan" checks (runtime.feasibility) fired: it proves nothing about solvability.
     """
@@ -192,7 +192,7 @@ def construct(model: m.ProcessModel, goal: m.Goal, timeout: float = 60.0, budget
     known = know(model)
     found: list[Plan] = []
     for name, strict in passes:
-        if found and time.monotonic() - t0 >= budget:
+        if found and time.monotonic() - t0 >= budget or stop is not None and stop():
             break
         search = Search(model, goal, RULES[name], strict, t0 + timeout, known)
         done = search.run()

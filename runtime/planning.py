@@ -190,6 +190,8 @@ def plan_compiled(
         seed = _seed(comp, timeout if planner == SEED_PLANNER else SEED_SHARE * timeout)
     if seed is not None:
         attempts.append(seed)
+    if planner == SEED_PLANNER and polish and seed.plan is not None:  # no engine to run beside
+        seed.plan = _other_passes(seed.plan, comp, max(0.0, SEED_SHARE * timeout - seed.seconds))
     engines = [] if planner == SEED_PLANNER else _planners(comp.compiled.encoding, planner, optimal)
     bound = lower_bound(comp.model, comp.goal)
     side = _SeedPolish(comp, seed, timeout) if polish and _above(seed, bound) and engines else None
@@ -228,12 +230,29 @@ class _SeedPolish:
         self.plan: Plan | None = None
 
     def run(self, done) -> None:
-        """Polish until the engine is done (or the timeout); keep the result in `plan`."""
+        """The constructive planner's other rules, then local search on the best, until the engine is done."""
         model, goal = self.comp.model, self.comp.goal
         try:
-            self.plan = improve_plan(self.seed.plan, model, goal, self.timeout, stop=done)
+            self.plan = _other_passes(self.seed.plan, self.comp, self.timeout, done)
+            self.plan = improve_plan(self.plan, model, goal, self.timeout, stop=done)
         except Exception:  # noqa: BLE001 - a failed polish must not lose the engine's answer
             log.exception("local search beside the planner failed")
+
+
+def _other_passes(plan: Plan, comp: Compilation, timeout: float, stop=None) -> Plan:
+    """The shortest of `plan` and the constructive planner's plans under its other priority rules.
+
+    The first plan comes from the first rule alone (soonest); no rule wins
+    everywhere (runtime.greedy_rank.ORDER), so the others run once it is shown.
+    """
+    from runtime.greedy import PASSES, construct
+
+    other = construct(comp.model, comp.goal, timeout, budget=float("inf"), passes=PASSES[1:], stop=stop)
+    if other is None or objective(other) >= objective(plan):
+        return plan
+    log.info("greedy: another rule's plan is shorter: %d -> %d ticks", plan.makespan, other.makespan)
+    other.encoding = plan.encoding
+    return other
 
 
 def _polish(result: PlanResult, seconds: float) -> None:
