@@ -234,6 +234,7 @@ class _SeedPolish:
         model, goal = self.comp.model, self.comp.goal
         try:
             self.plan = _other_passes(self.seed.plan, self.comp, self.timeout, done)
+            self.before = self.plan.makespan  # what local search starts from
             self.plan = improve_plan(self.plan, model, goal, self.timeout, stop=done)
         except Exception:  # noqa: BLE001 - a failed polish must not lose the engine's answer
             log.exception("local search beside the planner failed")
