@@ -143,6 +143,8 @@ class Static:
     # steps consumed -> what enter() made of each node then: shared by every context of that count
     entries: dict[int, dict] = field(default_factory=dict)
     advanced: dict[int, tuple] = field(default_factory=dict)  # Seq id -> (Seq, the Seq moved on)
+    reach: dict[str, frozenset[str]] = field(default_factory=dict)  # process -> atomics it may run
+    performs: dict[int, tuple] = field(default_factory=dict)  # node/construct id -> (it, its atomics)
 
     def entered(self, consumed: int) -> dict:
         """The enter() results of contexts that have consumed `consumed` steps (a few counts kept)."""
@@ -185,7 +187,29 @@ def build_static(model: m.ProcessModel) -> Static:
             static.labels[c.uri] = f"{KIND_NAMES.get(type(c), type(c).__name__)} {local(c.uri)}"
         static.loop_locals.update(_loop_locals(proc.body, {p.uri for p in proc.parameters}))
         static.single_use.update(_single_use(model, proc))
+    static.reach.update(_process_reach(model))
     return static
+
+
+ANY_PROCESS = "*"  # in a reach set: the part may run anything (it performs an unknown process)
+
+
+def _process_reach(model: m.ProcessModel) -> dict[str, frozenset[str]]:
+    """For every process, the processes running it may perform (itself and its callees, transitively)."""
+    direct: dict[str, set[str]] = {p.uri: {p.uri} for p in model.atomic}
+    calls: dict[str, set[str]] = {}
+    for proc in model.composite:
+        called = {c.process for c in m.walk(proc.body) if isinstance(c, m.Perform)} \
+            if proc.body is not None else set()
+        direct[proc.uri] = {proc.uri} | {u if u in model.processes else ANY_PROCESS for u in called}
+        calls[proc.uri] = {u for u in called if isinstance(model.processes.get(u), m.CompositeProcess)}
+    changed = True
+    while changed:  # close over calls (recursive processes reach a fixed point)
+        changed = False
+        for uri, callees in calls.items():
+            grown = direct[uri].union(*(direct[c] for c in callees))
+            changed, direct[uri] = changed or grown != direct[uri], grown
+    return {uri: frozenset(v) for uri, v in direct.items()}
 
 
 def _single_use(model: m.ProcessModel, proc: m.CompositeProcess) -> set[str]:
@@ -350,6 +374,27 @@ class Guard(Node):
 
 
 Config = tuple[Node, Bindings]
+
+
+def _hash_once(cls: type) -> None:
+    """Make a frozen node class compute its (deep) hash once: readings are deduplicated every step."""
+    deep = cls.__hash__
+
+    def cached(self: Node) -> int:
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = deep(self)
+            object.__setattr__(self, "_hash", h)
+        return h
+
+    def state(self: Node) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "_hash"}  # hashes differ per process
+
+    cls.__hash__, cls.__getstate__ = cached, state  # type: ignore[method-assign]
+
+
+for _cls in (Empty, Done, Pending, Waiting, Seq, Par, AnyOrd, Guard):
+    _hash_once(_cls)
 
 
 # ------------------------------------------------------------- context ----
@@ -585,7 +630,8 @@ def end(node: Node) -> Mark:
 
 def _unify_step(w: Waiting, step: PlanStep, env: Bindings, ctx: Ctx) -> Bindings | str:
     """Bind the Perform's terms to the step's arguments, or say why they do not fit."""
-    values, b = dict(step.args), dict(ctx.env(env))
+    values, old = dict(step.args), ctx.env(env)
+    new: dict[m.Var, m.Const] = {}  # bindings this step adds; the rest are shared, not rehashed
     proc = ctx.static.model.processes[w.perform.process]
     for uri, term in w.perform.args:
         value = values.get(uri)
@@ -593,13 +639,14 @@ def _unify_step(w: Waiting, step: PlanStep, env: Bindings, ctx: Ctx) -> Bindings
             if uri in {p.uri for p in proc.outputs}:
                 continue  # an output the planner did not report
             return f"lacks the argument {local(uri)}"
-        bound = term if isinstance(term, m.Const) else b.get(term)
+        bound = term if isinstance(term, m.Const) else old.get(term, new.get(term))
         if bound is not None and not same_value(bound, value):
             return f"has {local(uri)}={value}, but {show(term)} is {bound} ({local(w.perform.uri)})"
         if bound is None and not type_ok(term.type, value, ctx.static.model.world):  # type: ignore
             return f"has {local(uri)}={value}, which is not a {local(term.type)}"  # type: ignore
-        b.setdefault(term, value)  # type: ignore[arg-type]
-    return Bindings(b.items())
+        if term not in old:
+            new.setdefault(term, value)  # type: ignore[arg-type]  # constants too, as before
+    return env | Bindings(new.items()) if new else env
 
 
 def type_ok(cls: str, value: m.Const, world: m.World) -> bool:
@@ -776,7 +823,69 @@ _TRANS: dict[type, Callable[..., list[Config]]] = {
 
 def _trans(node: Node, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen = NOTHING_SEEN) -> list[Config]:
     """Every configuration the node can be in after consuming `step`."""
+    if not may_perform(node, step.process, ctx.static):
+        return []  # nothing in it runs this process: no move and nothing to explain
     return _TRANS[type(node)](node, env, step, ctx, seen)
+
+
+def may_perform(node: Node, process: str, static: Static) -> bool:
+    """Whether some step of `process` could ever be consumed inside the node."""
+    reach = _node_reach(node, static)
+    return process in reach or ANY_PROCESS in reach
+
+
+MAX_PERFORMS = 200_000  # nodes and constructs whose reach is remembered
+
+
+def _remembered(obj: object, static: Static, compute: Callable[[], frozenset[str]]) -> frozenset[str]:
+    """The reach of a node or construct, computed once per object (kept alive: its id stays its own)."""
+    memo = static.performs
+    hit = memo.get(id(obj))
+    if hit is not None and hit[0] is obj:
+        return hit[1]
+    reach = compute()
+    if len(memo) >= MAX_PERFORMS:
+        memo.clear()
+    memo[id(obj)] = (obj, reach)
+    return reach
+
+
+def _construct_reach(c: m.Construct, static: Static) -> frozenset[str]:
+    """The atomic processes a construct may execute (unknown constructs: anything)."""
+    def compute() -> frozenset[str]:
+        out: set[str] = set()
+        for x in m.walk(c):
+            if type(x) not in _ENTER:
+                out.add(ANY_PROCESS)
+            elif isinstance(x, m.Perform):
+                out |= static.reach.get(x.process, {ANY_PROCESS})
+        return frozenset(out)
+    return _remembered(c, static, compute)
+
+
+def _parts_reach(nodes: Iterable[Node], constructs: Iterable[m.Construct],
+                 static: Static) -> frozenset[str]:
+    return frozenset().union(*(_node_reach(n, static) for n in nodes),
+                             *(_construct_reach(c, static) for c in constructs))
+
+
+_NODE_REACH: dict[type, Callable[[Node, Static], frozenset[str]]] = {
+    Empty: lambda n, s: frozenset(), Done: lambda n, s: frozenset(),
+    Waiting: lambda n, s: frozenset({n.perform.process}),  # type: ignore[attr-defined]
+    Pending: lambda n, s: _construct_reach(n.construct, s),  # type: ignore[attr-defined]
+    Seq: lambda n, s: _parts_reach((n.current, *n.detached), (c for c, _ in n.rest), s),  # type: ignore
+    Par: lambda n, s: _parts_reach(n.branches, (), s),  # type: ignore[attr-defined]
+    AnyOrd: lambda n, s: _parts_reach((n.current,) if n.current is not None else (),  # type: ignore
+                                      n.pending, s),  # type: ignore[attr-defined]
+    Guard: lambda n, s: _node_reach(n.body, s),  # type: ignore[attr-defined]
+}
+
+
+def _node_reach(node: Node, static: Static) -> frozenset[str]:
+    """The atomic processes a node may still execute, remembered per node."""
+    if isinstance(node, Pending):
+        return _construct_reach(node.construct, static)
+    return _remembered(node, static, lambda: _NODE_REACH[type(node)](node, static))
 
 
 def _final_waiting(w: Waiting, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
