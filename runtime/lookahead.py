@@ -16,8 +16,9 @@ pruned replay fails.
 
 from __future__ import annotations
 
+import itertools
 import logging
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 from compiler import model as m
@@ -28,6 +29,8 @@ from runtime.timeline import same_value
 
 log = logging.getLogger(__name__)
 
+MAX_MUSTS = 100_000  # nodes whose must-run Performs are remembered
+
 @dataclass
 class Lookahead:
     """The whole plan, to judge readings by the steps still to come (a `progress` keep hook)."""
@@ -36,6 +39,9 @@ class Lookahead:
     steps: Sequence[PlanStep]  # in the order progress consumes them
     pruned: int = 0  # readings dropped so far
     _later: dict[str, list[tuple[int, PlanStep]]] = field(default_factory=dict)
+    _answers: dict[tuple, bool] = field(default_factory=dict)  # (process, ready, values, i) -> matched
+    _envs: dict[frozenset, dict] = field(default_factory=dict)  # bindings as dicts, this step
+    _must_memo: dict[int, tuple] = field(default_factory=dict)  # node id -> (node, its timed musts)
 
     def __post_init__(self) -> None:
         for i, s in enumerate(self.steps):
@@ -44,6 +50,7 @@ class Lookahead:
 
     def __call__(self, configs: tuple[pg.Config, ...], i: int) -> tuple[pg.Config, ...]:
         """The readings after step `i` that later steps can finish (all of them if none can)."""
+        self._answers, self._envs = {}, {}  # readings share most musts: each question once per step
         kept = tuple(c for c in configs if not self.doomed(c, i))
         if not kept:
             return configs  # the replay fails anyway; let the plain one say where
@@ -53,14 +60,49 @@ class Lookahead:
     def doomed(self, config: pg.Config, i: int) -> bool:
         """Whether some Perform the reading must run matches no step after step `i`."""
         node, env = config
-        bound = dict(env)
-        return any(not self._matched(p, ready, bound, i) for p, ready in timed_musts(node, self.model))
+        bound = self._envs.get(env)
+        if bound is None:
+            bound = self._envs[env] = dict(env)
+        return any(not self._matched(p, ready, bound, i) for p, ready in self._musts(node))
+
+    def _musts(self, node: pg.Node) -> tuple[tuple[m.Perform, int], ...]:
+        """timed_musts of a node, remembered per node (readings share their untouched parts)."""
+        hit = self._must_memo.get(id(node))
+        if hit is not None and hit[0] is node:
+            return hit[1]
+        musts = tuple(self._compose(node))
+        if len(self._must_memo) >= MAX_MUSTS:
+            self._must_memo.clear()
+        self._must_memo[id(node)] = (node, musts)  # keeps the node alive: its id stays its own
+        return musts
+
+    def _compose(self, node: pg.Node) -> Iterator[tuple[m.Perform, int]]:
+        """timed_musts, its parts' shares remembered (only a reading's changed path is new)."""
+        if isinstance(node, pg.Seq):
+            parts: tuple[pg.Node, ...] = (node.current, *node.detached)
+            rest = pg.Seq(node.uri, pg.Empty(pg.Mark()), node.rest)  # its rest, ready at 0
+        elif isinstance(node, pg.Par):
+            parts, rest = node.branches, None
+        elif isinstance(node, pg.Guard):
+            parts, rest = (node.body,), None
+        else:
+            return timed_musts(node, self.model)
+        return itertools.chain(*(self._musts(p) for p in parts),
+                               timed_musts(rest, self.model) if rest is not None else ())
 
     def _matched(self, perform: m.Perform, ready: int, bound: dict, i: int) -> bool:
-        outputs = self._outputs.get(perform.process, set())
         want = [(uri, t if isinstance(t, m.Const) else bound.get(t)) for uri, t in perform.args]
         want = [(uri, v) for uri, v in want if v is not None]
-        for j, step in self._later.get(perform.process, ()):
+        key = (perform.process, ready, tuple(want), i)
+        answer = self._answers.get(key)
+        if answer is None:
+            answer = self._answers[key] = self._search(perform.process, ready, want, i)
+        return answer
+
+    def _search(self, process: str, ready: int, want: list[tuple[str, m.Const]], i: int) -> bool:
+        """Whether a step after step `i`, starting at `ready` or later, fits the bound values."""
+        outputs = self._outputs.get(process, set())
+        for j, step in self._later.get(process, ()):
             if j > i and step.start >= ready and _fits(step, want, outputs):
                 return True
         return False
