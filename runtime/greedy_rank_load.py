@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from compiler import model as m
+from runtime.memo import per_model
 
 
 @dataclass(frozen=True)
@@ -58,14 +59,4 @@ def loads(model: m.ProcessModel) -> Loads:
     return Loads(capable, share)
 
 
-_CACHE: dict[int, tuple[m.ProcessModel, Loads]] = {}  # id(model) -> (model, loads); the model pins its id
-
-
-def loads_of(model: m.ProcessModel) -> Loads:
-    """loads(model), computed once per model (the rules ask at every step)."""
-    hit = _CACHE.get(id(model))
-    if hit is None or hit[0] is not model:
-        if len(_CACHE) > 32:
-            _CACHE.clear()
-        hit = _CACHE[id(model)] = (model, loads(model))
-    return hit[1]
+loads_of = per_model(loads)  # the rules ask at every step

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 from compiler import model as m
 from runtime.greedy_static import mean_travel
+from runtime.memo import per_model
 
 
 def _least(parts: list[int]) -> int:
@@ -105,14 +106,4 @@ def tails(model: m.ProcessModel) -> dict[str, int]:
     return {uri: local + t.after(t.home[uri]) for uri, local in t.local.items()}
 
 
-_CACHE: dict[int, tuple[m.ProcessModel, dict[str, int]]] = {}  # id(model) -> (model, tails); model pins id
-
-
-def tails_of(model: m.ProcessModel) -> dict[str, int]:
-    """tails(model), computed once per model."""
-    hit = _CACHE.get(id(model))
-    if hit is None or hit[0] is not model:
-        if len(_CACHE) > 32:
-            _CACHE.clear()
-        hit = _CACHE[id(model)] = (model, tails(model))
-    return hit[1]
+tails_of = per_model(tails)  # the rules ask at every step

@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from compiler import model as m
+from runtime.memo import per_model
 
 
 @dataclass(frozen=True)
@@ -37,15 +38,10 @@ class Scope:
 
 
 Table = dict[str, tuple[Scope, ...]]
-_CACHE: dict[tuple[int, str], tuple[m.ProcessModel, Table]] = {}
-
-
+@per_model
 def scopes_of(model: m.ProcessModel, goal: str) -> Table:
     """Atomic Perform URI -> its scopes, innermost first (cached per model and goal process)."""
-    hit = _CACHE.get((id(model), goal))
-    if hit is None or hit[0] is not model:
-        hit = _CACHE[(id(model), goal)] = (model, _Index(model, goal).table())
-    return hit[1]
+    return _Index(model, goal).table()
 
 
 class _Index:
