@@ -370,7 +370,22 @@ class World:
         yield from self.things.values()
 
     def individual(self, uri: str) -> Individual:
-        for ind in self.individuals():
+        """The individual named `uri`, looked up by key (the interpreter asks millions of times).
+
+        In the order `individuals` yields them: robots, hardware, locations, things.
+        """
+        robot = self.robots.get(uri)
+        if robot is not None and robot.uri == uri:
+            return robot
+        for r in self.robots.values():
+            for hw in r.hardware:
+                if hw.uri == uri:
+                    return hw
+        for table in (self.locations, self.things):
+            ind = table.get(uri)
+            if ind is not None and ind.uri == uri:
+                return ind
+        for ind in self.individuals():  # a table keyed otherwise than by URI
             if ind.uri == uri:
                 return ind
         raise KeyError(uri)
