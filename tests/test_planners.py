@@ -195,3 +195,20 @@ def test_work_alongside_a_solve_is_told_when_the_answer_is_in(fakes, compiled, t
     outcome = solve(compiled.compiled, "fake-hang", timeout=1.0, alongside=work)
     assert outcome.status is PlanStatus.TIMEOUT
     assert len(seen) == 1 and seen[0][0] and seen[0][1] < 15  # told, and joined before solve returned
+
+
+PARTY = A1_1.parent.parent / "cocktail_party"
+
+
+def test_greedy_s_other_rules_replace_a_longer_first_plan() -> None:
+    """The first plan comes from the first rule; the others run after it and the shortest stands."""
+    from runtime.greedy import PASSES, construct
+    from runtime.planning import _other_passes
+
+    comp = compile_files([PARTY], encoding="htn")
+    first = construct(comp.model, comp.goal, budget=0.0)
+    others = construct(comp.model, comp.goal, budget=float("inf"), passes=PASSES[1:])
+    better = _other_passes(first, comp, 60.0)
+    assert others.makespan < first.makespan  # on the party another rule wins (148.7 vs 155.7 s)
+    assert better.makespan == others.makespan and validate(better, comp.model, comp.goal).ok
+    assert _other_passes(first, comp, 60.0, stop=lambda: True) is first  # a finished engine stops them
