@@ -95,6 +95,15 @@ def test_idle_keeps_the_scarce_robot_from_being_pushed_later() -> None:
     assert _plan(model, goal, "balance").makespan == 50
 
 
+def _guest(i: int, where: str, find: m.AtomicProcess, ask: m.AtomicProcess,
+           then: m.AtomicProcess) -> m.Sequence:
+    """Guest i: one robot drives to `where` to find them and asks; then `then`, by any robot."""
+    who = m.Var(f"{EX}who{i}", find.parameters[0].type)
+    steps = (perform(find, f"find{i}", robot=who, to=m.Const(EX + where)),
+             perform(ask, f"ask{i}", robot=who), perform(then, f"{then.name.lower()}{i}"))
+    return m.Sequence(EX + f"guest{i}", steps)
+
+
 def test_opening_finishes_a_begun_part_before_the_next() -> None:
     """AMIGO finds (driving) and asks twice, each pair on one robot; PICO serves after each ask.
 
@@ -105,13 +114,8 @@ def test_opening_finishes_a_begun_part_before_the_next() -> None:
     find, ask = action("Find", 10.0, ("Arm", "Base"), travel=True), action("Ask", 2.0, ("Arm", "Base"))
     serve = action("Serve", 10.0, ("Tray", "Base"))
 
-    def guest(i: int, where: str) -> m.Sequence:
-        who = m.Var(f"{EX}who{i}", find.parameters[0].type)
-        steps = (perform(find, f"find{i}", robot=who, to=m.Const(EX + where)),
-                 perform(ask, f"ask{i}", robot=who), perform(serve, f"serve{i}"))
-        return m.Sequence(EX + f"guest{i}", steps)
-
-    model, goal = single_model(lambda a: _split_join(guest(1, "near"), guest(2, "next")), [find, ask, serve])
+    guests = _split_join(_guest(1, "near", find, ask, serve), _guest(2, "next", find, ask, serve))
+    model, goal = single_model(lambda a: guests, [find, ask, serve])
     nearby = location("next", 3.5, 0)
     model.world.locations[nearby.uri] = nearby
     assert _plan(model, goal, "balance").makespan == 455
@@ -128,13 +132,8 @@ def test_free_spare_lets_the_scarce_robot_ask_the_guest_it_found() -> None:
     find, ask = action("Find", 2.0, ("Kinect", "Base"), travel=True), action("Ask", 20.0, ("Kinect", "Base"))
     pick = action("Pick", 10.0, ("Arm", "Base"))
 
-    def guest(i: int, where: str) -> m.Sequence:
-        who = m.Var(f"{EX}who{i}", find.parameters[0].type)
-        steps = (perform(find, f"find{i}", robot=who, to=m.Const(EX + where)),
-                 perform(ask, f"ask{i}", robot=who), perform(pick, f"pick{i}"))
-        return m.Sequence(EX + f"guest{i}", steps)
-
-    model, goal = single_model(lambda a: _split_join(guest(1, "near"), guest(2, "far")), [find, ask, pick])
+    guests = _split_join(_guest(1, "near", find, ask, pick), _guest(2, "far", find, ask, pick))
+    model, goal = single_model(lambda a: guests, [find, ask, pick])
     asks = {r: [(s.robot, s.start) for s in _plan(model, goal, r).steps if s.process == ask.uri]
             for r in ("balance", "balance-free")}
     assert _plan(model, goal, "balance").makespan == 650 and (EX + "AMIGO", 350) in asks["balance"]
