@@ -88,13 +88,7 @@ def renamer(instance: str, only: Callable[[m.Var], bool] = lambda v: True) -> Ca
 
 
 def _condition_vars(c: m.Condition) -> set[str]:
-    if isinstance(c, m.Atom):
-        return {a.id for a in c.args if isinstance(a, m.Var)}
-    if isinstance(c, m.Compare):
-        return {a.id for a in (c.left, c.right) if isinstance(a, m.Var)}
-    if isinstance(c, m.Not):
-        return _condition_vars(c.arg)
-    return set().union(*(_condition_vars(a) for a in c.args))
+    return {v.id for v in _condition_var_terms(c)}
 
 
 def _condition_var_terms(c: m.Condition) -> set[m.Var]:
@@ -409,7 +403,6 @@ class Ctx:
     now: float = float("inf")  # start of the step being consumed; no later test can matter
     states: dict[float, State] = field(default_factory=dict)  # state_at is costly: once per time
     envs: dict[Bindings, dict] = field(default_factory=dict)  # bindings as dicts, built once
-    entered: dict[tuple[int, Seen], tuple[Node, list[Node], Seen]] = field(default_factory=dict)
     befores: dict[tuple, bool] = field(default_factory=dict)  # holds_before_now, once per question
 
     def miss(self, step: PlanStep | None, why: str, rank: int = 1) -> None:
