@@ -26,6 +26,7 @@ import weakref
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
+from typing import TypeVar
 
 from compiler import model as m
 from compiler.errors import ModelError, OwlsError
@@ -33,6 +34,7 @@ from runtime.plan import PlanStep
 from runtime.timeline import State, Timeline, same_value
 
 log = logging.getLogger(__name__)
+T = TypeVar("T")
 
 Bindings = frozenset  # of (Var, Const) pairs: hashable, order-free
 INSTANCE = "@@"  # separates a variable's id from the instance that renamed it
@@ -581,16 +583,25 @@ def enter(p: Pending, ctx: Ctx, seen: Seen) -> tuple[list[Node], Seen]:
     step's progress enter the same nodes again: the result depends only on the
     node's value and the step count, so it is kept per count for all contexts.
     """
-    table = ctx.static.entered(ctx.consumed)
     key = (id(p.construct), p.tag, p.ready, seen)  # equal Pendings are made anew (Sequences advancing)
-    hit = table.get(key)
-    if hit is not None and hit[0] is p.construct:
-        return hit[1], hit[2]
-    nodes, after = _enter(p, ctx, seen)
-    if len(table) >= MAX_ENTRIES:
-        table.clear()  # a long search at one depth: start the table afresh
-    table[key] = (p.construct, nodes, after)  # keeps the construct alive: its id stays its own
-    return nodes, after
+    table = ctx.static.entered(ctx.consumed)
+    return _memo(table, key, p.construct, lambda: _enter(p, ctx, seen), MAX_ENTRIES)
+
+
+def _memo(memo: dict, key: object, owner: object, compute: Callable[[], T], cap: int) -> T:
+    """`compute()`, remembered under `key` while `owner` (whose id is in the key) is the same object.
+
+    The entry keeps `owner` alive, so its id cannot be reused for another
+    object; a table past `cap` entries starts afresh.
+    """
+    hit = memo.get(key)
+    if hit is not None and hit[0] is owner:
+        return hit[1]
+    value = compute()
+    if len(memo) >= cap:
+        memo.clear()
+    memo[key] = (owner, value)
+    return value
 
 
 def _enter(p: Pending, ctx: Ctx, seen: Seen) -> tuple[list[Node], Seen]:
@@ -678,15 +689,7 @@ def _advance(node: Seq, ctx: Ctx) -> Seq | None:
     """The Sequence moved on to its next child (a Split is released at once), made once per node."""
     if not node.rest:
         return None
-    memo = ctx.static.advanced
-    hit = memo.get(id(node))
-    if hit is not None and hit[0] is node:
-        return hit[1]
-    if len(memo) >= MAX_ADVANCED:
-        memo.clear()
-    nxt = _advanced(node, ctx)
-    memo[id(node)] = (node, nxt)  # keeps the node alive: its id stays its own
-    return nxt
+    return _memo(ctx.static.advanced, id(node), node, lambda: _advanced(node, ctx), MAX_ADVANCED)
 
 
 def _advanced(node: Seq, ctx: Ctx) -> Seq:
@@ -831,16 +834,8 @@ MAX_PERFORMS = 200_000  # nodes and constructs whose reach is remembered
 
 
 def _remembered(obj: object, static: Static, compute: Callable[[], frozenset[str]]) -> frozenset[str]:
-    """The reach of a node or construct, computed once per object (kept alive: its id stays its own)."""
-    memo = static.performs
-    hit = memo.get(id(obj))
-    if hit is not None and hit[0] is obj:
-        return hit[1]
-    reach = compute()
-    if len(memo) >= MAX_PERFORMS:
-        memo.clear()
-    memo[id(obj)] = (obj, reach)
-    return reach
+    """The reach of a node or construct, computed once per object."""
+    return _memo(static.performs, id(obj), obj, compute, MAX_PERFORMS)
 
 
 def _construct_reach(c: m.Construct, static: Static) -> frozenset[str]:
