@@ -140,7 +140,8 @@ def run_cell(doc: dict[str, Any]) -> dict[str, Any]:
     """Run one cell (given as JSON, so any backend can ship it) and return its result record."""
     cell = Cell.from_json(doc)
     if not cell.applicable:
-        return {"status": "n/a", "message": f"{cell.planner} does not take the {cell.encoding} encoding"}
+        why = cell.refusal or f"{cell.planner} does not take the {cell.encoding} encoding"  # older matrices
+        return {"status": "n/a", "message": why}
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="owlsplan-cell-") as tmp:
         proc = _spawn(cell, Path(tmp))

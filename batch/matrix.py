@@ -3,9 +3,10 @@
 Cells whose planner does not take the encoding are kept as `n/a` so the
 table shows the whole grid; the planner's registry entry decides, not a list
 of exceptions: runtime.planners for the engines, batch.pseudo for owlsplan's
-own searches (baseline, greedy, auto). A pseudo-planner that plans on the
-model (baseline, greedy) needs no encoding: one cell per instance, encoding
-`-`.
+own searches (baseline, greedy, auto; `auto` also needs an installed engine
+for the encoding). The cell keeps the reason as its `refusal`. A
+pseudo-planner that plans on the model (baseline, greedy) needs no encoding:
+one cell per instance, encoding `-`.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import json
 import logging
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from batch.pseudo import PSEUDO_PLANNERS, pseudo_planner
 from compiler.errors import UsageError
@@ -62,6 +63,7 @@ class Cell:
     inputs: tuple[str, ...] = ()  # the instance's files, once generated
     spec: dict[str, Any] = field(default_factory=dict, compare=False)  # the planner's registry entry
     improve: float = 3.0  # anytime planners improve for this many times their first plan's time
+    refusal: str = ""  # why the cell is n/a (not applicable), in one line
 
     def __post_init__(self) -> None:
         if self.timeout <= 0 or self.memory_mb <= 0 or self.improve < 0:
@@ -105,28 +107,43 @@ def _check_encodings(encodings: list[str]) -> None:
         raise UsageError(f"unknown encoding {unknown[0]!r} (known: {', '.join(ENCODINGS)})")
 
 
-def placement(planner: str, encoding: str) -> tuple[str, bool, dict[str, Any]]:
-    """(encoding, applicable, engine registry entry) of one planner/encoding cell.
+class Placement(NamedTuple):
+    """Where one planner/encoding pair lands: the cell's encoding, why it is n/a ('' if not), the spec."""
 
-    A pseudo-planner that plans on the model gets encoding `-` whatever was asked.
-    """
+    encoding: str
+    refusal: str
+    spec: dict[str, Any]  # the engine's registry entry ({} for a pseudo-planner)
+
+    @property
+    def applicable(self) -> bool:
+        return not self.refusal
+
+
+def placement(planner: str, encoding: str) -> Placement:
+    """The cell of one planner/encoding pair; a model-only pseudo-planner gets `-` whatever was asked."""
     pseudo = pseudo_planner(planner)
     if pseudo is None:
         spec = planner_entry(planner)
-        return encoding, encoding in spec["encodings"], spec
-    if pseudo.model_only:
-        return NO_ENCODING, True, {}
-    return encoding, encoding in pseudo.encodings, {}
+        takes = encoding in spec["encodings"]
+        return Placement(encoding, "" if takes else f"{planner} does not take the {encoding} encoding", spec)
+    return Placement(NO_ENCODING if pseudo.model_only else encoding, pseudo.refusal(encoding), {})
 
 
-def _pairs(planners: list[str], encodings: list[str]) -> list[tuple[str, str, bool, dict[str, Any]]]:
-    """(planner, encoding, applicable, registry entry) for the grid; model-only planners once."""
+def place_cell(instance: Instance, planner: str, encoding: str, timeout: float, **limits: Any) -> Cell:
+    """The cell of one instance with one planner on one encoding (n/a, with the reason, if it cannot run)."""
+    where = placement(planner, encoding)
+    return Cell(instance, planner, where.encoding, timeout, applicable=where.applicable, spec=where.spec,
+                refusal=where.refusal, **limits)
+
+
+def _pairs(planners: list[str], encodings: list[str]) -> list[tuple[str, str]]:
+    """(planner, encoding) pairs of the grid; model-only planners once, with encoding `-`."""
     _check_encodings(encodings)
     pairs = []
     for name in planners:
         pseudo = pseudo_planner(name)
         wanted = [NO_ENCODING] if pseudo is not None and pseudo.model_only else encodings
-        pairs += [(name, *placement(name, enc)) for enc in wanted]
+        pairs += [(name, enc) for enc in wanted]
     return pairs
 
 
@@ -135,8 +152,9 @@ def build_cells(instances: list[Instance], planners: list[str], encodings: list[
     """Every instance x planner x encoding cell, n/a ones included, in a stable order."""
     if not instances or not planners:
         raise UsageError("bench: the matrix is empty (give instances and --planners)")
-    return [Cell(inst, p, e, timeout, memory_mb, limit_s, ok, spec=spec, improve=improve)
-            for inst in instances for p, e, ok, spec in _pairs(planners, encodings)]
+    pairs = _pairs(planners, encodings)
+    return [place_cell(inst, p, e, timeout, memory_mb=memory_mb, limit_s=limit_s, improve=improve)
+            for inst in instances for p, e in pairs]
 
 
 def family_defaults(family: str) -> dict[str, int]:

@@ -84,13 +84,19 @@ class ModelOnly:
     stats: dict[str, int] = field(default_factory=dict)
 
 
+# The compiled problem of a model-only Compilation. runtime.planning's first plan still reads
+# `comp.compiled.encoding`, hence the stand-in; once it takes None there, this becomes None
+# and ModelOnly goes: nothing else here reads the compiled problem of a model-only cell.
+NOT_COMPILED = ModelOnly()
+
+
 def load_model(inputs: list[str]):
     """The model and default goal of the inputs, as a Compilation without an encoding."""
     from compiler.load import load
     from compiler.pipeline import Compilation, resolve_goal
 
     model = load(inputs)
-    return Compilation(model, resolve_goal(model, None), ModelOnly())
+    return Compilation(model, resolve_goal(model, None), NOT_COMPILED)
 
 
 def _compile(cell: Cell, record: dict[str, Any]):
@@ -99,14 +105,14 @@ def _compile(cell: Cell, record: dict[str, Any]):
 
     t0 = time.perf_counter()
     pseudo = pseudo_planner(cell.planner)
-    if pseudo is not None and pseudo.model_only:
+    model_only = pseudo is not None and pseudo.model_only
+    if model_only:
         comp = load_model(list(cell.inputs))
     else:
         comp = compile_files(list(cell.inputs), encoding=cell.encoding)
     record["compile_s"] = round(time.perf_counter() - t0, 3)
-    stats = comp.compiled.stats
-    record["size"] = None if isinstance(comp.compiled, ModelOnly) else \
-        {k: stats.get(k, 0) for k in ("actions", "tasks", "methods")}
+    record["size"] = None if model_only else \
+        {k: comp.compiled.stats.get(k, 0) for k in ("actions", "tasks", "methods")}
     world = comp.model.world
     record["instance_size"] = len(world.robots) + len(world.locations) + len(world.things)
     return comp
@@ -139,7 +145,8 @@ def _judge(plan, comp, record: dict[str, Any]) -> None:
     verdict = validate(plan, comp.model, comp.goal)
     bound = lower_bound(comp.model, comp.goal)
     record.update(valid=verdict.ok, makespan=plan.makespan, makespan_s=round(plan.makespan * plan.tick, 3),
-                  bound=bound.ticks, gap=round(bound.gap(plan.makespan), 4) if bound.ticks else None,
+                  bound=bound.ticks, bound_s=round(bound.ticks * plan.tick, 3),
+                  gap=round(bound.gap(plan.makespan), 4) if bound.ticks else None,
                   found_by=plan.planner or None)
     if record.get("polished_from") is not None:
         record["polished_from_s"] = round(record["polished_from"] * plan.tick, 3)

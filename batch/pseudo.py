@@ -11,9 +11,14 @@ ours, registered here with how to run it:
   the engines for the encoding with local search alongside, polish).
 An entry without encodings plans on the model: one cell per instance with
 encoding `-`, and the cell compiles no encoding (batch.measure loads the
-model only). Each `run` fills the record's status, plan_s, message and, where
-the search knows them, first_plan_s and polished_from, and returns its plan
-(or None); batch.measure validates the plan and computes the bound.
+model only). `refusal(encoding)` says why an entry cannot run on an
+encoding (batch.matrix makes such cells `n/a`). `auto` runs on each of its
+encodings whether or not an engine for it is installed, as
+runtime.planning.plan_compiled does: with none (runtime.planners.candidates
+is empty) its constructive planner plans alone, and the cell's message says
+so. Each `run` fills the record's status, plan_s, first_plan_s, message
+and, where the search knows it, polished_from, and returns its plan (or
+None); batch.measure validates the plan and computes the bound.
 """
 
 from __future__ import annotations
@@ -50,14 +55,23 @@ class PseudoPlanner:
     def model_only(self) -> bool:
         return not self.encodings
 
+    def refusal(self, encoding: str) -> str:
+        """Why this planner cannot run on `encoding` here; '' when it can."""
+        if self.model_only or encoding in self.encodings:
+            return ""
+        return f"{self.name} does not take the {encoding} encoding"
+
 
 def _baseline(cell: Cell, comp: Compilation, record: dict[str, Any]) -> Plan | None:
     """Run the seed's method: enumerate executions with the interpreter, keep the cheapest."""
     from runtime.baseline import plan_baseline
 
     result = plan_baseline(comp, timeout=cell.timeout)
-    record.update(plan_s=round(result.seconds, 3), status=result.status,
+    seconds = round(result.seconds, 3)
+    record.update(plan_s=seconds, status=result.status,
                   message=f"{result.plans_found} complete plans enumerated")
+    if result.plan is not None:  # validated once, at the end: its one valid plan is its first
+        record["first_plan_s"] = seconds
     return result.plan
 
 
@@ -65,6 +79,15 @@ def _summary(result: PlanResult) -> str:
     """What the pipeline's planners did, one clause each (the notes after them)."""
     said = [f"{a.planner}: {a.status.value} in {a.seconds:.2f} s" for a in result.attempts]
     return "; ".join(said + result.notes)
+
+
+def _engineless(cell: Cell) -> list[str]:
+    """The note of an auto cell whose encoding has no installed engine: greedy plans alone."""
+    from runtime.planners import candidates
+
+    if cell.planner != AUTO or candidates(cell.encoding):
+        return []
+    return [f"no installed engine takes the {cell.encoding} encoding: list scheduling alone"]
 
 
 def _pipeline(cell: Cell, comp: Compilation, record: dict[str, Any]) -> Plan | None:
@@ -80,7 +103,8 @@ def _pipeline(cell: Cell, comp: Compilation, record: dict[str, Any]) -> Plan | N
                       plan_s=round(time.perf_counter() - t0, 3))
         return None
     first = result.first_plan_seconds
-    record.update(status="optimal" if result.optimal else "solved", message=_summary(result),
+    record.update(status="optimal" if result.optimal else "solved",
+                  message="; ".join(_engineless(cell) + [_summary(result)]),
                   plan_s=round(result.planning_seconds, 3),
                   first_plan_s=None if first is None else round(first, 3),
                   polished_from=result.polished_from)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from batch.matrix import DEFAULT_MEMORY_MB, NO_ENCODING, Cell, Instance, placement
+from batch.matrix import DEFAULT_MEMORY_MB, NO_ENCODING, Cell, Instance, place_cell
 from batch.pseudo import AUTO, BASELINE, GREEDY
 from compiler.errors import UsageError
 
@@ -28,13 +28,8 @@ class Suite:
               improve: float = 3.0) -> list[Cell]:
         """The suite's cells (timeout: the suite's own unless given)."""
         limit = self.timeout if timeout is None else timeout
-        cells = []
-        for inst in self.instances:
-            for planner, asked in self.pairs:
-                encoding, applicable, spec = placement(planner, asked)
-                cells.append(Cell(inst, planner, encoding, limit, memory_mb,
-                                  applicable=applicable, spec=spec, improve=improve))
-        return cells
+        return [place_cell(inst, planner, asked, limit, memory_mb=memory_mb, improve=improve)
+                for inst in self.instances for planner, asked in self.pairs]
 
 
 SUITES: dict[str, Suite] = {

@@ -215,8 +215,49 @@ def test_pseudo_planners_are_cells_by_their_registry_entry(name: str) -> None:
         assert [(c.encoding, c.applicable) for c in cells] == [(NO_ENCODING, True)]
     else:
         assert [(c.encoding, c.applicable) for c in cells] == [(e, e in pseudo.encodings) for e in ENCODINGS]
+    assert all(c.applicable == (c.refusal == "") for c in cells)
     assert all(c.spec == {} for c in cells)  # nothing to register in the cell's child
     assert name in {c.planner for c in create_suite("smoke").cells()}  # the smoke suite runs each
+
+
+@pytest.fixture
+def fake_auto(monkeypatch) -> None:
+    """auto's engines faked: fake-garbage (installed) for htn, one whose module is missing for flat, none
+    for classical."""
+    import runtime.planners
+
+    missing = PlannerSpec("fake-missing", "fake-missing", ("flat",), module="no_such_engines", cls="Nothing")
+    monkeypatch.setitem(PLANNERS, "fake-garbage", FAKES["fake-garbage"])
+    monkeypatch.setitem(PLANNERS, "fake-missing", missing)
+    monkeypatch.setattr(runtime.planners, "AUTO_ORDER", {"htn": ("fake-garbage",), "flat": ("fake-missing",)})
+
+
+@pytest.mark.parametrize("encoding", ENCODINGS)
+def test_auto_cells_run_where_plan_compiled_does_engine_or_not(encoding, fake_auto, tmp_path) -> None:
+    from batch.measure import measure
+    from compiler.errors import NoPlan
+    from compiler.pipeline import compile_files
+    from runtime.planning import plan_compiled
+
+    (cell,) = with_inputs(build_cells([TINY], [AUTO], [encoding], 10.0), tmp_path)
+    try:  # htn: the garbage plan is rejected, greedy's stands; flat and classical: no engine, greedy alone
+        runs = plan_compiled(compile_files(list(cell.inputs), encoding=encoding), AUTO, timeout=10.0) \
+            .plan.planner == GREEDY
+    except NoPlan as err:  # how plan_compiled once treated an encoding without an engine
+        runs = "no installed planner" not in str(err)
+    assert cell.applicable == runs, cell.refusal
+    record = measure(cell)
+    assert record["status"] == "solved" and record["found_by"] == GREEDY, record
+    alone = f"no installed engine takes the {encoding} encoding: list scheduling alone"
+    assert (alone in record["message"]) == (encoding != "htn")
+
+
+def test_cells_a_planner_cannot_run_are_na_with_the_reason() -> None:
+    from batch.cell import run_cell
+
+    (cell,) = build_cells([TINY], ["tamer"], ["classical"], 5.0)
+    assert not cell.applicable and cell.refusal == "tamer does not take the classical encoding"
+    assert run_cell(cell.to_json()) == {"status": "n/a", "message": cell.refusal}
 
 
 def test_grid_crosses_given_values_and_keeps_defaults() -> None:
@@ -365,7 +406,10 @@ def test_model_only_cells_compile_no_encoding_and_report_the_plans_own_makespan(
         assert record["status"] == "solved" and record["size"] is None and record["valid"] is True, record
         assert record["makespan"] == plan.makespan and validate(plan, comp.model, comp.goal).ok
         assert record["gap"] == pytest.approx((plan.makespan - record["bound"]) / record["bound"], abs=1e-4)
-    greedy = records[1]
+        assert record["bound_s"] == pytest.approx(record["bound"] * plan.tick)
+        assert 0 < record["first_plan_s"] <= record["plan_s"]
+    baseline, greedy = records
+    assert baseline["first_plan_s"] == baseline["plan_s"]  # one valid plan, validated at the end
     assert greedy["polished_from"] is None or greedy["polished_from"] > greedy["makespan"]
 
 
