@@ -1,92 +1,224 @@
-"""Print planning figures side by side: planner x encoding on generated cocktail parties.
+"""Print planning figures side by side: planner x encoding on generated cocktail parties (issue 3).
 
-For each party size (robots/guests) every planner runs on every encoding it
-takes, in one run on one machine, so the ratios are comparable. Columns:
-compile time, time to the first plan, planning time (with the anytime
-planners' improvement), makespan, lower bound and gap, and aries-opt's proven
-optimum (where it finishes within --opt-timeout) with the gap to it. The
-planners' rows show their own plans; the last two rows are the default
-pipeline (`--planner auto`: list scheduling, aries, local search) and its
-first stage alone with local search (`greedy`).
+For each party size (ROBOTSxGUESTS, seed 1 as in the `party-scale` bench
+suite) every planner of ROWS runs on its encoding in one run on one machine,
+so the figures compare. Each row is a bench cell (batch.matrix) run in a
+contained process of its own (batch.cell): compile, plan, validate with our
+interpreter, lower bound. A planner that hangs is killed at the cell's hard
+limit (its timeout plus batch.matrix.COMPILE_ALLOWANCE_S), one that outgrows
+--memory-mb is a memout, one that finds nothing a timeout: each is a row
+saying so, and no row can stop the run.
+Columns: compile time, time to the first valid plan, planning time (the
+anytime engines' improvement and owlsplan's local search included),
+makespan, lower bound and the gap to it, and the gap to aries-opt's proven
+optimum where aries-opt proves one within --opt-timeout. The engines' rows
+are their own plans (no local search); `greedy` is list scheduling with local
+search (`plan --planner greedy`), `auto` the default pipeline of `owlsplan plan`.
 Targets (issue 3): the 2-robot party planned in under 1 s by the default
 planner; default makespan within 10 % of the proven optimum where one exists,
 within 25 % of the lower bound elsewhere.
-Usage: python bench/plan.py [--sizes 2x4,4x12,8x30] [--timeout 60] [--opt-timeout 60]
+Progress: one line per finished cell on stderr. --json prints one
+`owlsplan-bench-plan/1` document (docs/formats.md) on stdout instead of the
+table. --out DIR keeps the cells' results (DIR/results.jsonl, as `owlsplan
+bench`); a rerun with the same DIR runs only the cells without a result.
+Usage: python bench/plan.py [--sizes 2x4,4x12,8x30] [--timeout 60] [--opt-timeout 60] [--seed 1]
+       [--planners aries-opt,aries,tamer,fast-downward,greedy,auto] [--memory-mb 8192] [--out DIR] [--json]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from compiler.errors import NoPlan  # noqa: E402
-from compiler.generate import write_party  # noqa: E402
-from compiler.pipeline import compile_files  # noqa: E402
-from runtime.planning import plan_compiled  # noqa: E402
+from batch.bench import run_bench  # noqa: E402
+from batch.matrix import NO_ENCODING, Cell, grid_instances, place_cell  # noqa: E402
+from batch.pseudo import AUTO, GREEDY  # noqa: E402
+from batch.results import read_results  # noqa: E402
+from compiler.errors import OwlsError, UsageError  # noqa: E402
 
-# the planners' own plans (no local search), then the default pipeline and its first stage
-PAIRS = [("htn", "aries"), ("flat", "aries"), ("flat", "tamer"), ("classical", "fast-downward")]
-PIPELINE = [("htn", "greedy"), ("htn", "auto")]
-PROCESS = ROOT / "domains" / "cocktail_party"
-
-
-def run_cell(world: Path, encoding: str, planner: str, timeout: float, optimal: bool = False,
-             polish: bool = False) -> dict:
-    """Plan one party with one planner; a row of figures (never raises)."""
-    try:
-        t0 = time.perf_counter()
-        comp = compile_files([world, PROCESS], encoding=encoding)
-        compiled = time.perf_counter() - t0
-        result = plan_compiled(comp, planner=planner, timeout=timeout, optimal=optimal, polish=polish)
-    except NoPlan as err:
-        return {"status": err.reason}
-    except Exception as err:  # noqa: BLE001 - a benchmark reports, it does not stop
-        return {"status": f"error: {type(err).__name__}: {err}"[:80]}
-    tick = result.plan.tick
-    first = result.first_plan_seconds if result.first_plan_seconds is not None else result.planning_seconds
-    return {"status": "proven" if result.optimal else "solved", "seconds": result.planning_seconds,
-            "compile": compiled, "first": first,
-            "makespan": result.plan.makespan * tick, "bound": result.bound.ticks * tick,
-            "gap": result.gap if result.bound.ticks else None, "optimal": result.optimal}
+FORMAT = "owlsplan-bench-plan/1"
+OPTIMUM = "aries-opt"  # its row gives the proven optimum the others are compared with
+# (planner, encoding) rows per party: the prover, the engines' own plans, then owlsplan's planners
+ROWS = ((OPTIMUM, "htn"), ("aries", "htn"), ("aries", "flat"), ("tamer", "flat"),
+        ("fast-downward", "classical"), (GREEDY, NO_ENCODING), (AUTO, "htn"))
+SOLVED = ("solved", "optimal")
+HEADER = (f"{'party':<6} {'encoding':<9} {'planner':<13} {'compile s':>9} {'first s':>7} {'plan s':>7} "
+          f"{'makespan':>8} {'bound':>7} {'gap':>5} {'to opt':>6}  status")
 
 
-def fmt(row: dict, optimum: float | None) -> str:
-    if "makespan" not in row:
-        return f"{'-':>9} {'-':>7} {'-':>8} {'-':>9} {'-':>8} {'-':>6} {'-':>7}  {row['status']}"
-    gap = f"{row['gap'] * 100:5.0f}%" if row["gap"] is not None else "   n/a"
-    to_opt = f"{(row['makespan'] / optimum - 1) * 100:6.0f}%" if optimum else "    n/a"
-    return (f"{row['compile']:9.2f} {row['first']:7.2f} {row['seconds']:8.2f} {row['makespan']:9.1f} "
-            f"{row['bound']:8.1f} {gap} {to_opt}  "
-            f"{row['status']}")
+def parse_sizes(text: str) -> list[tuple[int, int]]:
+    """(robots, guests) per `RxG` item of a comma-separated list; UsageError naming a bad item."""
+    sizes = []
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        robots, sep, guests = item.partition("x")
+        if not (sep and robots.isdigit() and guests.isdigit()):
+            raise UsageError(f"--sizes {item!r}: expected ROBOTSxGUESTS, e.g. 4x12")
+        sizes.append((int(robots), int(guests)))
+    if not sizes:
+        raise UsageError("--sizes: give at least one ROBOTSxGUESTS, e.g. 2x4")
+    return sizes
 
 
-def main() -> None:
+def party_cells(sizes: list[tuple[int, int]], planners: list[str], seed: int, timeout: float,
+                opt_timeout: float, memory_mb: int) -> list[Cell]:
+    """One cell per party size and row of ROWS whose planner was asked for, in table order."""
+    unknown = sorted(set(planners) - {p for p, _ in ROWS})
+    if unknown:
+        raise UsageError(f"--planners {unknown[0]!r}: not a row of bench/plan.py "
+                         f"(rows: {', '.join(dict.fromkeys(p for p, _ in ROWS))})")
+    cells = []
+    for robots, guests in sizes:
+        (party,) = grid_instances("party", {"robots": [robots], "guests": [guests]}, [seed])
+        cells += [place_cell(party, p, enc, opt_timeout if p == OPTIMUM else timeout, memory_mb=memory_mb)
+                  for p, enc in ROWS if p in planners]
+    return cells
+
+
+def size_of(cell: Cell) -> str:
+    """The party's `RxG` label."""
+    params = dict(cell.instance.params)
+    return f"{params['robots']}x{params['guests']}"
+
+
+def _optima(cells: list[Cell], lines: dict[str, dict[str, Any]]) -> dict[str, float]:
+    """Party label -> aries-opt's proven optimal makespan (s), where it proved one."""
+    proven = {}
+    for cell in cells:
+        line = lines.get(cell.key, {})
+        if cell.planner == OPTIMUM and line.get("status") == "optimal":
+            proven[size_of(cell)] = line["makespan_s"]
+    return proven
+
+
+def _failure(cell: Cell, line: dict[str, Any] | None) -> str:
+    """What a row without a plan says: its status and why."""
+    if line is None:
+        return "could not run (the backend failed; rerun with the same --out)"
+    message = " ".join(str(line.get("message") or "").split())
+    return f"{line['status']}: {message[:90]}" if message else line["status"]
+
+
+def _row(cell: Cell, line: dict[str, Any] | None, optimum: float | None) -> dict[str, Any]:
+    """One cell's row: its figures where it has a plan (None elsewhere), the optimum and the gap to it."""
+    solved = line is not None and line["status"] in SOLVED
+    plan = line if solved else {}
+    span = plan.get("makespan_s")
+    return {"party": size_of(cell), **dict(cell.instance.params), "planner": cell.planner,
+            "encoding": cell.encoding, "key": cell.key, "status": line["status"] if line else "not-run",
+            "message": (line or {}).get("message") or "", "compile_s": (line or {}).get("compile_s"),
+            "first_plan_s": plan.get("first_plan_s"), "plan_s": plan.get("plan_s"),
+            "wall_s": (line or {}).get("wall_s"), "makespan_s": span, "bound_s": plan.get("bound_s"),
+            "gap": plan.get("gap"), "found_by": plan.get("found_by"), "optimum_s": optimum,
+            "to_optimum": round(span / optimum - 1, 4) if span is not None and optimum else None,
+            "shown": None if solved else _failure(cell, line)}
+
+
+def table_rows(cells: list[Cell], lines: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per cell, in cell order, each compared with its party's proven optimum where known."""
+    optima = _optima(cells, lines)
+    return [_row(cell, lines.get(cell.key), optima.get(size_of(cell))) for cell in cells]
+
+
+def _num(value: float | None, width: int, digits: int = 2) -> str:
+    return f"{'-':>{width}}" if value is None else f"{value:{width}.{digits}f}"
+
+
+def _pct(value: float | None, width: int) -> str:
+    return f"{'-':>{width}}" if value is None else f"{value * 100:{width - 1}.0f}%"
+
+
+def format_row(row: dict[str, Any]) -> str:
+    """One table line: figures for a plan, dashes and the reason for a row without one."""
+    figures = (f"{_num(row['compile_s'], 9)} {_num(row['first_plan_s'], 7)} {_num(row['plan_s'], 7)} "
+               f"{_num(row['makespan_s'], 8, 1)} {_num(row['bound_s'], 7, 1)} {_pct(row['gap'], 5)} "
+               f"{_pct(row['to_optimum'], 6)}")
+    status = row["shown"] or (row["status"] + (f" (by {row['found_by']})" if row["planner"] == AUTO else ""))
+    return f"{row['party']:<6} {row['encoding']:<9} {row['planner']:<13} {figures}  {status}"
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    """The whole table, a blank line between parties."""
+    out, last = [HEADER], None
+    for row in rows:
+        if last is not None and row["party"] != last:
+            out.append("")
+        out.append(format_row(row))
+        last = row["party"]
+    return "\n".join(out) + "\n"
+
+
+class Progress:
+    """One stderr line per finished cell: count, elapsed time, the cell and its outcome."""
+
+    def __init__(self, stream=None) -> None:
+        self.stream, self.total, self.done, self.t0 = stream or sys.stderr, 0, 0, time.monotonic()
+
+    def started(self, total: int) -> None:
+        self.total = total
+        self.stream.write(f"bench/plan.py: {total} cells to run, one at a time\n")
+
+    def finished(self, cell: Cell, line: dict[str, Any] | None) -> None:
+        self.done += 1
+        elapsed = time.monotonic() - self.t0
+        what = _failure(cell, line) if line is None or line["status"] not in SOLVED else \
+            f"{line['status']}, makespan {line['makespan_s']:.1f} s in {line['plan_s']:.2f} s"
+        self.stream.write(f"[{self.done}/{self.total} {elapsed:6.0f} s] {size_of(cell)} "
+                          f"{cell.planner}/{cell.encoding}: {what}\n")
+        self.stream.flush()
+
+
+def _arguments(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", default="2x4,4x12,8x30", help="ROBOTSxGUESTS,...")
-    parser.add_argument("--timeout", type=float, default=60.0)
-    parser.add_argument("--opt-timeout", type=float, default=60.0)
+    parser.add_argument("--sizes", default="2x4,4x12,8x30", help="ROBOTSxGUESTS,... (default: issue 3's)")
+    parser.add_argument("--timeout", type=float, default=60.0, help="planner timeout per cell (s)")
+    parser.add_argument("--opt-timeout", type=float, default=60.0, help="aries-opt's timeout (s)")
     parser.add_argument("--seed", type=int, default=1)
-    args = parser.parse_args()
-    print(f"{'party':<7} {'encoding':<10} {'planner':<14} {'compile s':>9} {'first s':>7} {'plan s':>8} "
-          f"{'makespan':>9} {'bound':>8} "
-          f"{'gap':>6} {'to opt':>7}  status")
-    with tempfile.TemporaryDirectory() as tmp:
-        for size in args.sizes.split(","):
-            robots, guests = (int(x) for x in size.split("x"))
-            world = write_party(Path(tmp) / size, robots, guests, args.seed)
-            opt = run_cell(world, "htn", "aries-opt", args.opt_timeout, optimal=True)
-            optimum = opt["makespan"] if opt.get("optimal") else None
-            print(f"{size:<7} {'htn':<10} {'aries-opt':<14} {fmt(opt, optimum)}", flush=True)
-            for encoding, planner in PAIRS + PIPELINE:
-                row = run_cell(world, encoding, planner, args.timeout, polish=(encoding, planner) in PIPELINE)
-                print(f"{size:<7} {encoding:<10} {planner:<14} {fmt(row, optimum)}", flush=True)
+    parser.add_argument("--planners", default=",".join(dict.fromkeys(p for p, _ in ROWS)),
+                        help="which rows to run (default: all)")
+    parser.add_argument("--memory-mb", type=int, default=8192, help="address-space limit per cell")
+    parser.add_argument("--out", type=Path, help="keep the results here (a rerun resumes)")
+    parser.add_argument("--json", action="store_true", help=f"print one {FORMAT} document instead")
+    return parser.parse_args(argv)
+
+
+def _document(args: argparse.Namespace, out: Path, rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The --json document: the run's settings and the rows (without the table's `shown` text)."""
+    return {"format": FORMAT, "seed": args.seed, "timeout": args.timeout, "opt_timeout": args.opt_timeout,
+            "memory_mb": args.memory_mb, "out": str(out) if args.out else None,
+            "rows": [{k: v for k, v in row.items() if k != "shown"} for row in rows]}
+
+
+def run(args: argparse.Namespace, out: Path) -> int:
+    """Run the unfinished cells into `out`, then print the table (or the JSON document); 1 if some failed."""
+    cells = party_cells(parse_sizes(args.sizes), [p for p in args.planners.split(",") if p], args.seed,
+                        args.timeout, args.opt_timeout, args.memory_mb)
+    progress = Progress()
+    summary = run_bench(cells, out, listener=progress.finished, started=progress.started)
+    rows = table_rows(cells, {line["key"]: line for line in read_results(out)})
+    sys.stdout.write(json.dumps(_document(args, out, rows), indent=1) + "\n" if args.json else table(rows))
+    return 0 if summary.complete else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: exit 0 with every row, 1 when the backend could not run a cell, 2 on bad usage."""
+    args = _arguments(argv)
+    try:
+        if args.out is not None:
+            return run(args, args.out.resolve())
+        with tempfile.TemporaryDirectory(prefix="owlsplan-bench-plan-") as tmp:
+            return run(args, Path(tmp))
+    except OwlsError as err:
+        sys.stderr.write(f"bench/plan.py: {err}\n")
+        return 2
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -431,3 +431,86 @@ def test_pipeline_failures_carry_cell_statuses(status: str, expected: str) -> No
 
     attempts = [PlanningOutcome(PlanStatus(status), "aries", message="boom")]
     assert _failure(attempts, 5.0, "ServeDrinks", []).status == expected
+
+
+def _load_bench_plan():
+    """Import bench/plan.py by path (bench/ on sys.path would shadow the sim package with bench/sim.py)."""
+    import importlib.util
+    import sys
+
+    spec = importlib.util.spec_from_file_location("owlsplan_bench_plan", TESTS.parent / "bench" / "plan.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+bench_plan = _load_bench_plan()
+
+
+def test_bench_plan_runs_issue_3s_parties_with_the_optimum_under_its_own_timeout() -> None:
+    sizes = bench_plan.parse_sizes("2x4, 4x12,8x30")
+    cells = bench_plan.party_cells(sizes, ["aries-opt", "aries", GREEDY, AUTO], 1, 60.0, 30.0, 8192)
+    assert [c.key.split("/", 1)[1] for c in cells[:5]] == ["aries-opt/htn", "aries/htn", "aries/flat",
+                                                            "greedy/-", "auto/htn"]
+    assert len(cells) == 15 and all(c.applicable for c in cells)
+    assert {c.timeout for c in cells if c.planner == "aries-opt"} == {30.0}
+    assert {c.timeout for c in cells if c.planner != "aries-opt"} == {60.0}
+    scale = {c.instance for c in create_suite("party-scale").cells()}  # the same generated parties
+    assert {c.instance for c in cells} == scale
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda: bench_plan.parse_sizes("4by12"), "--sizes '4by12': expected ROBOTSxGUESTS"),
+    (lambda: bench_plan.parse_sizes(" , "), "give at least one"),
+    (lambda: bench_plan.party_cells([(2, 4)], ["lpg"], 1, 5.0, 5.0, 512), "--planners 'lpg'"),
+])
+def test_bench_plan_bad_arguments_are_usage_errors(call, message: str) -> None:
+    with pytest.raises(UsageError, match=message):
+        call()
+
+
+def _plan_line(cell: Cell, status: str, makespan_s: float | None = None, message: str = "") -> dict:
+    figures = {"makespan_s": makespan_s, "bound_s": 80.0, "gap": makespan_s / 80.0 - 1, "plan_s": 2.0,
+               "first_plan_s": 0.5, "found_by": GREEDY} if makespan_s else {}
+    return {"key": cell.key, "status": status, "message": message, "compile_s": 0.3, **figures}
+
+
+def test_bench_plan_rows_compare_with_the_optimum_and_say_why_a_row_has_no_plan() -> None:
+    planners = ["aries-opt", "aries", GREEDY, AUTO]
+    cells = bench_plan.party_cells([(2, 4), (4, 12)], planners, 1, 60.0, 60.0, 512)
+    by = {(bench_plan.size_of(c), c.planner, c.encoding): c for c in cells}
+    lines = [_plan_line(by["2x4", "aries-opt", "htn"], "optimal", 100.0),
+             _plan_line(by["2x4", "aries", "htn"], "solved", 110.0),
+             _plan_line(by["2x4", "aries", "flat"], "timeout", message="cell killed after its hard limit"),
+             _plan_line(by["2x4", GREEDY, "-"], "solved", 104.0),
+             _plan_line(by["4x12", "aries-opt", "htn"], "timeout"),
+             _plan_line(by["4x12", GREEDY, "-"], "solved", 150.0)]  # 2x4 auto: the backend failed
+    rows = {(r["party"], r["planner"], r["encoding"]): r
+            for r in bench_plan.table_rows(cells, {line["key"]: line for line in lines})}
+    assert rows["2x4", "aries", "htn"]["to_optimum"] == pytest.approx(0.1)
+    assert rows["2x4", "aries-opt", "htn"]["to_optimum"] == 0.0
+    assert rows["4x12", GREEDY, "-"]["optimum_s"] is None and rows["4x12", GREEDY, "-"]["gap"] > 0.8
+    assert rows["2x4", "aries", "flat"]["makespan_s"] is None
+    text = bench_plan.table(list(rows.values()))
+    shown = {"{0} {2}/{1}".format(*line.split()): line for line in text.splitlines()[1:] if line.strip()}
+    assert shown["2x4 aries/htn"].split()[3:10] == ["0.30", "0.50", "2.00", "110.0", "80.0", "38%", "10%"]
+    assert shown["4x12 aries/htn"].split()[3:11] == ["-"] * 7 + ["could"]  # no line: the backend failed
+    assert "timeout: cell killed after its hard limit" in shown["2x4 aries/flat"]
+    assert "could not run" in shown["2x4 auto/htn"]
+    assert len(text.splitlines()) == 1 + 10 + 1  # the header, the rows, a blank line between the parties
+
+
+def test_bench_plan_json_on_a_small_party_and_its_rerun_resumes(tmp_path, capsys) -> None:
+    argv = ["--sizes", "2x1", "--planners", GREEDY, "--timeout", "20", "--out", str(tmp_path), "--json"]
+    assert bench_plan.main(argv) == 0
+    captured = capsys.readouterr()
+    doc = json.loads(captured.out)
+    (row,) = doc["rows"]
+    assert doc["format"] == "owlsplan-bench-plan/1" and row["status"] == "solved", row
+    assert 0 < row["first_plan_s"] <= row["plan_s"] and row["makespan_s"] >= row["bound_s"] > 0
+    assert row["gap"] == pytest.approx(row["makespan_s"] / row["bound_s"] - 1, abs=1e-3)
+    assert "[1/1" in captured.err and "2x1 greedy/-: solved" in captured.err  # the progress line
+    assert bench_plan.main(argv) == 0  # finished cells are not rerun
+    again = capsys.readouterr()
+    assert "0 cells to run" in again.err and json.loads(again.out)["rows"] == doc["rows"]
