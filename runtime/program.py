@@ -10,8 +10,10 @@ loop iterations and "which Perform was this" need no backtracking.
 
 Conventions (see the report in DESIGN.md terms):
 - a Split directly inside a Sequence releases its successors at once (they
-  are ordered after the Split's predecessors only); every other construct,
-  and a composite Perform, waits for all its parts, Split children included;
+  are ordered after the Split's predecessors only), and one directly inside
+  an Any-Order holds the lock for no time (its branches run beside the other
+  children); every other construct, and a composite Perform, waits for all
+  its parts, Split children included;
 - a branch or loop condition is evaluated when the chosen part starts: at its
   first step's start, or at the time it is ready when it has no steps;
 - conditional effects of a step are evaluated at its end, in the state just
@@ -530,8 +532,21 @@ def _enter_choice(p: Pending, ctx: Ctx) -> list[Node]:
 
 
 def _enter_any_order(p: Pending, ctx: Ctx) -> list[Node]:
+    """One child at a time; Split children released at once, beside the lock.
+
+    A Split child takes no time and holds the lock for no time, so choosing it
+    first is never worse than later: its branches (ready when the Any-Order is)
+    run detached beside the other children, as in a Sequence. The Any-Order
+    still waits for them, so it becomes a Par of the locked rest and the Splits.
+    """
     c: m.AnyOrder = p.construct  # type: ignore[assignment]
-    return [AnyOrd(c.uri, None, c.children, p.tag, p.ready)]
+    locked = tuple(x for x in c.children if not isinstance(x, m.Split))
+    node = AnyOrd(c.uri, None, locked, p.tag, p.ready)
+    if len(locked) == len(c.children):
+        return [node]
+    splits = tuple(Par(x.uri, tuple(Pending(y, p.tag, p.ready) for y in x.children), p.ready)
+                   for x in c.children if isinstance(x, m.Split))
+    return [Par(c.uri, (node, *splits), p.ready)]
 
 
 def _branch(c: m.Construct | None, tag: str, ready: Mark) -> Node:

@@ -147,6 +147,48 @@ def test_an_instant_any_order_child_may_run_before_the_others(steps, ok):
     assert result.ok is ok, result.reason
 
 
+def any_order_with_split(*kids: m.Construct):
+    """Any-Order(kids) over a1..a3; `Split(x)` children hold the lock for no time."""
+    return single_model(lambda _: m.AnyOrder(EX + "any", kids), [A1, A2, A3])
+
+
+P1, P2, P3 = perform(A1, "p1"), perform(A2, "p2"), perform(A3, "p3")
+SPLIT2 = m.Split(EX + "split", (P2,))
+
+
+@pytest.mark.parametrize("a1, a2, ok", [
+    ((0, "AMIGO"), (0, "PICO"), True),  # hypothesis found aries' plan for this one rejected
+    ((0, "AMIGO"), (50, "PICO"), True), ((50, "AMIGO"), (0, "PICO"), True),
+    ((100, "AMIGO"), (0, "AMIGO"), True), ((0, "AMIGO"), (50, "AMIGO"), False),  # one robot
+])
+def test_a_split_any_order_child_runs_its_branches_beside_the_others(a1, a2, ok):
+    """Any-Order(a1, Split(a2)): the Split goes first, instantly; its a2 runs detached."""
+    result = verdict(any_order_with_split(P1, SPLIT2), step(A1, *a1), step(A2, *a2))
+    assert result.ok is ok, result.reason
+
+
+def test_a_released_split_does_not_free_the_lock_for_the_other_children():
+    result = verdict(any_order_with_split(P1, SPLIT2, P3), step(A1, 0, "AMIGO"),
+                     step(A3, 50, "PICO"), step(A2, 150, "PICO"))
+    assert result.reason == ("Arbitrary_Action_3 by PICO at t=50 starts before "
+                             "Arbitrary_Action_1 (Any-Order any) ends at t=100")
+
+
+def test_a_released_split_waits_for_what_precedes_the_any_order():
+    """Sequence(a3, Any-Order(a1, Split(a2))): a2 only after a3."""
+    body = m.Sequence(EX + "seq", (P3, m.AnyOrder(EX + "any", (P1, SPLIT2))))
+    mg = single_model(lambda _: body, [A1, A2, A3])
+    assert verdict(mg, step(A3, 0), step(A1, 100), step(A2, 100, "PICO")).ok
+    result = verdict(mg, step(A3, 0), step(A1, 100), step(A2, 50, "PICO"))
+    assert result.reason == ("Arbitrary_Action_2 by PICO at t=50 starts before "
+                             "Arbitrary_Action_3 (Sequence seq) ends at t=100")
+
+
+def test_a_released_split_must_still_run():
+    result = verdict(any_order_with_split(P1, SPLIT2), step(A1, 0))
+    assert not result.ok and "Perform p2 (Arbitrary_Action_2) has not been executed" in result.reason
+
+
 @pytest.mark.parametrize("second_start, ok", [(50, False), (0, False), (100, True)])
 def test_a_fact_a_step_deletes_is_used_up_when_it_starts(second_start, ok):
     """Two takers of one open door: the second may not use it while the first still runs."""
