@@ -5,7 +5,8 @@ the straight-line legs between those first visits (triangle inequality), so
 the shortest path from the start through every place is a lower bound; a
 "group" is met by a visit to any one of its places (a drink at the bar or in
 the fridge). Small cases are solved exactly (Held-Karp over groups); larger
-ones fall back to a minimum spanning tree over the single-place groups.
+ones fall back to a degree-penalised spanning tree over the single-place groups
+(runtime.bound_paths: one walk, so every place has at most two neighbours).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 
 from compiler import model as m
+from runtime.bound_paths import paths_ticks
 
 MAX_EXACT_GROUPS = 9  # 2^9 masks x places^2: a few milliseconds
 MAX_EXACT_PLACES = 14
@@ -65,7 +67,8 @@ def tour_ticks(world: m.World, robot: m.Robot, groups: Iterable[frozenset[str]],
     if len(todo) <= MAX_EXACT_GROUPS and len(set().union(*todo)) <= MAX_EXACT_PLACES:
         return _held_karp(world, robot.uri, start, todo)
     single = {next(iter(g)) for g in todo if len(g) == 1}
-    return spanning_tree_ticks(world, robot.uri, single | ({start} if start else set()))
+    leg = lambda a, b: world.travel_ticks(robot.uri, a, b)  # noqa: E731
+    return paths_ticks({p: leg(start, p) if start else 0 for p in single}, leg, 1)
 
 
 def walk_floor_ticks(world: m.World, robot: m.Robot, groups: Iterable[frozenset[str]],
@@ -87,7 +90,9 @@ def fleet_travel_ticks(world: m.World, places: Iterable[str], among: Iterable[st
 
     The legs of all robots' walks form a graph joining every place to some
     start, so their total is at least a minimum spanning tree over the places
-    with all starts joined for free, timed at the fastest robot's speed.
+    with all starts joined for free, timed at the fastest robot's speed; as the
+    walks are at most one path per robot, the degree-penalised tree of
+    runtime.bound_paths, which is at least that.
     """
     robots = [world.robots[u] for u in among] if among is not None else list(world.robots.values())
     if not robots or any(r.location not in world.locations for r in robots):
@@ -95,7 +100,7 @@ def fleet_travel_ticks(world: m.World, places: Iterable[str], among: Iterable[st
     fast = max(robots, key=lambda r: r.speed).uri
     starts = {r.location for r in robots}
     best = {p: min(world.travel_ticks(fast, s, p) for s in starts) for p in set(places) - starts}
-    return _grow_tree(best, lambda a, b: world.travel_ticks(fast, a, b))
+    return paths_ticks(best, lambda a, b: world.travel_ticks(fast, a, b), len(robots))
 
 
 def _grow_tree(best: dict[str, int], ticks) -> int:

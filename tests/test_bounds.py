@@ -496,7 +496,9 @@ def test_a_hand_over_needs_its_robot_at_a_drinks_storage_before() -> None:
     assert source_places(model, Places(model), supplies(model), deliver, {}) == []
 
 
-BOUND_PLANS = sorted((Path(__file__).resolve().parent / "data" / "bounds").glob("*.json"))
+BIG_PLANS = {"party-s1-robots8-guests30__greedy"}  # validating 8 robots x 30 guests takes a minute
+BOUND_PLANS = [pytest.param(p, marks=pytest.mark.slow) if p.stem in BIG_PLANS else p
+               for p in sorted((Path(__file__).resolve().parent / "data" / "bounds").glob("*.json"))]
 
 
 @pytest.fixture(scope="module")
@@ -654,3 +656,51 @@ def test_classes_never_exceed_the_best_assignment() -> None:
     capable = st.frozensets(st.sampled_from("abc"), min_size=1)
     steps = st.lists(st.tuples(capable, st.integers(1, 9)), max_size=6)
     settings(max_examples=80, deadline=None)(given(steps)(_classes_against_brute_force))()
+
+
+@pytest.mark.parametrize("points, paths, ticks", [
+    ({"a": (10, 0), "b": (-10, 0)}, 1, 30),  # one walk goes out and back through the root: no star of spokes
+    ({"a": (10, 0), "b": (-10, 0)}, 2, 20),
+    ({"a": (10, 0), "b": (-10, 0), "c": (0, 10)}, 1, 40),
+    ({"a": (10, 0), "b": (-10, 0), "c": (0, 10)}, 3, 30),
+    ({}, 2, 0),
+])
+def test_walks_from_a_root_keep_at_most_two_neighbours_per_place(points: dict, paths: int,
+                                                                 ticks: int) -> None:
+    from runtime.bound_paths import paths_ticks
+
+    dist = lambda p, q: math.ceil(math.dist(p, q))  # noqa: E731
+    root = {p: dist((0, 0), xy) for p, xy in points.items()}
+    assert paths_ticks(root, lambda p, q: dist(points[p], points[q]), paths) == ticks
+
+
+def _best_walks(root: dict[str, int], leg, paths: int) -> int:
+    """Least total of at most `paths` walks from the root through every place (brute force)."""
+    import itertools
+
+    best = math.inf
+    for order in itertools.permutations(sorted(root)):
+        for cuts in itertools.combinations(range(1, len(order)), min(paths, len(order)) - 1):
+            parts = [order[a:b] for a, b in zip((0, *cuts), (*cuts, len(order)), strict=True)]
+            walked = sum(root[w[0]] + sum(leg(p, q) for p, q in itertools.pairwise(w)) for w in parts)
+            best = min(best, walked)
+    return 0 if best == math.inf else best
+
+
+def test_walk_bound_never_exceeds_the_best_walks_and_never_falls_below_the_spanning_tree() -> None:
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from runtime.bound_paths import paths_ticks
+    from runtime.bound_tours import _grow_tree
+
+    @settings(max_examples=60, deadline=None)
+    @given(st.lists(st.tuples(st.integers(-20, 20), st.integers(-20, 20)), min_size=1, max_size=6),
+           st.integers(1, 3))
+    def check(coords: list[tuple[int, int]], paths: int) -> None:
+        points = {f"p{i}": xy for i, xy in enumerate(coords)}
+        leg = lambda p, q: math.ceil(math.dist(points[p], points[q]))  # noqa: E731
+        root = {p: math.ceil(math.dist((0, 0), xy)) for p, xy in points.items()}
+        bound = paths_ticks(root, leg, paths)
+        assert _grow_tree(dict(root), leg) <= bound <= _best_walks(root, leg, paths)
+    check()

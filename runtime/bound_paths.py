@@ -1,0 +1,80 @@
+"""Least total length of a few walks from a root through places: a degree-penalised spanning tree.
+
+Each robot's walk, cut down to the first visit of every place it must reach
+(triangle inequality: shortcuts never lengthen it), is a path from its
+start. Taking all starts as one root, the paths of `paths` robots together
+form a spanning tree of the root and the places in which every place has at
+most two neighbours and the root at most `paths`. A minimum spanning tree
+ignores those degrees and so undercounts walks (a star of short spokes is no
+walk). Held and Karp's penalties pi >= 0 mend part of that: for any pi, the
+minimum spanning tree under the costs c(u, v) + pi(u) + pi(v), less
+2 * sum(pi over places) and paths * pi(root), is at most the cost of every
+tree that keeps the degrees, so of every set of walks. Subgradient steps
+move pi toward degree-two places; every step's value is a valid bound and
+the best is kept (ROUNDS steps: a few milliseconds per call at 70 places).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+ROUNDS = 40  # subgradient steps per call
+SLACK = 1e-6  # rounding: the float value may sit a hair above the exact one
+
+
+def paths_ticks(root: dict[str, int], leg: Callable[[str, str], int], paths: int) -> int:
+    """Least total ticks of at most `paths` walks from the root meeting every place.
+
+    `root` gives each place's ticks from the root (the nearest start), `leg(a, b)` the ticks between
+    two places (symmetric).
+    """
+    places = sorted(root)
+    if not places:
+        return 0
+    cost = [[0] + [root[p] for p in places]]
+    cost += [[root[p]] + [leg(p, q) if p != q else 0 for q in places] for p in places]
+    return math.floor(_lagrangian(cost, max(1, paths)) + SLACK)
+
+
+def _lagrangian(cost: list[list[int]], paths: int) -> float:
+    """The best penalised tree value over the subgradient steps (node 0 is the root)."""
+    n = len(cost)
+    caps = [min(paths, n - 1)] + [2] * (n - 1)
+    pi = [0.0] * n
+    total, degrees = _tree(cost, pi)
+    best, scale = float(total), 1.0
+    rough = 2.0 * max(best, 1.0)  # a rough walk length: sets the first step sizes, nothing else
+    for _ in range(ROUNDS):
+        slope = [0.0 if p <= 0 and d < c else d - c for p, d, c in zip(pi, degrees, caps, strict=True)]
+        norm = sum(g * g for g in slope)
+        if norm == 0:  # the tree keeps every degree that a penalty could push: nothing to gain
+            break
+        step = scale * (rough - best) / norm
+        pi = [max(0.0, p + step * g) for p, g in zip(pi, slope, strict=True)]
+        total, degrees = _tree(cost, pi)
+        value = total - sum(c * p for c, p in zip(caps, pi, strict=True))
+        best, scale = max(best, value), scale * 0.9
+    return best
+
+
+def _tree(cost: list[list[int]], pi: list[float]) -> tuple[float, list[int]]:
+    """Prim's minimum spanning tree under penalised costs: its weight and every node's degree."""
+    n = len(cost)
+    best = [cost[0][v] + pi[0] + pi[v] for v in range(n)]
+    parent = [0] * n
+    todo = set(range(1, n))
+    degrees = [0] * n
+    total = 0.0
+    while todo:
+        u = min(todo, key=best.__getitem__)
+        todo.discard(u)
+        total += best[u]
+        degrees[u] += 1
+        degrees[parent[u]] += 1
+        row, pu = cost[u], pi[u]
+        for v in todo:
+            weight = row[v] + pu + pi[v]
+            if weight < best[v]:
+                best[v], parent[v] = weight, u
+    return total, degrees
