@@ -2,17 +2,20 @@
 
 `plan_compiled` is the one entry the CLI, the executive and the benchmarks
 share. The pipeline: the cheap "no plan" checks; with `auto`, a first plan
-from the constructive planner (runtime.greedy) in well under a second; the
-off-the-shelf planners in turn (the first valid plan ends the loop); the best
-plan so far polished by local search (runtime.improve). It never returns an
-unvalidated plan: a planner whose plan the validator rejects is reported and,
-with `auto`, the next planner is tried.
+from the constructive planner (runtime.greedy), in the foreground for a
+share of the timeout (well under a second on small problems) and, failing
+that, beside the first engine for the whole timeout; the off-the-shelf
+planners in turn (the first valid plan ends the loop) while the constructive
+planner's other rules and local search (runtime.improve) shorten its plan in
+this process. It never returns an unvalidated plan: a planner whose plan the
+validator rejects is reported and, with `auto`, the next planner is tried.
 """
 
 from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from compiler.errors import NoPlan, OwlsError
@@ -35,7 +38,8 @@ from runtime.planners import (
 log = logging.getLogger(__name__)
 
 SEED_PLANNER = "greedy"  # runtime.greedy: the constructive planner behind `auto`'s first plan
-SEED_SHARE = 0.5  # of the timeout, for the first plan under auto; the engines get their own timeout
+SEED_SHARE = 0.5  # of the timeout: the constructive planner's first plan and other rules, in the foreground
+FIRST_SHARE = 0.2  # of the timeout: a first plan in the foreground before an engine starts; later, beside it
 POLISH_SHARE, MIN_POLISH_SECONDS, MAX_POLISH_SECONDS = 0.3, 1.5, 10.0  # one party replay: ~0.5 s CPU
 
 
@@ -81,9 +85,7 @@ def _planners(encoding: str, planner: str, optimal: bool) -> list[PlannerSpec]:
     found = candidates(encoding, optimal)
     if optimal:
         found += [p for p in candidates(encoding) if p not in found]
-    if not found:
-        raise NoPlan(f"no installed planner takes the {encoding} encoding", NoPlan.FAILED)
-    return found
+    return found  # none installed: the constructive planner alone
 
 
 def _check(outcome: PlanningOutcome, comp: Compilation) -> str:
@@ -111,19 +113,20 @@ def _failure(attempts: list[PlanningOutcome], timeout: float, goal: str, notes: 
     return NoPlan(f"every planner failed ({said})", NoPlan.FAILED)
 
 
-def _seed(comp: Compilation, timeout: float) -> PlanningOutcome:
-    """A first plan from the constructive planner (validated); a failed outcome when it finds none in time."""
+def _seed(comp: Compilation, timeout: float, t0: float) -> PlanningOutcome:
+    """A first plan from the constructive planner (validated), its time counted from `t0`; a failed
+    outcome when it finds none in time."""
     from runtime.greedy import construct
 
-    t0 = time.perf_counter()
+    started = time.perf_counter()
     plan = construct(comp.model, comp.goal, timeout=timeout, budget=0.0)  # one pass: first plan soonest
-    seconds = time.perf_counter() - t0
+    seconds = time.perf_counter() - started
     if plan is None:
         return PlanningOutcome(PlanStatus.TIMEOUT, SEED_PLANNER, None, seconds,
                                "no plan found by list scheduling")
     plan.encoding = comp.compiled.encoding
     return PlanningOutcome(PlanStatus.SOLVED_SATISFICING, SEED_PLANNER, plan, seconds,
-                           extra={"first_plan_seconds": seconds})
+                           extra={"first_plan_seconds": time.perf_counter() - t0})
 
 
 def _engine_plan(comp: Compilation, specs: list[PlannerSpec], timeout: float, improve: float,
@@ -159,13 +162,19 @@ def polish_seconds(elapsed: float) -> float:
 
 
 def _first_seconds(attempts: list[PlanningOutcome]) -> float | None:
-    """Wall seconds until the first solved attempt had its plan (earlier attempts included)."""
-    spent = 0.0
+    """Wall seconds until the first valid plan: the constructive planner's (timed from the start, it
+    runs beside the engines) or the first solved engine's (earlier engine attempts included)."""
+    firsts, spent = [], 0.0
     for a in attempts:
+        if a.planner == SEED_PLANNER:
+            if a.status.solved:
+                firsts.append(a.extra.get("first_plan_seconds", a.seconds))
+            continue
         if a.status.solved:
-            return spent + a.extra.get("first_plan_seconds", a.seconds)
+            firsts.append(spent + a.extra.get("first_plan_seconds", a.seconds))
+            break
         spent += a.seconds
-    return None
+    return min(firsts, default=None)
 
 
 def plan_compiled(
@@ -174,9 +183,12 @@ def plan_compiled(
 ) -> PlanResult:
     """Find, validate, polish and annotate a plan for a compiled problem; raise NoPlan if there is none.
 
-    With `auto` the constructive planner's plan comes first and stands when the
-    off-the-shelf planners find nothing better in `timeout`; `polish` runs
-    local search on the best plan found (off for the raw output of a planner).
+    With `auto` the constructive planner runs in this process beside the
+    first off-the-shelf planner (which searches in its child): its first plan
+    comes in well under a second on small problems, it gets the whole timeout
+    on big ones, and local search shortens it until the engine is done. The
+    shorter of the two stands. `polish` runs local search on the best plan
+    (off for the raw output of a planner).
     """
     goal_name = comp.model.process(comp.goal.process).name
     reason = no_plan_reason(comp.model, comp.goal)
@@ -185,59 +197,82 @@ def plan_compiled(
     t0 = time.perf_counter()
     attempts: list[PlanningOutcome] = []
     notes: list[str] = []
-    seed = None
-    if planner in ("auto", SEED_PLANNER):
-        seed = _seed(comp, timeout if planner == SEED_PLANNER else SEED_SHARE * timeout)
-    if seed is not None:
-        attempts.append(seed)
-    if planner == SEED_PLANNER and polish and seed.plan is not None:  # no engine to run beside
-        seed.plan = _other_passes(seed.plan, comp, max(0.0, SEED_SHARE * timeout - seed.seconds))
     engines = [] if planner == SEED_PLANNER else _planners(comp.compiled.encoding, planner, optimal)
-    bound = lower_bound(comp.model, comp.goal)
-    side = _SeedPolish(comp, seed, timeout) if polish and _above(seed, bound) and engines else None
+    bound = _Bound(comp)
+    side = _Beside(comp, timeout, bound, polish, t0) if planner in ("auto", SEED_PLANNER) else None
+    if side is not None:
+        side.first(FIRST_SHARE * timeout if engines else timeout)
+        if not engines:
+            side.run(lambda: True, beside=False)  # nothing to run beside
     found = _engine_plan(comp, engines, timeout, improve, attempts, notes, planner != "auto", optimal,
                          side.run if side else None)
-    if side is not None and side.plan is not None:
-        seed.plan = side.plan  # the seed as local search left it while the engine searched
+    seed = side.outcome if side is not None else None
+    if seed is not None:
+        attempts.insert(0, seed)
     solved = [o for o in (found, seed) if o is not None and o.status.solved]  # ties: the proof counts
     if not solved:
         raise _failure(attempts, timeout, goal_name, notes)
     best = min(solved, key=lambda o: objective(o.plan))
     proven = found is best and best.status is PlanStatus.SOLVED_OPTIMALLY and \
         create_planner(best.planner).proves == "makespan"
-    result = PlanResult(best.plan, comp, bound, proven, 0.0, attempts, notes, _first_seconds(attempts))
-    if side is not None and best is seed and side.plan is not None and side.before > best.plan.makespan:
+    result = PlanResult(best.plan, comp, bound(), proven, 0.0, attempts, notes, _first_seconds(attempts))
+    if best is seed and side.before is not None and side.before > best.plan.makespan:
         result.polished_from = side.before  # the first plan's makespan, before local search
-    polished_beside = side is not None and best is seed and side.plan is not None
-    if polish and not proven and not polished_beside and result.plan.makespan > result.bound.ticks:
+    polished = best is seed and side.before is not None
+    if polish and not proven and not polished and result.plan.makespan > result.bound.ticks:
         _polish(result, polish_seconds(time.perf_counter() - t0))  # at the bound it is optimal already
     result.plan = consolidate_robots(result.plan, comp.model, comp.goal)
     result.planning_seconds = time.perf_counter() - t0
     return result
 
 
-def _above(seed: PlanningOutcome | None, bound: LowerBound) -> bool:
-    """Whether the seed has a plan that local search could shorten (not already at the bound)."""
-    return seed is not None and seed.plan is not None and seed.plan.makespan > bound.ticks
+class _Bound:
+    """The problem's lower bound, computed once when first asked (after the first plan: it is slower)."""
+
+    def __init__(self, comp: Compilation) -> None:
+        self.comp, self.value = comp, None
+
+    def __call__(self) -> LowerBound:
+        if self.value is None:
+            self.value = lower_bound(self.comp.model, self.comp.goal)
+        return self.value
 
 
-class _SeedPolish:
-    """Local search on the first plan in this process while an engine searches in its child."""
+class _Beside:
+    """The constructive planner, its other rules and local search, in this process, beside an engine."""
 
-    def __init__(self, comp: Compilation, seed: PlanningOutcome, timeout: float) -> None:
-        self.comp, self.seed, self.timeout = comp, seed, timeout
-        self.before = seed.plan.makespan
-        self.plan: Plan | None = None
+    def __init__(self, comp: Compilation, timeout: float, bound: _Bound, polish: bool, t0: float) -> None:
+        self.comp, self.timeout, self.bound, self.polish, self.t0 = comp, timeout, bound, polish, t0
+        self.outcome = PlanningOutcome(PlanStatus.TIMEOUT, SEED_PLANNER)  # the first plan, later polished
+        self.before: int | None = None  # the makespan local search started from (None: not polished)
 
-    def run(self, done) -> None:
-        """The constructive planner's other rules, then local search on the best, until the engine is done."""
-        model, goal = self.comp.model, self.comp.goal
+    def first(self, seconds: float) -> None:
+        """Try for a first plan in the foreground (before an engine starts: the soonest first plan)."""
+        self.outcome = _seed(self.comp, seconds, self.t0)
+
+    def run(self, done: Callable[[], bool], beside: bool = True) -> None:
+        """Shorter plans than the first until `done()`; first the first plan, over the whole timeout,
+        if the foreground try had none (it is the fallback, whatever the engine does).
+
+        In the foreground (`beside` false) the other rules get what is left
+        of the first plan's share of the timeout, and local search is left to
+        the caller's polish.
+        """
         try:
-            self.plan = _other_passes(self.seed.plan, self.comp, self.timeout, done)
-            self.before = self.plan.makespan  # what local search starts from
-            self.plan = improve_plan(self.plan, model, goal, self.timeout, stop=done)
-        except Exception:  # noqa: BLE001 - a failed polish must not lose the engine's answer
-            log.exception("local search beside the planner failed")
+            if self.outcome.plan is None and beside:
+                self.outcome = _seed(self.comp, self.timeout, self.t0)
+            plan = self.outcome.plan
+            if plan is None or not self.polish or plan.makespan <= self.bound().ticks:
+                return  # at the bound it is optimal already
+            if not beside:
+                left = max(0.0, SEED_SHARE * self.timeout - self.outcome.seconds)
+                self.outcome.plan = _other_passes(plan, self.comp, left)
+                return
+            plan = self.outcome.plan = _other_passes(plan, self.comp, self.timeout, done)
+            self.before = plan.makespan
+            self.outcome.plan = improve_plan(plan, self.comp.model, self.comp.goal, self.timeout, stop=done)
+        except Exception:  # noqa: BLE001 - a failed side job must not lose the engine's answer
+            log.exception("the constructive planner beside the engine failed")
 
 
 def _other_passes(plan: Plan, comp: Compilation, timeout: float, stop=None) -> Plan:

@@ -80,6 +80,24 @@ def test_auto_keeps_the_first_plan_when_every_engine_fails(fakes, compiled, monk
     assert names == ["Arbitrary_Action_1", "Arbitrary_Action_2"]
 
 
+def test_a_slow_first_plan_is_finished_beside_the_engine(fakes, compiled, monkeypatch) -> None:
+    """The foreground try gets no time here, so the first plan can only come from beside the engine."""
+    monkeypatch.setitem(planners.AUTO_ORDER, "htn", ("fake-hang",))
+    monkeypatch.setattr("runtime.planning.FIRST_SHARE", 0.0)
+    result = plan_compiled(compiled, planner="auto", timeout=3.0)
+    assert [a.planner for a in result.attempts] == ["greedy", "fake-hang"]
+    assert result.attempts[0].status.solved and result.plan.planner == "greedy"
+    names = [s.process.rsplit("#", 1)[-1] for s in result.plan.steps]
+    assert names == ["Arbitrary_Action_1", "Arbitrary_Action_2"]
+
+
+def test_auto_without_an_installed_engine_plans_alone(compiled, monkeypatch) -> None:
+    monkeypatch.setitem(planners.AUTO_ORDER, "htn", ())
+    result = plan_compiled(compiled, planner="auto", timeout=5.0)
+    assert [a.planner for a in result.attempts] == ["greedy"] and result.plan.planner == "greedy"
+    assert validate(result.plan, compiled.model, compiled.goal).ok
+
+
 def test_without_a_plan_the_reason_names_the_engines(fakes, compiled, monkeypatch) -> None:
     monkeypatch.setitem(planners.AUTO_ORDER, "htn", ("fake-crash",))
     monkeypatch.setattr("runtime.greedy.construct", lambda *a, **k: None)
