@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from batch.matrix import Cell
-from batch.measure import is_memout
+from batch.measure import failure, is_memout
 
 log = logging.getLogger(__name__)
 
@@ -188,10 +188,8 @@ def main(argv: list[str]) -> int:
 
     try:
         record = measure(cell)
-    except Exception as err:  # noqa: BLE001 - a cell reports, the batch goes on
-        # judged whole, kept short: numpy's import advice puts the real cause past 500 characters
-        message = f"{type(err).__name__}: {err}"
-        record = {"status": "memout" if is_memout(message) else "crash", "message": message[:500]}
+    except Exception as err:  # noqa: BLE001 - whatever measure's own handling missed: a cell reports
+        record = failure(err)
     Path(argv[1]).write_text(json.dumps(record), encoding="utf-8")
     return 0
 

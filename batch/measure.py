@@ -103,9 +103,13 @@ def _compile(cell: Cell, record: dict[str, Any]):
     """Compile the instance for the cell's encoding (or load only its model); fill time and sizes."""
     from compiler.pipeline import compile_files
 
-    t0 = time.perf_counter()
     pseudo = pseudo_planner(cell.planner)
     model_only = pseudo is not None and pseudo.model_only
+    if not model_only:  # import unified-planning first (seconds when loaded): compile_s is the compile
+        from runtime.planners import up_environment
+
+        up_environment()
+    t0 = time.perf_counter()
     if model_only:
         comp = load_model(list(cell.inputs))
     else:
@@ -168,10 +172,19 @@ def _search(cell: Cell, comp, record: dict[str, Any]) -> None:
         _judge(plan, comp, record)
 
 
-def measure(cell: Cell) -> dict[str, Any]:
-    """Run one applicable cell here and return its figures."""
+def failure(err: Exception) -> dict[str, str]:
+    """The status and message of a cell whose search raised: a memout or a crash, said in one line."""
     from compiler.errors import OwlsError
 
+    if isinstance(err, OwlsError):
+        return {"status": "crash", "message": str(err)}
+    # judged whole, kept short: numpy's import advice puts the real cause past 500 characters
+    message = f"{type(err).__name__}: {err}"
+    return {"status": "memout" if is_memout(message) else "crash", "message": message[:500]}
+
+
+def measure(cell: Cell) -> dict[str, Any]:
+    """Run one applicable cell here and return its figures (those known when it failed, if it did)."""
     record: dict[str, Any] = {"status": "crash", "message": "", "host": platform.node()}
     try:
         _register(cell)
@@ -180,7 +193,7 @@ def measure(cell: Cell) -> dict[str, Any]:
         _search(cell, comp, record)
     except MemoryError:
         record.update(status="memout", message=f"out of memory (limit {cell.memory_mb} MB)")
-    except OwlsError as err:
-        record.update(status="crash", message=str(err))
+    except Exception as err:  # noqa: BLE001 - a cell reports, the batch goes on
+        record.update(failure(err))
     record["peak_mb"] = peak_mb(cell)
     return record

@@ -423,6 +423,21 @@ def test_engine_cells_compile_their_encoding(tmp_path, monkeypatch, encoded) -> 
     assert "htn" in encoded and record["size"]["actions"] > 0 and record["status"] == "invalid"
 
 
+@pytest.mark.parametrize("error, status", [(RuntimeError("boom"), "crash"),
+                                           (OSError("Cannot allocate memory"), "memout")])
+def test_a_search_that_raises_is_a_record_keeping_the_figures_so_far(error, status, tmp_path,
+                                                                    monkeypatch) -> None:
+    import batch.measure
+
+    def broken(*_args) -> None:
+        raise error
+    monkeypatch.setattr(batch.measure, "_search", broken)
+    (cell,) = with_inputs(build_cells([TINY], [GREEDY], ["htn"], 5.0), tmp_path)
+    record = batch.measure.measure(cell)
+    assert record["status"] == status and record["message"] == f"{type(error).__name__}: {error}"
+    assert record["compile_s"] > 0 and record["instance_size"] > 0
+
+
 @pytest.mark.parametrize("status, expected", [("timeout", "timeout"), ("unsolvable", "no-plan"),
                                               ("error", "crash")])
 def test_pipeline_failures_carry_cell_statuses(status: str, expected: str) -> None:
