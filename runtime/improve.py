@@ -31,7 +31,8 @@ from dataclasses import dataclass, field, replace
 from compiler import model as m
 from runtime.baseline import objective
 from runtime.improve_estimate import Estimator, score
-from runtime.improve_moves import WEIGHTS, Context, Draft, create_move
+from runtime.improve_menu import WEIGHTS, create_move
+from runtime.improve_moves import Context, Draft
 from runtime.improve_replay import Decoded, Replayer, specs_of
 from runtime.improve_ruin import Rebuilder, pick_ruin
 from runtime.improve_scopes import scopes_of
@@ -43,7 +44,7 @@ WALK = 300  # estimated moves per round (about 1 ms each on the party) before it
 UPHILL, UPHILL_RATE = 0.05, 0.02  # walks take a move up to 5 % longer one time in 50
 STALL, KICK = 3, 4  # after 3 rounds without gain, 4 random moves shake the draft
 BATCH = 4  # improving rounds between replays: the estimate is rarely wrong, a replay costs ~3 walks
-RUIN_RATE = 0.3  # share of stalls met by rebuilding a scope instance (two replays) rather than a kick
+RUIN_EVERY = 3  # every third stall (from the first) is met by rebuilding a scope instance rather than a kick
 RUIN_SLACK = 0.1  # a rebuilt list estimated more than 10 % longer than the current one is not walked on
 
 
@@ -57,6 +58,21 @@ def common_prefix(a: tuple[PlanStep, ...], b: list[PlanStep]) -> int:
     while n < min(len(a), len(b)) and _key(a[n]) == _key(b[n]):
         n += 1
     return n
+
+
+def by_start(d: Draft) -> Draft:
+    """The draft in estimated start order (list order on ties): the order the replay consumes steps in.
+
+    The estimate keeps list order only among steps that share a robot, a fact
+    or an order, so sorting changes no estimated time.
+    """
+    if not d.slots:
+        return d
+    order = sorted(range(len(d.specs)), key=lambda k: (d.slots[k][0], k))
+    if order == list(range(len(order))):
+        return d
+    return Draft(tuple(d.specs[k] for k in order), tuple(d.links[k] for k in order),
+                 tuple(d.ids[k] for k in order), d.pins, tuple(d.slots[k] for k in order))
 
 
 @dataclass
@@ -75,11 +91,12 @@ class Search:
     disappointed: int = 0
     pending: int = 0  # improving rounds since the draft was last replayed
     stalled: int = 0  # rounds since the estimate last improved
+    stalls: int = 0  # times the walks stalled
     kicks: int = 0
     ruins: int = 0
 
     def __post_init__(self) -> None:
-        self.context = Context(self.replayer.model, self.estimator.preds)
+        self.context = Context(self.replayer.model, self.estimator.preds, self.estimator.schedule)
         self.scopes = scopes_of(self.replayer.model, self.replayer.goal.process)
         self.rebuilder = Rebuilder(self.replayer, self.estimator, self.context, self._fresh)
         self.ids = list(range(len(self.current.steps)))
@@ -109,8 +126,10 @@ class Search:
         self.stalled = 0 if improved else self.stalled + 1
         if self.pending >= BATCH or (self.pending and not improved):  # or the walks stalled
             self.confirm()
-        if self.stalled >= STALL and not (self.rng.random() < RUIN_RATE and self.ruin()):
-            self.kick()
+        if self.stalled >= STALL:
+            self.stalls += 1
+            if not (self.stalls % RUIN_EVERY == 1 % RUIN_EVERY and self.ruin()):
+                self.kick()
 
     def ruin(self) -> bool:
         """Stuck: walk on from the current list with one scope instance rebuilt (like a kick); False if none.
@@ -170,7 +189,7 @@ class Search:
         if not self.pending:
             return
         self.pending = 0
-        draft = self.draft
+        draft = by_start(self.draft)
         keep = common_prefix(draft.specs, self.current.steps)
         new = self.replayer.decode(list(draft.specs), self.current, keep, draft.spec_pins())
         if new is not None and objective(new.plan) <= objective(self.current.plan):
@@ -221,7 +240,7 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
         first = replayer.decode(specs_of(plan))
     if first is None:  # not replayable, or the budget is too small for one replay
         return plan
-    search = Search(replayer, Estimator(model), random.Random(seed), first, [plan])
+    search = Search(replayer, Estimator(model, free=True), random.Random(seed), first, [plan])
     replay = time.monotonic() - t0  # what one replay costs here and now
     while time.monotonic() < t0 + seconds - replay and (max_rounds is None or search.rounds < max_rounds) \
             and not (stop is not None and stop()):

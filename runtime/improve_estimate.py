@@ -49,12 +49,16 @@ class Info:
     adds: frozenset[m.Atom] = frozenset()  # facts it adds unconditionally
     fixed: tuple[str, ...] = ()  # resources of the demands without a choice
 
+    parties: tuple[str | None, ...] = (None,)  # the robots it acts with or on (their steps keep list order)
+    touches: frozenset[m.Atom] = frozenset()  # changing facts it needs, deletes or adds (likewise)
+
 
 @dataclass
 class Estimator:
     """Learnt predecessors per step id, and cached resource demands per step."""
 
     model: m.ProcessModel
+    free: bool = False  # starts follow the list per robot only (else in the whole list: the replay's order)
     base: dict[int, set[int]] = field(default_factory=dict)  # from the current list's replay
     extra: dict[int, set[int]] = field(default_factory=dict)  # from replays that disappointed
     _demands: dict[tuple, list[Demand]] = field(default_factory=dict)
@@ -63,6 +67,7 @@ class Estimator:
     _infos: dict[int, tuple[PlanStep, Info]] = field(default_factory=dict)  # by spec identity
     _changes: frozenset[str] | None = None
     _travel: dict[tuple[str, str, str], int] = field(default_factory=dict)
+    _last: tuple = ()  # the last list scheduled and its slots: guided moves hand over what they scored
 
     def preds(self, sid: int) -> frozenset[int]:
         """The learnt predecessors of step id `sid`."""
@@ -80,7 +85,7 @@ class Estimator:
         """
         if current:
             self.base = {}
-        self._merged = {}
+        self._merged, self._last = {}, ()
         table = self.base if current else self.extra
         floor = 0
         for k, step in enumerate(d.steps):
@@ -149,9 +154,12 @@ class Estimator:
                            and str(a.args[0].value) not in robots)
         effects = _effects(proc, spec) if isinstance(proc, m.AtomicProcess) else (frozenset(), frozenset())
         options = [need.options for need in self.demands(spec)]
+        parties = tuple(dict.fromkeys([spec.robot] + [str(v.value) for _, v in spec.args
+                                                      if str(v.value) in robots]))
         return Info(d.ticks if d else spec.duration, str(target.value) if target is not None else None,
                     spec.robot, tuple(o for o in options if len(o) > 1), placed, needed, *effects,
-                    fixed=tuple(dict.fromkeys(o[0] for o in options if len(o) == 1)))
+                    fixed=tuple(dict.fromkeys(o[0] for o in options if len(o) == 1)), parties=parties,
+                    touches=needed | effects[0] | effects[1])
 
     def _changing(self) -> frozenset[str]:
         """Predicates some process adds or deletes unconditionally (their facts follow the list)."""
@@ -162,27 +170,40 @@ class Estimator:
 
     def schedule(self, specs: tuple[PlanStep, ...], ids: tuple[int, ...]) -> list[Slot] | None:
         """(start, duration) per spec in list order; None when a step comes before a learnt predecessor."""
+        if self._last and self._last[0] is specs and self._last[1] is ids:
+            return self._last[2]
+        self._last = (specs, ids, self._schedule(specs, ids))
+        return self._last[2]
+
+    def _schedule(self, specs: tuple[PlanStep, ...], ids: tuple[int, ...]) -> list[Slot] | None:
         ends: dict[int, int] = {}
         busy: Busy = {}
         where = {uri: r.location for uri, r in self.model.world.robots.items()}
-        out, floor = [], 0
+        out: list[Slot] = []
+        floors: dict[str | None, int] = {}  # the last start per robot when free, else one for all
+        touched: dict[m.Atom, int] = {}  # when the last step that needs, adds or deletes a fact ends
         present = set(ids)
         facts = set(self.model.world.facts)  # in list order: a can picked up twice shows here
         for spec, sid in zip(specs, ids, strict=True):
-            t0 = floor
+            info = self.info(spec)
+            parties = info.parties if self.free else (None,)
+            t0 = max(floors.get(r, 0) for r in parties)
             for p in self.preds(sid):
                 if p in present:  # a dropped step constrains nothing
                     if p not in ends:
                         return None
                     t0 = max(t0, ends[p])
-            info = self.info(spec)
             if any(where.get(robot) != loc for robot, loc in info.placed) or not info.needed <= facts:
                 return None
             facts -= info.dels
             facts |= info.adds
+            if self.free:
+                t0 = max([t0] + [touched.get(a, 0) for a in info.touches])
             slot = self._place(info, t0, busy, where)
             ends[sid] = slot[0] + slot[1]
-            floor = slot[0]
+            floors.update((r, slot[0]) for r in parties)
+            if self.free:
+                touched.update((a, ends[sid]) for a in info.touches)
             out.append(slot)
         return out
 

@@ -37,10 +37,11 @@ Terms = tuple[tuple[str, m.Term], ...]
 
 @dataclass(frozen=True)
 class Context:
-    """What moves consult besides the draft: the model and the learnt predecessors of a step id."""
+    """What moves consult besides the draft: the model, the learnt predecessors of a step id, the estimate."""
 
     model: m.ProcessModel
     preds: Callable[[int], frozenset[int]]
+    schedule: Callable[[tuple, tuple], list | None] | None = None  # Estimator.schedule(specs, ids)
 
 
 @dataclass(frozen=True)
@@ -331,16 +332,3 @@ def rebind_and_relocate(d: Draft, ctx: Context, rng: random.Random) -> Draft | N
         if j != i:
             new = moved(new, i, j)
     return new
-
-
-MoveFn = Callable[[Draft, Context, random.Random], "Draft | None"]
-MOVES: dict[str, MoveFn] = {"relocate": relocate, "rebind": rebind, "rebind+relocate": rebind_and_relocate}
-WEIGHTS: dict[str, float] = {"relocate": 0.5, "rebind": 0.25, "rebind+relocate": 0.25}
-
-
-def create_move(name: str) -> MoveFn:
-    """The move function registered under `name`."""
-    try:
-        return MOVES[name]
-    except KeyError:
-        raise ValueError(f"unknown move {name!r} (known: {', '.join(MOVES)})") from None

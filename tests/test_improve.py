@@ -262,7 +262,7 @@ def test_branch_switches_are_reproducible() -> None:
 def test_rebuilt_party_plans_stay_valid_and_no_worse(monkeypatch, caplog) -> None:
     """A rebuild after every round on the party, however long the rebuilt list: the answer validates."""
     monkeypatch.setattr(improve, "STALL", 0)
-    monkeypatch.setattr(improve, "RUIN_RATE", 1.0)
+    monkeypatch.setattr(improve, "RUIN_EVERY", 1)
     monkeypatch.setattr(improve, "RUIN_SLACK", 10.0)  # walk on from every rebuilt list, however long
     model, goal = party()
     start = party_replayed()[0].plan
