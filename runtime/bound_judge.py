@@ -15,6 +15,7 @@ from typing import Protocol
 
 from compiler import model as m
 from runtime.bound_classes import charge, class_ticks
+from runtime.bound_fleet import VISIT, Legs, visits_travel_ticks
 from runtime.bound_options import Ways, Work
 from runtime.bound_split import Flexible, Load, share, split
 from runtime.bound_supply import Supply
@@ -38,6 +39,7 @@ class Walk(Protocol):
     model: m.ProcessModel
     supplies: dict[str, Supply]
     arrival: dict[str, int]  # location -> earliest arrival of any capable robot
+    able_at: dict[str, set[str]]  # location -> robots some step may drive there
     first: dict[tuple, int]  # load key -> earliest start of a step adding to it
     cut: float  # earliest start of a recursive perform
     shared: dict[m.Var, set[str]]  # robot variable -> robots that may fill it
@@ -54,6 +56,8 @@ class Judge:
         self.tours: dict[tuple[str, frozenset, bool], int] = {}
         self.fleet: dict[frozenset[str], int] = {}
         self.fleets: dict[tuple[frozenset[str], frozenset[str]], int] = {}
+        self.drives: dict[frozenset, int] = {}
+        self.legs_of_drives = Legs(self.world)
         self.before: set[tuple[tuple, tuple]] = set()  # the precedences of the way being judged
         self.indexed: tuple[Work, dict[Who, Load]] | None = None
         self.legs: dict[str, dict[tuple[str, str], int]] = {}
@@ -109,7 +113,8 @@ class Judge:
         own, flexible = self._loads(work)
         terms["share"] = share(own, flexible, tours)
         if self.world.robots:
-            travel = max(sum(tours.values()), self._fleet(frozenset(k[1] for k in work if k[0] == "loc")))
+            travel = max(sum(tours.values()), self._fleet(frozenset(k[1] for k in work if k[0] == "loc")),
+                         self._drives(work))
             terms["bodies"] = math.ceil((work["bodies",] + travel) / len(self.world.robots))
         terms["classes"] = class_ticks(work, self._fleet_of)
         # exact only between the other terms and the best way so far: all that can change the least
@@ -120,15 +125,21 @@ class Judge:
     def _loads(self, work: Work) -> tuple[dict[str, Load], list[Flexible]]:
         """Every robot's own load, and each robot variable's load with the robots that may fill it."""
         loads = self._index(work)
-        able: dict[Who, frozenset[str]] = {}
-        for key in work:
-            if key[0] == "able":
-                able[key[1]] = able.get(key[1], key[2]) & key[2]
+        able = self._able(work)
         own = {uri: loads.get(uri, Load()) for uri in self.world.robots}
         flexible = [Flexible(loads[var], frozenset(uris) & able.get(var, frozenset(uris)), var)
                     for var, uris in self.b.shared.items() if var in loads]
         self.before = {(k[1], k[2]) for k in work if k[0] == "before"}
         return own, [f for f in flexible if f.robots and not f.load.empty]
+
+    @staticmethod
+    def _able(work: Work) -> dict[Who, frozenset[str]]:
+        """The robots that may fill each robot variable of a way: able to run all its steps there."""
+        able: dict[Who, frozenset[str]] = {}
+        for key in work:
+            if key[0] == "able":
+                able[key[1]] = able.get(key[1], key[2]) & key[2]
+        return able
 
     def _index(self, work: Work) -> dict[Who, Load]:
         """The load of every robot and robot variable in one way (cached for the way being judged)."""
@@ -213,6 +224,18 @@ class Judge:
         if key not in self.fleets:
             self.fleets[key] = fleet_travel_ticks(self.world, places, robots)
         return self.fleets[key]
+
+    def _drives(self, work: Work) -> int:
+        """`visits_travel_ticks` of a way's drives (cached per set of drives). A place every way drives
+        to keeps its visit when ways merge, by any robot some step may drive there."""
+        able = self._able(work)
+        drives = {(k[1], k[2] & able.get(k[3], k[2])) for k in work if k[0] == VISIT}
+        anyone = {(frozenset({k[1]}), frozenset(self.b.able_at.get(k[1], ()))) for k in work if k[0] == "loc"}
+        drives |= anyone
+        key = frozenset(drives)
+        if key not in self.drives:
+            self.drives[key] = visits_travel_ticks(self.world, key, self.legs_of_drives)
+        return self.drives[key]
 
     def _fleet(self, places: frozenset[str]) -> int:
         """`fleet_travel_ticks`, cached per set of targets."""

@@ -23,17 +23,16 @@ ROUNDS = 40  # subgradient steps per call
 SLACK = 1e-6  # rounding: the float value may sit a hair above the exact one
 
 
-def paths_ticks(root: dict[str, int], leg: Callable[[str, str], int], paths: int) -> int:
+def paths_ticks(root: list[int], leg: Callable[[int, int], int], paths: int) -> int:
     """Least total ticks of at most `paths` walks from the root meeting every place.
 
-    `root` gives each place's ticks from the root (the nearest start), `leg(a, b)` the ticks between
-    two places (symmetric).
+    Places are numbered 0..n-1: `root[i]` gives place i's ticks from the root (the nearest start),
+    `leg(i, j)` the ticks between two places (symmetric).
     """
-    places = sorted(root)
-    if not places:
+    if not root:
         return 0
-    cost = [[0] + [root[p] for p in places]]
-    cost += [[root[p]] + [leg(p, q) if p != q else 0 for q in places] for p in places]
+    n = len(root)
+    cost = [[0, *root]] + [[root[i]] + [leg(i, j) if i != j else 0 for j in range(n)] for i in range(n)]
     return math.floor(_lagrangian(cost, max(1, paths)) + SLACK)
 
 

@@ -26,15 +26,6 @@ def _needed(start: str | None, groups: Iterable[frozenset[str]]) -> list[frozens
     return sorted((g for g in todo if not any(h < g for h in todo)), key=sorted)
 
 
-def spanning_tree_ticks(world: m.World, robot: str, places: set[str]) -> int:
-    """Weight of a minimum spanning tree over `places` in the robot's travel ticks (Prim)."""
-    todo = sorted(places)
-    if len(todo) < 2:
-        return 0
-    best = {p: world.travel_ticks(robot, todo[0], p) for p in todo[1:]}
-    return _grow_tree(best, lambda a, b: world.travel_ticks(robot, a, b))
-
-
 def _held_karp(world: m.World, robot: str, start: str | None, groups: list[frozenset[str]]) -> int:
     """Shortest walk from `start` (anywhere when None) meeting every group (exact DP)."""
     places = sorted(set().union(*groups))
@@ -66,9 +57,9 @@ def tour_ticks(world: m.World, robot: m.Robot, groups: Iterable[frozenset[str]],
         return 0
     if len(todo) <= MAX_EXACT_GROUPS and len(set().union(*todo)) <= MAX_EXACT_PLACES:
         return _held_karp(world, robot.uri, start, todo)
-    single = {next(iter(g)) for g in todo if len(g) == 1}
-    leg = lambda a, b: world.travel_ticks(robot.uri, a, b)  # noqa: E731
-    return paths_ticks({p: leg(start, p) if start else 0 for p in single}, leg, 1)
+    single = sorted({next(iter(g)) for g in todo if len(g) == 1})
+    root = [world.travel_ticks(robot.uri, start, p) if start else 0 for p in single]
+    return paths_ticks(root, lambda i, j: world.travel_ticks(robot.uri, single[i], single[j]), 1)
 
 
 def walk_floor_ticks(world: m.World, robot: m.Robot, groups: Iterable[frozenset[str]],
@@ -99,8 +90,9 @@ def fleet_travel_ticks(world: m.World, places: Iterable[str], among: Iterable[st
         return 0  # a robot placed nowhere may begin anywhere
     fast = max(robots, key=lambda r: r.speed).uri
     starts = {r.location for r in robots}
-    best = {p: min(world.travel_ticks(fast, s, p) for s in starts) for p in set(places) - starts}
-    return paths_ticks(best, lambda a, b: world.travel_ticks(fast, a, b), len(robots))
+    todo = sorted(set(places) - starts)
+    root = [min(world.travel_ticks(fast, s, p) for s in starts) for p in todo]
+    return paths_ticks(root, lambda i, j: world.travel_ticks(fast, todo[i], todo[j]), len(robots))
 
 
 def _grow_tree(best: dict[str, int], ticks) -> int:

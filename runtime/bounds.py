@@ -22,7 +22,8 @@ Two bounds, the larger wins:
     composite run (they all run on the robot that fills it);
   * all robot bodies: the ticks of all whole-robot steps plus the travel of
     all robots (their own walks, or the least total travel that reaches
-    every target), over the number of robots;
+    every target, or that makes every drive by a robot able to make it:
+    runtime.bound_fleet), over the number of robots;
   * split: the steps naming robot variables handed to the robots that may
     fill them, the least over fillings of the busiest robot's end: the
     earliest start of any step it may run (it stands at its start until
@@ -54,6 +55,7 @@ from fractions import Fraction
 
 from compiler import model as m
 from runtime.bound_classes import capable_sets, charge
+from runtime.bound_fleet import VISIT
 from runtime.bound_guards import Guards, occurrences, scoped
 from runtime.bound_judge import KINDS, Judge, Who
 from runtime.bound_options import Ways, Work
@@ -95,6 +97,7 @@ class _Bounder:
         self.places = Places(model)
         self.supplies = supplies(model)
         self.arrival: dict[str, int] = {}  # location -> earliest arrival of any capable robot
+        self.able_at: dict[str, set[str]] = {}  # location -> robots any step of any way may drive there
         self.first: dict[tuple, int] = {}  # robot load key -> earliest start of a step adding to it
         self.cut = math.inf  # earliest start of a recursive perform (not walked)
         self.stack: list[str] = []
@@ -166,6 +169,12 @@ class _Bounder:
         if proc.agent and not produces:  # agent-less web services hold no robot; producers: _supplied
             for cls in proc.requires:
                 work["hw", cls] += ticks
+        if proc.agent and places and robots:  # a drive of one of these robots: runtime.bound_fleet
+            agent = args.get(proc.agent)  # in detail, who may fill the variable narrows the robots
+            who = agent if self.detail and isinstance(agent, m.Var) else None
+            work[VISIT, frozenset(places), frozenset(r.uri for r in robots), who] = 1
+            for place in places:
+                self.able_at.setdefault(place, set()).update(r.uri for r in robots)
         if len(places) == 1:  # one location serves one step at a time
             work["loc", places[0]] += ticks
             reach = self.places.reach(robots, places)

@@ -670,8 +670,9 @@ def test_walks_from_a_root_keep_at_most_two_neighbours_per_place(points: dict, p
     from runtime.bound_paths import paths_ticks
 
     dist = lambda p, q: math.ceil(math.dist(p, q))  # noqa: E731
-    root = {p: dist((0, 0), xy) for p, xy in points.items()}
-    assert paths_ticks(root, lambda p, q: dist(points[p], points[q]), paths) == ticks
+    xy = list(points.values())
+    root = [dist((0, 0), p) for p in xy]
+    assert paths_ticks(root, lambda i, j: dist(xy[i], xy[j]), paths) == ticks
 
 
 def _best_walks(root: dict[str, int], leg, paths: int) -> int:
@@ -698,9 +699,75 @@ def test_walk_bound_never_exceeds_the_best_walks_and_never_falls_below_the_spann
     @given(st.lists(st.tuples(st.integers(-20, 20), st.integers(-20, 20)), min_size=1, max_size=6),
            st.integers(1, 3))
     def check(coords: list[tuple[int, int]], paths: int) -> None:
-        points = {f"p{i}": xy for i, xy in enumerate(coords)}
-        leg = lambda p, q: math.ceil(math.dist(points[p], points[q]))  # noqa: E731
-        root = {p: math.ceil(math.dist((0, 0), xy)) for p, xy in points.items()}
+        leg = lambda i, j: math.ceil(math.dist(coords[i], coords[j]))  # noqa: E731
+        root = [math.ceil(math.dist((0, 0), xy)) for xy in coords]
         bound = paths_ticks(root, leg, paths)
-        assert _grow_tree(dict(root), leg) <= bound <= _best_walks(root, leg, paths)
+        spokes = dict(enumerate(root))
+        assert _grow_tree(spokes, leg) <= bound <= _best_walks(dict(enumerate(root)), leg, paths)
+    check()
+
+
+def _two_speed_world(speeds: tuple[float, float], spots: list[tuple[int, int]]) -> m.World:
+    """AMIGO and PICO at `start` (0, 0) with the given speeds, and places p0, p1, ... at `spots`."""
+    import dataclasses
+
+    from builders import location
+
+    world = default_world(2)
+    for uri, speed in zip(sorted(world.robots), speeds, strict=True):
+        world.robots[uri] = dataclasses.replace(world.robots[uri], speed=speed)
+    for i, (x, y) in enumerate(spots):
+        world.locations[EX + f"p{i}"] = location(f"p{i}", x, y)
+    return world
+
+
+@pytest.mark.parametrize("visits, ticks", [
+    ([("far", "AMIGO"), ("near", "PICO")], 40 + 15),  # each robot its own place, PICO at 2 m/s
+    ([("far", "AMIGO PICO"), ("near", "AMIGO PICO")], 15 + 20),  # PICO could make both: fleet travel
+    ([("far", "AMIGO"), ("far", "PICO")], 40 + 20),  # both robots must get there
+    ([("far near", "AMIGO")], 30),  # either place will do
+])
+def test_fleet_makes_each_drive_with_a_robot_able_to_make_it(visits: list, ticks: int) -> None:
+    from runtime.bound_fleet import visits_travel_ticks
+
+    world = _two_speed_world((1.0, 2.0), [])
+    drives = [(frozenset(EX + p for p in places.split()), frozenset(EX + r for r in robots.split()))
+              for places, robots in visits]
+    assert visits_travel_ticks(world, drives) == ticks
+
+
+def _best_fleet_walks(world: m.World, drives: list) -> int:
+    """Least total travel over every assignment of drives to able robots, order and place (brute force)."""
+    import itertools
+
+    best = math.inf
+    for owners in itertools.product(*(sorted(robots) for _, robots in drives)):
+        total = 0
+        for uri in set(owners):
+            mine = [places for (places, _), who in zip(drives, owners, strict=True) if who == uri]
+            total += min(sum(world.travel_ticks(uri, a, b) for a, b in itertools.pairwise(
+                [world.robots[uri].location, *spots])) for order in itertools.permutations(mine)
+                for spots in itertools.product(*(sorted(p) for p in order)))
+        best = min(best, total)
+    return best
+
+
+def test_fleet_drives_never_exceed_the_best_walks() -> None:
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from runtime.bound_fleet import visits_travel_ticks
+
+    spot = st.tuples(st.integers(-6, 6), st.integers(-6, 6))
+    robots = st.sets(st.sampled_from([EX + "AMIGO", EX + "PICO"]), min_size=1).map(frozenset)
+
+    @settings(max_examples=60, deadline=None)
+    @given(st.tuples(st.sampled_from([1.0, 2.0]), st.sampled_from([1.0, 0.5])),
+           st.lists(spot, min_size=3, max_size=3),
+           st.lists(st.tuples(st.sets(st.integers(0, 2), min_size=1, max_size=2), robots),
+                    min_size=1, max_size=4))
+    def check(speeds, spots, picks) -> None:
+        world = _two_speed_world(speeds, spots)
+        drives = [(frozenset(EX + f"p{i}" for i in places), who) for places, who in picks]
+        assert visits_travel_ticks(world, drives) <= _best_fleet_walks(world, drives)
     check()
