@@ -42,8 +42,9 @@ log = logging.getLogger(__name__)
 KEEP_BEST = 4  # improving plans remembered for the final validation (best first)
 WALK = 300  # estimated moves per round (about 1 ms each on the party) before its best list is replayed
 UPHILL, UPHILL_RATE = 0.05, 0.02  # walks take a move up to 5 % longer one time in 50
+CONFIRM_STALL = 2  # an improvement is replayed after 2 rounds without another (a replay costs ~6 walks)
 STALL, KICK = 3, 4  # after 3 rounds without gain, 4 random moves shake the draft
-BATCH = 4  # improving rounds between replays: the estimate is rarely wrong, a replay costs ~3 walks
+BATCH = 4  # improving rounds between replays: the estimate is rarely wrong
 RUIN_EVERY = 3  # every third stall (from the first) is met by rebuilding a scope instance rather than a kick
 RUIN_SLACK = 0.1  # a rebuilt list estimated more than 10 % longer than the current one is not walked on
 
@@ -92,6 +93,7 @@ class Search:
     pending: int = 0  # improving rounds since the draft was last replayed
     stalled: int = 0  # rounds since the estimate last improved
     stalls: int = 0  # times the walks stalled
+    gains: dict[str, int] = field(default_factory=dict)  # estimated gains per move name (for the log)
     kicks: int = 0
     ruins: int = 0
 
@@ -117,14 +119,14 @@ class Search:
         self.offer(d.plan)
 
     def round(self) -> None:
-        """One walk from the draft; the draft is replayed once it has improved in BATCH rounds."""
+        """One walk from the draft; replayed after BATCH improving rounds, or before the walks stall."""
         self.rounds += 1
         self.draft, self.score = self.walk()
         improved = self.score[:3] < self.estimate
         if improved:
             self.estimate, self.pending = self.score[:3], self.pending + 1
         self.stalled = 0 if improved else self.stalled + 1
-        if self.pending >= BATCH or (self.pending and not improved):  # or the walks stalled
+        if self.pending >= BATCH or (self.pending and self.stalled >= CONFIRM_STALL):
             self.confirm()
         if self.stalled >= STALL:
             self.stalls += 1
@@ -164,16 +166,18 @@ class Search:
         draft, value = self.draft, self.score
         best, best_value = draft, value
         names = sorted(WEIGHTS)
-        moves = [create_move(n) for n in names]
         weights = [WEIGHTS[n] for n in names]
         for _ in range(WALK):
-            candidate = self.rng.choices(moves, weights=weights)[0](draft, self.context, self.rng)
+            name = self.rng.choices(names, weights=weights)[0]
+            candidate = create_move(name)(draft, self.context, self.rng)
             self.moves += 1
             slots = self.estimator.schedule(candidate.specs, candidate.ids) if candidate else None
             if slots is None or not self.accept(score(candidate.specs, slots), value):  # type: ignore
                 continue
             draft = candidate.with_slots(slots)  # type: ignore[union-attr]
             value = score(draft.specs, slots)
+            if value[:3] < best_value[:3]:
+                self.gains[name] = self.gains.get(name, 0) + 1
             if value <= best_value:
                 best, best_value = draft, value
         return best, best_value
@@ -191,16 +195,37 @@ class Search:
         self.pending = 0
         draft = by_start(self.draft)
         keep = common_prefix(draft.specs, self.current.steps)
+        t0 = time.monotonic()
         new = self.replayer.decode(list(draft.specs), self.current, keep, draft.spec_pins())
+        log.debug("improve: replayed %d of %d steps in %.1f s", len(draft.specs) - keep, len(draft.specs),
+                  time.monotonic() - t0)
         if new is not None and objective(new.plan) <= objective(self.current.plan):
             self.adopt(new, self._ids(draft, new))
             return
         self.disappointed += 1
         log.debug("improve: estimated %s, replayed %s", self.estimate, objective(new.plan) if new else None)
-        seen = new or self.replayer.stuck  # a replay that got stuck still shows orders it waited for
+        seen = new or self.replayer.stuck
         if seen is not None:
-            self.estimator.learn(seen, self._ids(draft, seen), current=False)
+            self.blame(draft, seen)
+        if new is not None:  # a stuck replay's waits are a broken program's: they teach nothing
+            self.estimator.learn(new, self._ids(draft, new), current=False)
         self.adopt(self.current, self.ids)  # back to the last exact list
+
+    def blame(self, draft: Draft, seen: Decoded) -> None:
+        """The first spec the replay dropped keeps the current list's order with the specs moved past it.
+
+        A barrier (cleaning up waits for every detection) shows in a replay as
+        one predecessor, the last; a move that puts another one last breaks it.
+        """
+        placed = set(seen.origin)
+        k = next((k for k in range(len(draft.specs)) if k not in placed), None)
+        if k is None:
+            return
+        was = {sid: n for n, sid in enumerate(self.ids)}
+        mine = was.get(draft.ids[k])
+        if mine is not None:
+            passed = {sid for sid in draft.ids[k + 1:] if was.get(sid, mine) < mine}
+            self.estimator.add_preds(draft.ids[k], passed)
 
     def _ids(self, draft: Draft, d: Decoded) -> list[int]:
         """Step ids of a replay of `draft`: the spec's own, new ones for appended steps."""
@@ -240,7 +265,7 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
         first = replayer.decode(specs_of(plan))
     if first is None:  # not replayable, or the budget is too small for one replay
         return plan
-    search = Search(replayer, Estimator(model, free=True), random.Random(seed), first, [plan])
+    search = Search(replayer, Estimator(model, goal.process, free=True), random.Random(seed), first, [plan])
     replay = time.monotonic() - t0  # what one replay costs here and now
     while time.monotonic() < t0 + seconds - replay and (max_rounds is None or search.rounds < max_rounds) \
             and not (stop is not None and stop()):
@@ -252,6 +277,7 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
             log.info("improve: makespan %d -> %d ticks (%d rounds, %d moves, %d rebuilds, %d replays, "
                      "%d worse than estimated, %.1f s)", plan.makespan, candidate.makespan, search.rounds,
                      search.moves, search.ruins, replayer.replays, search.disappointed, time.monotonic() - t0)
+            log.debug("improve: estimated gains by move %s", search.gains)
             return candidate
         log.warning("improve: a replayed plan failed validation; trying the next best")
     return plan

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field, replace
 from compiler import model as m
 from compiler.world import AT
 from runtime.improve_replay import Decoded
+from runtime.improve_scopes import scopes_of
 from runtime.plan import PlanStep
 from runtime.program import local
 from runtime.timeline import step_env
@@ -44,13 +45,13 @@ class Info:
     robot: str | None
     needs: tuple[tuple[str, ...], ...]  # per demand with a choice: the resource ids that can serve it
     placed: tuple[tuple[str, str], ...]  # (robot, location) its preconditions need
-    needed: frozenset[m.Atom] = frozenset()  # precondition facts that steps add or delete
-    dels: frozenset[m.Atom] = frozenset()  # facts it deletes unconditionally
-    adds: frozenset[m.Atom] = frozenset()  # facts it adds unconditionally
+    needed: frozenset[int] = frozenset()  # precondition facts that steps add or delete (fact numbers)
+    dels: frozenset[int] = frozenset()  # facts it deletes unconditionally
+    adds: frozenset[int] = frozenset()  # facts it adds unconditionally
     fixed: tuple[str, ...] = ()  # resources of the demands without a choice
 
     parties: tuple[str | None, ...] = (None,)  # the robots it acts with or on (their steps keep list order)
-    touches: frozenset[m.Atom] = frozenset()  # changing facts it needs, deletes or adds (likewise)
+    touches: frozenset[int] = frozenset()  # changing facts it needs, deletes or adds (likewise)
 
 
 @dataclass
@@ -58,6 +59,7 @@ class Estimator:
     """Learnt predecessors per step id, and cached resource demands per step."""
 
     model: m.ProcessModel
+    goal: str = ""  # the goal process (what tells a barrier from a plain order); none: no barriers
     free: bool = False  # starts follow the list per robot only (else in the whole list: the replay's order)
     base: dict[int, set[int]] = field(default_factory=dict)  # from the current list's replay
     extra: dict[int, set[int]] = field(default_factory=dict)  # from replays that disappointed
@@ -67,6 +69,8 @@ class Estimator:
     _infos: dict[int, tuple[PlanStep, Info]] = field(default_factory=dict)  # by spec identity
     _changes: frozenset[str] | None = None
     _travel: dict[tuple[str, str, str], int] = field(default_factory=dict)
+    _numbers: dict[m.Atom, int] = field(default_factory=dict)  # facts numbered: sets of ints hash fast
+    _facts0: frozenset[int] | None = None
     _last: tuple = ()  # the last list scheduled and its slots: guided moves hand over what they scored
 
     def preds(self, sid: int) -> frozenset[int]:
@@ -93,8 +97,9 @@ class Estimator:
                 floor = step.start
                 continue
             mark, before = d.marks[k], d.steps[:k]
-            found = {ids[j] for j, s in enumerate(before) if mark.step and s.end == mark.t
-                     and self._name(s) == mark.step}
+            marked = [j for j, s in enumerate(before) if mark.step and s.end == mark.t
+                      and self._name(s) == mark.step]
+            found = {ids[j] for j in marked} | self._barrier(d, k, marked, ids)
             found |= self._supporters(step, before, ids)
             if step.start > max(mark.t, floor):
                 mine = {r for need in self.demands(step) for r in need.options}
@@ -102,6 +107,31 @@ class Estimator:
                           and not mine & {r for need in self.demands(s) for r in need.options}}
             table.setdefault(ids[k], set()).update(found - {ids[k]})
             floor = step.start
+
+    def _barrier(self, d: Decoded, k: int, marked: list[int], ids: list[int]) -> set[int]:
+        """Ids of the steps like the one step k's program order waited for, when it waited for them all.
+
+        The interpreter names the last step a wait ended with. When the two
+        Performs share no composite (runtime.improve_scopes: the goal's own
+        body orders them, as cleaning up after every detection), it stands for
+        all steps of its Perform that ended by then; else (a guest's serve
+        after its order) for itself.
+        """
+        if not self.goal:
+            return set()
+        table = scopes_of(self.model, self.goal)
+        runs = [{sc.uri for sc in table.get(d.performs[j], ()) if not sc.is_branch} for j in (k, *marked)]
+        out: set[int] = set()
+        for j, theirs in zip(marked, runs[1:], strict=True):
+            if not theirs & runs[0]:
+                out |= {ids[x] for x in range(k) if d.performs[x] == d.performs[j]
+                        and d.steps[x].end <= d.marks[k].t}
+        return out
+
+    def add_preds(self, sid: int, preds: set[int]) -> None:
+        """Step `sid` must come after `preds` from now on (a replay showed the order binding)."""
+        self.extra.setdefault(sid, set()).update(preds - {sid})
+        self._merged, self._last = {}, ()
 
     def _supporters(self, step: PlanStep, before: list[PlanStep], ids: list[int]) -> set[int]:
         """Ids of the last earlier steps that add each atom the step's preconditions need."""
@@ -153,6 +183,7 @@ class Estimator:
         needed = frozenset(a for a in atoms if a.predicate in self._changing() and len(a.args) > 1
                            and str(a.args[0].value) not in robots)
         effects = _effects(proc, spec) if isinstance(proc, m.AtomicProcess) else (frozenset(), frozenset())
+        needed, effects = self._number(needed), (self._number(effects[0]), self._number(effects[1]))
         options = [need.options for need in self.demands(spec)]
         parties = tuple(dict.fromkeys([spec.robot] + [str(v.value) for _, v in spec.args
                                                       if str(v.value) in robots]))
@@ -160,6 +191,16 @@ class Estimator:
                     spec.robot, tuple(o for o in options if len(o) > 1), placed, needed, *effects,
                     fixed=tuple(dict.fromkeys(o[0] for o in options if len(o) == 1)), parties=parties,
                     touches=needed | effects[0] | effects[1])
+
+    def _initial(self) -> frozenset[int]:
+        """The world's facts by number (once)."""
+        if self._facts0 is None:
+            self._facts0 = self._number(frozenset(self.model.world.facts))
+        return self._facts0
+
+    def _number(self, atoms: frozenset[m.Atom]) -> frozenset[int]:
+        """The facts' numbers (new facts get the next)."""
+        return frozenset(self._numbers.setdefault(a, len(self._numbers)) for a in atoms)
 
     def _changing(self) -> frozenset[str]:
         """Predicates some process adds or deletes unconditionally (their facts follow the list)."""
@@ -181,29 +222,37 @@ class Estimator:
         where = {uri: r.location for uri, r in self.model.world.robots.items()}
         out: list[Slot] = []
         floors: dict[str | None, int] = {}  # the last start per robot when free, else one for all
-        touched: dict[m.Atom, int] = {}  # when the last step that needs, adds or deletes a fact ends
+        touched: dict[int, int] = {}  # when the last step that needs, adds or deletes a fact ends
         present = set(ids)
-        facts = set(self.model.world.facts)  # in list order: a can picked up twice shows here
+        facts = set(self._initial())  # in list order: a can picked up twice shows here
+        free = self.free
         for spec, sid in zip(specs, ids, strict=True):
             info = self.info(spec)
-            parties = info.parties if self.free else (None,)
-            t0 = max(floors.get(r, 0) for r in parties)
+            parties = info.parties if free else (None,)
+            t0 = 0
+            for r in parties:
+                t0 = max(t0, floors.get(r, 0))
             for p in self.preds(sid):
                 if p in present:  # a dropped step constrains nothing
-                    if p not in ends:
+                    end = ends.get(p)
+                    if end is None:
                         return None
-                    t0 = max(t0, ends[p])
-            if any(where.get(robot) != loc for robot, loc in info.placed) or not info.needed <= facts:
+                    if end > t0:
+                        t0 = end
+            if not info.needed <= facts or any(where.get(robot) != loc for robot, loc in info.placed):
                 return None
             facts -= info.dels
             facts |= info.adds
-            if self.free:
-                t0 = max([t0] + [touched.get(a, 0) for a in info.touches])
+            if free:
+                for a in info.touches:
+                    t0 = max(t0, touched.get(a, 0))
             slot = self._place(info, t0, busy, where)
-            ends[sid] = slot[0] + slot[1]
-            floors.update((r, slot[0]) for r in parties)
-            if self.free:
-                touched.update((a, ends[sid]) for a in info.touches)
+            end = ends[sid] = slot[0] + slot[1]
+            for r in parties:
+                floors[r] = slot[0]
+            if free:
+                for a in info.touches:
+                    touched[a] = end
             out.append(slot)
         return out
 
@@ -222,19 +271,23 @@ class Estimator:
     def _place(self, info: Info, t0: int, busy: Busy, where: dict[str, str | None]) -> Slot:
         """The step at the first moment from t0 its resources are free; books them.
 
-        Every step placed so far starts by t0 (starts never decrease), so a
-        resource is free from t0 on exactly once its last holder has ended.
+        A resource's holders are placed in list order, each after the one
+        before ends, so it is free from t0 on exactly once its last holder has ended.
         """
         ticks = self._ticks(info, where)
         t, chosen = t0, list(info.fixed)
         for r in chosen:
-            t = max(t, busy.get(r, 0))
+            b = busy.get(r, 0)
+            if b > t:
+                t = b
         for options in info.needs:
             pick = min(options, key=lambda r: (r not in chosen, busy.get(r, 0)))
             chosen.append(pick)
             t = max(t, busy.get(pick, 0))
+        end = t + ticks
         for r in chosen:
-            busy[r] = max(busy.get(r, 0), t + ticks)
+            if busy.get(r, 0) < end:
+                busy[r] = end
         if info.target is not None and info.robot is not None:
             where[info.robot] = info.target
         return t, ticks

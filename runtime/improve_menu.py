@@ -12,8 +12,8 @@ MoveFn = Callable[[Draft, Context, random.Random], "Draft | None"]
 MOVES: dict[str, MoveFn] = {"relocate": relocate, "rebind": rebind, "rebind+relocate": rebind_and_relocate,
                             "shift": shift, "trade": trade, "reverse": reverse}
 # blind moves are cheap (one estimate) but rarely pay on big lists; guided ones cost a few estimates
-WEIGHTS: dict[str, float] = {"relocate": 0.3, "rebind": 0.1, "rebind+relocate": 0.1,
-                             "shift": 0.2, "trade": 0.15, "reverse": 0.15}
+WEIGHTS: dict[str, float] = {"relocate": 0.4, "rebind": 0.1, "rebind+relocate": 0.05,
+                             "shift": 0.1, "trade": 0.05, "reverse": 0.3}
 
 
 def create_move(name: str) -> MoveFn:
