@@ -15,7 +15,7 @@ from typing import Protocol
 
 from compiler import model as m
 from runtime.bound_classes import charge, class_ticks
-from runtime.bound_fleet import VISIT, Legs, visits_travel_ticks
+from runtime.bound_fleet import SPREAD, VISIT, Legs, places_needed, visits_travel_ticks
 from runtime.bound_options import Ways, Work
 from runtime.bound_split import Flexible, Load, share, split
 from runtime.bound_supply import Supply
@@ -56,7 +56,7 @@ class Judge:
         self.tours: dict[tuple[str, frozenset, bool], int] = {}
         self.fleet: dict[frozenset[str], int] = {}
         self.fleets: dict[tuple[frozenset[str], frozenset[str]], int] = {}
-        self.drives: dict[frozenset, int] = {}
+        self.drives: dict[tuple[frozenset, frozenset], int] = {}
         self.legs_of_drives = Legs(self.world)
         self.before: set[tuple[tuple, tuple]] = set()  # the precedences of the way being judged
         self.indexed: tuple[Work, dict[Who, Load]] | None = None
@@ -116,7 +116,9 @@ class Judge:
             travel = max(sum(tours.values()), self._fleet(frozenset(k[1] for k in work if k[0] == "loc")),
                          self._drives(work))
             terms["bodies"] = math.ceil((work["bodies",] + travel) / len(self.world.robots))
-        terms["classes"] = class_ticks(work, self._fleet_of)
+        everyone = frozenset(self.world.robots)  # other sets: their drives cost more than they gained
+        terms["classes"] = class_ticks(work, lambda robots, places: max(
+            self._fleet_of(robots, places), self._drives(work) if robots == everyone else 0))
         # exact only between the other terms and the best way so far: all that can change the least
         terms["split"] = split(own, flexible, self._walk, max(terms.values()), cutoff, self._head)
         term = max(terms, key=lambda t: terms[t])
@@ -230,11 +232,15 @@ class Judge:
         to keeps its visit when ways merge, by any robot some step may drive there."""
         able = self._able(work)
         drives = {(k[1], k[2] & able.get(k[3], k[2])) for k in work if k[0] == VISIT}
-        anyone = {(frozenset({k[1]}), frozenset(self.b.able_at.get(k[1], ()))) for k in work if k[0] == "loc"}
-        drives |= anyone
-        key = frozenset(drives)
+        drives |= {(frozenset({k[1]}), frozenset(self.b.able_at.get(k[1], ())))
+                   for k in work if k[0] == "loc"}
+        spread: dict = {}
+        for k, n in work.items():
+            if k[0] == SPREAD and places_needed(k[2], n) > 1:
+                spread[k[1], k[3]] = max(spread.get((k[1], k[3]), 0), places_needed(k[2], n))
+        key = (frozenset(drives), frozenset(spread.items()))
         if key not in self.drives:
-            self.drives[key] = visits_travel_ticks(self.world, key, self.legs_of_drives)
+            self.drives[key] = visits_travel_ticks(self.world, key[0], self.legs_of_drives, spread)
         return self.drives[key]
 
     def _fleet(self, places: frozenset[str]) -> int:

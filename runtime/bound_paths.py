@@ -33,13 +33,18 @@ def paths_ticks(root: list[int], leg: Callable[[int, int], int], paths: int) -> 
         return 0
     n = len(root)
     cost = [[0, *root]] + [[root[i]] + [leg(i, j) if i != j else 0 for j in range(n)] for i in range(n)]
-    return math.floor(_lagrangian(cost, max(1, paths)) + SLACK)
+    return tree_ticks(cost, [min(max(1, paths), n)] + [2] * n)
 
 
-def _lagrangian(cost: list[list[int]], paths: int) -> float:
-    """The best penalised tree value over the subgradient steps (node 0 is the root)."""
+def tree_ticks(cost: list[list[int]], caps: list[int]) -> int:
+    """Least cost of a spanning tree of nodes 0..n-1 in which node i has at most caps[i] neighbours (a
+    lower bound: the best penalised tree over the subgradient steps). `cost` is symmetric."""
+    return math.floor(_lagrangian(cost, caps) + SLACK) if len(cost) > 1 else 0
+
+
+def _lagrangian(cost: list[list[int]], caps: list[int]) -> float:
+    """The best penalised tree value over the subgradient steps."""
     n = len(cost)
-    caps = [min(paths, n - 1)] + [2] * (n - 1)
     pi = [0.0] * n
     total, degrees = _tree(cost, pi)
     best, scale = float(total), 1.0

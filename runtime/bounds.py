@@ -22,8 +22,10 @@ Two bounds, the larger wins:
     composite run (they all run on the robot that fills it);
   * all robot bodies: the ticks of all whole-robot steps plus the travel of
     all robots (their own walks, or the least total travel that reaches
-    every target, or that makes every drive by a robot able to make it:
-    runtime.bound_fleet), over the number of robots;
+    every target, or that makes every drive by a robot able to make it,
+    including the drives of the makers of used-up facts and, where each
+    maker takes away an object standing there, over enough distinct
+    places: runtime.bound_fleet), over the number of robots;
   * split: the steps naming robot variables handed to the robots that may
     fill them, the least over fillings of the busiest robot's end: the
     earliest start of any step it may run (it stands at its start until
@@ -35,8 +37,9 @@ Two bounds, the larger wins:
     with few fillings);
   * share: the same work poured over the robots by water filling (any size);
   * classes: per set U of robots (unions of the steps' capable sets), the
-    steps only robots of U can run, with U's fleet travel, over |U| robots
-    (runtime.bound_classes; any size, and kept per set when ways merge).
+    steps only robots of U can run, with U's fleet travel (for all robots,
+    also the drives' travel above), over |U| robots (runtime.bound_classes;
+    any size, and kept per set when ways merge).
   Producers of used-up facts are counted per use (runtime.bound_supply).
 The term that gives the bound is reported (LowerBound.term, logged at debug).
 A branch whose guard no earlier step can make true is left out, and a
@@ -55,12 +58,12 @@ from fractions import Fraction
 
 from compiler import model as m
 from runtime.bound_classes import capable_sets, charge
-from runtime.bound_fleet import VISIT
+from runtime.bound_fleet import SPREAD, VISIT
 from runtime.bound_guards import Guards, occurrences, scoped
 from runtime.bound_judge import KINDS, Judge, Who
 from runtime.bound_options import Ways, Work
 from runtime.bound_order import ordered
-from runtime.bound_places import Places, initial_atoms
+from runtime.bound_places import Capacity, Places, initial_atoms
 from runtime.bound_sources import SOURCE, source_places
 from runtime.bound_supply import adds, agents, consumes, supplies
 
@@ -218,14 +221,28 @@ class _Bounder:
     def _sources(self, work: Work, proc: m.AtomicProcess, args: dict[str, m.Term], who: Who,
                  step: Step) -> None:
         """Visits where the step's robot made the facts it uses up, before the step's own drive."""
+        robots, places, path, capacity = step
+        found = source_places(self.model, self.places, self.supplies, proc, args)
+        for group, capacity_there in found:
+            self._made_at(work, proc, group, capacity_there, robots, who)
         if not self.detail:
             return
-        _, places, path, capacity = step
-        for group, capacity_there in source_places(self.model, self.places, self.supplies, proc, args):
+        for group, capacity_there in found:
             source = (who, group, path + (SOURCE,), capacity_there)
             work[("node", *source)] = 1
             if proc.duration.travel_to and places:
                 work["before", source, (who, frozenset(places), path, capacity)] = 1
+
+    def _made_at(self, work: Work, proc: m.AtomicProcess, group: frozenset[str], capacity: Capacity,
+                 robots: list[m.Robot], who: Who) -> None:
+        """The drive of the maker of a fact the step uses up, by the step's robot to one of the group's
+        places; when each maker takes an object away from its place, every use needs its own (one fact
+        a maker, none at the start), so the uses are counted (runtime.bound_fleet)."""
+        able = frozenset(r.uri for r in robots)
+        work[VISIT, group, able, who if self.detail and isinstance(who, m.Var) else None] = 1
+        used = consumes(proc) & set(self.supplies)
+        if capacity and used and all(self.supplies[p].per_step == 1 for p in used):
+            work[SPREAD, group, capacity, able] += 1
 
     def _charge(self, work: Work, proc: m.AtomicProcess, who: Who, step: Step, start: int,
                 counted: bool = True) -> None:

@@ -723,7 +723,7 @@ def _two_speed_world(speeds: tuple[float, float], spots: list[tuple[int, int]]) 
 
 @pytest.mark.parametrize("visits, ticks", [
     ([("far", "AMIGO"), ("near", "PICO")], 40 + 15),  # each robot its own place, PICO at 2 m/s
-    ([("far", "AMIGO PICO"), ("near", "AMIGO PICO")], 15 + 20),  # PICO could make both: fleet travel
+    ([("far", "AMIGO PICO"), ("near", "AMIGO PICO")], 15 + 25),  # one path per robot: PICO near, then far
     ([("far", "AMIGO"), ("far", "PICO")], 40 + 20),  # both robots must get there
     ([("far near", "AMIGO")], 30),  # either place will do
 ])
@@ -734,6 +734,26 @@ def test_fleet_makes_each_drive_with_a_robot_able_to_make_it(visits: list, ticks
     drives = [(frozenset(EX + p for p in places.split()), frozenset(EX + r for r in robots.split()))
               for places, robots in visits]
     assert visits_travel_ticks(world, drives) == ticks
+
+
+@pytest.mark.parametrize("robots, spread, ticks", [
+    ("AMIGO", 1, 30),  # either place will do: the nearer
+    ("AMIGO", 2, 30 + 50),  # both places, one robot: start, near, far
+    ("AMIGO", 5, 30 + 50),  # never more places than the group has
+])
+def test_drives_that_take_away_what_stands_there_spread_over_several_places(robots: str, spread: int,
+                                                                           ticks: int) -> None:
+    from runtime.bound_fleet import visits_travel_ticks
+
+    drive = (frozenset({EX + "near", EX + "far"}), frozenset(EX + r for r in robots.split()))
+    assert visits_travel_ticks(default_world(2), [drive], spread={drive: spread}) == ticks
+
+
+@pytest.mark.parametrize("drives, places", [(0, 0), (3, 1), (4, 2), (9, 3)])  # 9: more than all hold
+def test_drives_need_the_fewest_places_that_hold_enough(drives: int, places: int) -> None:
+    from runtime.bound_fleet import places_needed
+
+    assert places_needed((("a", 2), ("b", 3), ("c", 1)), drives) == places
 
 
 def _best_fleet_walks(world: m.World, drives: list) -> int:
@@ -771,3 +791,10 @@ def test_fleet_drives_never_exceed_the_best_walks() -> None:
         drives = [(frozenset(EX + f"p{i}" for i in places), who) for places, who in picks]
         assert visits_travel_ticks(world, drives) <= _best_fleet_walks(world, drives)
     check()
+
+
+def test_big_party_bound_counts_each_drive_by_a_robot_able_to_make_it(generated) -> None:
+    # 4 robots x 12 guests: 480 s of whole-robot work; travel through every drive (arm robots' pick-ups
+    # over three storages at their 0.5 m/s) lifts the bound from 139.7 s (plain fleet travel)
+    _, _, bound = generated({"family": "party", "seed": 1, "params": {"robots": 4, "guests": 12}})
+    assert bound.term in {"bodies", "classes"} and 1470 <= bound.ticks <= 4255  # the stored greedy plan
