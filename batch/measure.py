@@ -141,15 +141,12 @@ def _planner(cell: Cell, comp, record: dict[str, Any]):
     return outcome.plan
 
 
-def _judge(plan, comp, record: dict[str, Any]) -> None:
+def _judge(plan, comp, bound, record: dict[str, Any]) -> None:
     """Validate a plan with our interpreter and compare its makespan with the lower bound."""
-    from runtime.bounds import lower_bound
     from runtime.validate import validate
 
     verdict = validate(plan, comp.model, comp.goal)
-    bound = lower_bound(comp.model, comp.goal)
     record.update(valid=verdict.ok, makespan=plan.makespan, makespan_s=round(plan.makespan * plan.tick, 3),
-                  bound=bound.ticks, bound_s=round(bound.ticks * plan.tick, 3),
                   gap=round(bound.gap(plan.makespan), 4) if bound.ticks else None,
                   found_by=plan.planner or None)
     if record.get("polished_from") is not None:
@@ -166,10 +163,14 @@ def _search(cell: Cell, comp, record: dict[str, Any]) -> None:
     if reason:
         record.update(status="no-plan", message=f"no plan: {reason}", plan_s=0.0)
         return
+    from runtime.bounds import lower_bound
+
     pseudo = pseudo_planner(cell.planner)
     plan = (_planner if pseudo is None else pseudo.run)(cell, comp, record)
+    bound = lower_bound(comp.model, comp.goal)  # with or without a plan: the table shows it per instance
+    record.update(bound=bound.ticks, bound_s=round(bound.ticks * comp.model.world.tick, 3))
     if plan is not None and record["status"] in ("solved", "optimal"):
-        _judge(plan, comp, record)
+        _judge(plan, comp, bound, record)
 
 
 def failure(err: Exception) -> dict[str, str]:

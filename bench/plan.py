@@ -108,14 +108,15 @@ def _failure(cell: Cell, line: dict[str, Any] | None) -> str:
 
 def _row(cell: Cell, line: dict[str, Any] | None, optimum: float | None) -> dict[str, Any]:
     """One cell's row: its figures where it has a plan (None elsewhere), the optimum and the gap to it."""
-    solved = line is not None and line["status"] in SOLVED
-    plan = line if solved else {}
+    ran = line or {}
+    solved = ran.get("status") in SOLVED
+    plan = ran if solved else {}
     span = plan.get("makespan_s")
     return {"party": size_of(cell), **dict(cell.instance.params), "planner": cell.planner,
-            "encoding": cell.encoding, "key": cell.key, "status": line["status"] if line else "not-run",
-            "message": (line or {}).get("message") or "", "compile_s": (line or {}).get("compile_s"),
+            "encoding": cell.encoding, "key": cell.key, "status": ran.get("status", "not-run"),
+            "message": ran.get("message") or "", "compile_s": ran.get("compile_s"),
             "first_plan_s": plan.get("first_plan_s"), "plan_s": plan.get("plan_s"),
-            "wall_s": (line or {}).get("wall_s"), "makespan_s": span, "bound_s": plan.get("bound_s"),
+            "wall_s": ran.get("wall_s"), "makespan_s": span, "bound_s": ran.get("bound_s"),
             "gap": plan.get("gap"), "found_by": plan.get("found_by"), "optimum_s": optimum,
             "to_optimum": round(span / optimum - 1, 4) if span is not None and optimum else None,
             "shown": None if solved else _failure(cell, line)}
@@ -163,7 +164,7 @@ class Progress:
 
     def started(self, total: int) -> None:
         self.total = total
-        self.stream.write(f"bench/plan.py: {total} cells to run, one at a time\n")
+        self.stream.write(f"bench/plan.py: {total} cell{'' if total == 1 else 's'} to run, one at a time\n")
 
     def finished(self, cell: Cell, line: dict[str, Any] | None) -> None:
         self.done += 1

@@ -421,6 +421,7 @@ def test_engine_cells_compile_their_encoding(tmp_path, monkeypatch, encoded) -> 
     (cell,) = with_inputs([c for c in _fake_cells(20.0, 20.0) if c.planner == "fake-garbage"], tmp_path)
     record = measure(cell)
     assert "htn" in encoded and record["size"]["actions"] > 0 and record["status"] == "invalid"
+    assert record["bound"] > 0 and record["bound_s"] == pytest.approx(record["bound"] * 0.1)
 
 
 @pytest.mark.parametrize("error, status", [(RuntimeError("boom"), "crash"),
@@ -486,9 +487,10 @@ def test_bench_plan_bad_arguments_are_usage_errors(call, message: str) -> None:
 
 
 def _plan_line(cell: Cell, status: str, makespan_s: float | None = None, message: str = "") -> dict:
-    figures = {"makespan_s": makespan_s, "bound_s": 80.0, "gap": makespan_s / 80.0 - 1, "plan_s": 2.0,
+    figures = {"makespan_s": makespan_s, "gap": makespan_s / 80.0 - 1, "plan_s": 2.0,
                "first_plan_s": 0.5, "found_by": GREEDY} if makespan_s else {}
-    return {"key": cell.key, "status": status, "message": message, "compile_s": 0.3, **figures}
+    return {"key": cell.key, "status": status, "message": message, "compile_s": 0.3, "bound_s": 80.0,
+            **figures}
 
 
 def test_bench_plan_rows_compare_with_the_optimum_and_say_why_a_row_has_no_plan() -> None:
@@ -506,11 +508,13 @@ def test_bench_plan_rows_compare_with_the_optimum_and_say_why_a_row_has_no_plan(
     assert rows["2x4", "aries", "htn"]["to_optimum"] == pytest.approx(0.1)
     assert rows["2x4", "aries-opt", "htn"]["to_optimum"] == 0.0
     assert rows["4x12", GREEDY, "-"]["optimum_s"] is None and rows["4x12", GREEDY, "-"]["gap"] > 0.8
-    assert rows["2x4", "aries", "flat"]["makespan_s"] is None
+    timed_out = rows["2x4", "aries", "flat"]
+    assert timed_out["makespan_s"] is None and timed_out["bound_s"] == 80.0  # the bound, plan or not
     text = bench_plan.table(list(rows.values()))
     shown = {"{0} {2}/{1}".format(*line.split()): line for line in text.splitlines()[1:] if line.strip()}
     assert shown["2x4 aries/htn"].split()[3:10] == ["0.30", "0.50", "2.00", "110.0", "80.0", "38%", "10%"]
     assert shown["4x12 aries/htn"].split()[3:11] == ["-"] * 7 + ["could"]  # no line: the backend failed
+    assert shown["2x4 aries/flat"].split()[3:10] == ["0.30", "-", "-", "-", "80.0", "-", "-"]
     assert "timeout: cell killed after its hard limit" in shown["2x4 aries/flat"]
     assert "could not run" in shown["2x4 auto/htn"]
     assert len(text.splitlines()) == 1 + 10 + 1  # the header, the rows, a blank line between the parties
