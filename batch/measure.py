@@ -17,10 +17,9 @@ import logging
 import platform
 import resource
 import time
-from dataclasses import dataclass, field
 from typing import Any
 
-from batch.matrix import NO_ENCODING, Cell
+from batch.matrix import Cell
 from batch.pseudo import pseudo_planner
 
 log = logging.getLogger(__name__)
@@ -76,18 +75,7 @@ def planner_version(cell: Cell) -> str:
         return f"{top} (version unknown)"
 
 
-@dataclass(frozen=True)
-class ModelOnly:
-    """Stands in for the compiled problem of a cell that plans on the model: no encoding compiled."""
-
-    encoding: str = NO_ENCODING
-    stats: dict[str, int] = field(default_factory=dict)
-
-
-# The compiled problem of a model-only Compilation. runtime.planning's first plan still reads
-# `comp.compiled.encoding`, hence the stand-in; once it takes None there, this becomes None
-# and ModelOnly goes: nothing else here reads the compiled problem of a model-only cell.
-NOT_COMPILED = ModelOnly()
+NOT_COMPILED = None  # the compiled problem of a model-only Compilation: runtime.planning plans on the model
 
 
 def load_model(inputs: list[str]):

@@ -25,7 +25,7 @@ class Compilation:
 
     model: m.ProcessModel
     goal: m.Goal
-    compiled: object  # compiler.encodings.CompiledProblem
+    compiled: object  # compiler.encodings.CompiledProblem; None when only the model was loaded
     timings: dict[str, float] = field(default_factory=dict)
     written: list[Path] = field(default_factory=list)
 

@@ -88,6 +88,12 @@ def _planners(encoding: str, planner: str, optimal: bool) -> list[PlannerSpec]:
     return found  # none installed: the constructive planner alone
 
 
+def _encoding(comp: Compilation) -> str:
+    """The compiled encoding's name; "" for a model that was not compiled (the constructive planner
+    plans on the model alone)."""
+    return "" if comp.compiled is None else comp.compiled.encoding
+
+
 def _check(outcome: PlanningOutcome, comp: Compilation) -> str:
     """Validate a solved outcome's plan; the violation, or ''."""
     from runtime.validate import validate
@@ -124,7 +130,7 @@ def _seed(comp: Compilation, timeout: float, t0: float) -> PlanningOutcome:
     if plan is None:
         return PlanningOutcome(PlanStatus.TIMEOUT, SEED_PLANNER, None, seconds,
                                "no plan found by list scheduling")
-    plan.encoding = comp.compiled.encoding
+    plan.encoding = _encoding(comp)
     return PlanningOutcome(PlanStatus.SOLVED_SATISFICING, SEED_PLANNER, plan, seconds,
                            extra={"first_plan_seconds": time.perf_counter() - t0})
 
@@ -197,7 +203,7 @@ def plan_compiled(
     t0 = time.perf_counter()
     attempts: list[PlanningOutcome] = []
     notes: list[str] = []
-    engines = [] if planner == SEED_PLANNER else _planners(comp.compiled.encoding, planner, optimal)
+    engines = [] if planner == SEED_PLANNER else _planners(_encoding(comp), planner, optimal)
     bound = _Bound(comp)
     side = _Beside(comp, timeout, bound, polish, t0) if planner in ("auto", SEED_PLANNER) else None
     if side is not None:
