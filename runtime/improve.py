@@ -94,6 +94,9 @@ class Search:
     stalled: int = 0  # rounds since the estimate last improved
     stalls: int = 0  # times the walks stalled
     gains: dict[str, int] = field(default_factory=dict)  # estimated gains per move name (for the log)
+    timed: bool = False  # the clock ends the search: replay when walking has cost a replay's time
+    walked: float = 0.0  # seconds walked since the last replay
+    replay_cost: float = 0.0  # seconds the last replay took
     kicks: int = 0
     ruins: int = 0
 
@@ -121,17 +124,27 @@ class Search:
     def round(self) -> None:
         """One walk from the draft; replayed after BATCH improving rounds, or before the walks stall."""
         self.rounds += 1
+        t0 = time.monotonic()
         self.draft, self.score = self.walk()
+        self.walked += time.monotonic() - t0
         improved = self.score[:3] < self.estimate
         if improved:
             self.estimate, self.pending = self.score[:3], self.pending + 1
         self.stalled = 0 if improved else self.stalled + 1
-        if self.pending >= BATCH or (self.pending and self.stalled >= CONFIRM_STALL):
+        if self.pending >= BATCH or (self.pending and self.stalled >= CONFIRM_STALL) or self.due():
             self.confirm()
         if self.stalled >= STALL:
             self.stalls += 1
             if not (self.stalls % RUIN_EVERY == 1 % RUIN_EVERY and self.ruin()):
                 self.kick()
+
+    def due(self) -> bool:
+        """Whether the walks since the last replay took as long as one (timed searches only).
+
+        Where replays are cheap (small parties) improvements are replayed at
+        once; where dear (a 4x12 party's take seconds) the walks batch them.
+        """
+        return self.timed and self.pending > 0 and self.walked >= self.replay_cost
 
     def ruin(self) -> bool:
         """Stuck: walk on from the current list with one scope instance rebuilt (like a kick); False if none.
@@ -197,8 +210,9 @@ class Search:
         keep = common_prefix(draft.specs, self.current.steps)
         t0 = time.monotonic()
         new = self.replayer.decode(list(draft.specs), self.current, keep, draft.spec_pins())
+        self.replay_cost, self.walked = time.monotonic() - t0, 0.0
         log.debug("improve: replayed %d of %d steps in %.1f s", len(draft.specs) - keep, len(draft.specs),
-                  time.monotonic() - t0)
+                  self.replay_cost)
         if new is not None and objective(new.plan) <= objective(self.current.plan):
             self.adopt(new, self._ids(draft, new))
             return
@@ -265,8 +279,9 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
         first = replayer.decode(specs_of(plan))
     if first is None:  # not replayable, or the budget is too small for one replay
         return plan
-    search = Search(replayer, Estimator(model, goal.process, free=True), random.Random(seed), first, [plan])
-    replay = time.monotonic() - t0  # what one replay costs here and now
+    search = Search(replayer, Estimator(model, goal.process, free=True), random.Random(seed), first, [plan],
+                    timed=max_rounds is None)
+    replay = search.replay_cost = time.monotonic() - t0  # what one replay costs here and now
     while time.monotonic() < t0 + seconds - replay and (max_rounds is None or search.rounds < max_rounds) \
             and not (stop is not None and stop()):
         search.round()
