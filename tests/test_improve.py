@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import json
 import logging
+import random
 from dataclasses import replace
 from pathlib import Path
 
@@ -16,12 +17,14 @@ from compiler.load import load
 from compiler.pipeline import resolve_goal
 from runtime import improve
 from runtime.baseline import objective, plan_model
-from runtime.improve import consolidate_robots, improve_plan
+from runtime.improve import by_start, consolidate_robots, improve_plan
 from runtime.improve_estimate import Estimator, objective_of
+from runtime.improve_menu import create_move
 from runtime.improve_moves import Context
 from runtime.improve_replay import Replayer, specs_of
 from runtime.improve_ruin import Rebuilder, Ruin, instance
 from runtime.improve_scopes import scopes_of
+from runtime.improve_shift import reverse, shift
 from runtime.journal import step_from
 from runtime.plan import Plan, PlanStep
 from runtime.program import local
@@ -294,3 +297,93 @@ def test_a_rebuilt_party_guest_is_served_by_arm() -> None:
     again = replayer.decode(list(draft.specs))
     assert again is not None and validate(again.plan, model, goal).ok
     assert any(local(s.process) == "HandOver" and guest in dict(s.args).values() for s in again.steps)
+
+
+# ------------------------------------------- the estimate and the guided moves ----
+@functools.cache
+def party_search() -> improve.Search:
+    """A search on the replayed party plan, as improve_plan starts it (free estimate, guided moves)."""
+    model, goal = party()
+    decoded, _, _ = party_replayed()
+    replayer = Replayer(model, goal, party_plan())
+    return improve.Search(replayer, Estimator(model, goal.process, free=True), random.Random(0), decoded,
+                          [party_plan()])
+
+
+def test_sorting_by_estimated_start_keeps_every_estimated_time() -> None:
+    """The free estimate keeps list order only where steps share a robot, a fact or an order."""
+    search = party_search()
+    draft = search.draft
+    for name in ["relocate", "reverse", "shift"] * 5:
+        moved_draft = create_move(name)(draft, search.context, random.Random(len(name)))
+        slots = search.estimator.schedule(moved_draft.specs, moved_draft.ids) if moved_draft else None
+        if slots is None:
+            continue
+        ordered = by_start(moved_draft.with_slots(slots))
+        again = search.estimator.schedule(ordered.specs, ordered.ids)
+        assert again == list(ordered.slots)
+        assert [t for t, _ in again] == sorted(t for t, _ in again)
+
+
+def test_the_free_estimate_matches_the_replay_of_its_sorted_list() -> None:
+    """Compaction: the replay of the list sorted by free estimate is no longer than the estimate promised."""
+    search = party_search()
+    model, goal = party()
+    ordered = by_start(search.draft)
+    again = search.replayer.decode(list(ordered.specs))
+    assert again is not None and validate(again.plan, model, goal).ok
+    assert again.plan.makespan <= search.score[0] <= party_replayed()[0].plan.makespan
+
+
+def test_cleaning_up_waits_for_every_detection() -> None:
+    """A barrier: the interpreter names the last DetectDrink only, the estimate learns them all."""
+    model, goal = party()
+    decoded, ids, _ = party_replayed()
+    estimator = Estimator(model, goal.process, free=True)
+    estimator.learn(decoded, ids, current=True)
+    detects = {ids[k] for k, s in enumerate(decoded.steps) if local(s.process) == "DetectDrink"}
+    cleanups = [ids[k] for k, uri in enumerate(decoded.performs) if uri.endswith("CleanupDrink_pick")]
+    assert len(detects) >= 2 and cleanups
+    assert all(detects <= estimator.preds(sid) for sid in cleanups)
+    serves = [ids[k] for k, uri in enumerate(decoded.performs) if uri.endswith("ServeByTray_pick")]
+    assert serves and all(not detects & estimator.preds(sid) for sid in serves)  # no barrier there
+
+
+def test_an_added_predecessor_refuses_the_old_order() -> None:
+    decoded, ids, _ = party_replayed()
+    model, goal = party()
+    estimator = Estimator(model, goal.process, free=True)
+    estimator.learn(decoded, ids, current=True)
+    specs = tuple(decoded.steps)
+    assert estimator.schedule(specs, tuple(ids)) is not None
+    estimator.add_preds(ids[0], {ids[-1]})  # the first step must now follow the last
+    assert estimator.schedule(specs, tuple(ids)) is None
+
+
+def test_shift_hands_a_robot_variable_to_another_robot() -> None:
+    search = party_search()
+    draft = search.draft
+    before = {sid: s.robot for sid, s in zip(draft.ids, draft.specs, strict=True)}
+    shifted = [new for seed in range(12) if (new := shift(draft, search.context, random.Random(seed)))]
+    assert shifted
+    for new in shifted:
+        assert sorted(new.ids) == sorted(draft.ids)  # the same steps
+        robots = {s.robot for sid, s in zip(new.ids, new.specs, strict=True) if s.robot != before[sid]}
+        assert len(robots) == 1  # all given to one robot
+        assert search.estimator.schedule(new.specs, new.ids) == list(new.slots)  # placed on the estimate
+
+
+def test_reverse_keeps_the_other_robots_places() -> None:
+    search = party_search()
+    draft = search.draft
+    for seed in range(10):
+        new = reverse(draft, search.context, random.Random(seed))
+        assert new is not None and sorted(new.ids) == sorted(draft.ids)
+        changed = [k for k in range(len(draft.ids)) if new.ids[k] != draft.ids[k]]
+        assert len({draft.specs[k].robot for k in changed}) <= 1
+        assert all(new.specs[k].robot == draft.specs[k].robot for k in changed)
+
+
+def test_unknown_move_names_the_known_ones() -> None:
+    with pytest.raises(ValueError, match="relocate"):
+        create_move("teleport")
