@@ -54,7 +54,6 @@ class Judge:
     def __init__(self, b: Walk):
         self.b, self.world = b, b.model.world
         self.tours: dict[tuple[str, frozenset, bool], int] = {}
-        self.fleet: dict[frozenset[str], int] = {}
         self.fleets: dict[tuple[frozenset[str], frozenset[str]], int] = {}
         self.drives: dict[tuple[frozenset, frozenset], int] = {}
         self.legs_of_drives = Legs(self.world)
@@ -113,12 +112,12 @@ class Judge:
         own, flexible = self._loads(work)
         terms["share"] = share(own, flexible, tours)
         if self.world.robots:
-            travel = max(sum(tours.values()), self._fleet(frozenset(k[1] for k in work if k[0] == "loc")),
-                         self._drives(work))
+            # the drives' tree holds every place driven to, each by any robot: never below the fleet's
+            travel = max(sum(tours.values()), self._drives(work))
             terms["bodies"] = math.ceil((work["bodies",] + travel) / len(self.world.robots))
         everyone = frozenset(self.world.robots)  # other sets: their drives cost more than they gained
-        terms["classes"] = class_ticks(work, lambda robots, places: max(
-            self._fleet_of(robots, places), self._drives(work) if robots == everyone else 0))
+        terms["classes"] = class_ticks(work, lambda robots, places: (
+            self._drives(work) if robots == everyone else self._fleet_of(robots, places)))
         # exact only between the other terms and the best way so far: all that can change the least
         terms["split"] = split(own, flexible, self._walk, max(terms.values()), cutoff, self._head)
         term = max(terms, key=lambda t: terms[t])
@@ -242,12 +241,6 @@ class Judge:
         if key not in self.drives:
             self.drives[key] = visits_travel_ticks(self.world, key[0], self.legs_of_drives, spread)
         return self.drives[key]
-
-    def _fleet(self, places: frozenset[str]) -> int:
-        """`fleet_travel_ticks`, cached per set of targets."""
-        if places not in self.fleet:
-            self.fleet[places] = fleet_travel_ticks(self.world, places)
-        return self.fleet[places]
 
     def _tour(self, robot: m.Robot, groups: frozenset, free: bool) -> int:
         """`tour_ticks`, cached per robot, set of groups and start."""
