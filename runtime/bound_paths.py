@@ -11,7 +11,8 @@ minimum spanning tree under the costs c(u, v) + pi(u) + pi(v), less
 2 * sum(pi over places) and paths * pi(root), is at most the cost of every
 tree that keeps the degrees, so of every set of walks. Subgradient steps
 move pi toward degree-two places; every step's value is a valid bound and
-the best is kept (ROUNDS steps: a few milliseconds per call at 70 places).
+the best is kept (ROUNDS steps, tens of milliseconds per call at 100 places;
+above MAX_PENALISED nodes the plain tree alone, as each step is quadratic).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import math
 from collections.abc import Callable
 
 ROUNDS = 40  # subgradient steps per call
+MAX_PENALISED = 250  # nodes: larger trees take no steps
 SLACK = 1e-6  # rounding: the float value may sit a hair above the exact one
 
 
@@ -49,7 +51,7 @@ def _lagrangian(cost: list[list[int]], caps: list[int]) -> float:
     total, degrees = _tree(cost, pi)
     best, scale = float(total), 1.0
     rough = 2.0 * max(best, 1.0)  # a rough walk length: sets the first step sizes, nothing else
-    for _ in range(ROUNDS):
+    for _ in range(ROUNDS if n <= MAX_PENALISED else 0):
         slope = [0.0 if p <= 0 and d < c else d - c for p, d, c in zip(pi, degrees, caps, strict=True)]
         norm = sum(g * g for g in slope)
         if norm == 0:  # the tree keeps every degree that a penalty could push: nothing to gain
