@@ -24,7 +24,8 @@ option and at a `Look` over the plan so far:
   new part, balance-tail takes steps with much work behind them first
   (runtime.greedy_rank_tail), balance-free spares only steps whose robot
   the part has not fixed yet (a robot that found a guest asks the order
-  before it opens more): each wins on some instance, so passes differ.
+  before it opens more), balance-near charges the drive beyond the nearest
+  robot's (big maps): each wins on some instance, so passes differ.
 Steps that destroy a fact a waiting step needs now (runtime.greedy_deadends)
 are flagged; the search skips or postpones them. Rules are registered in RULES;
 ORDER is the pass order measured best (runtime.greedy runs passes in turn).
@@ -66,6 +67,7 @@ class Look:
     loads: Loads = field(init=False)
     tails: dict[str, int] = field(init=False)  # Perform URI -> ticks behind it (runtime.greedy_rank_tail)
     _firsts: dict[str, int] | None = None  # robot -> earliest start of any of its options
+    _nearest: dict[tuple[int, m.Perform], int] = field(default_factory=dict)  # shortest drive per Perform
 
     def __post_init__(self) -> None:
         self.loads = loads_of(self.model)
@@ -131,6 +133,18 @@ class Look:
         bound = self.bound(o)
         return not any(isinstance(t, m.Var) and t in bound for _, t in o.waiting.perform.args)
 
+    def excess(self, o: Option) -> int:
+        """Ticks the option drives beyond the shortest drive of any option of the same Perform."""
+        key = (id(o.config), o.waiting.perform)
+        if key not in self._nearest:
+            self._nearest[key] = min(self.drive(x) for x in self.by_perform[key])
+        return self.drive(o) - self._nearest[key]
+
+    def drive(self, o: Option) -> int:
+        """Ticks of the option's step spent driving (its length beyond the process's fixed time)."""
+        proc = self.model.processes[o.step.process]
+        return o.step.duration - proc.duration.ticks if isinstance(proc, m.AtomicProcess) else 0
+
     def hogs(self, o: Option) -> int:
         """The step's ticks if it takes the robot with the most work no other can do, and another could."""
         ex = self.statics.exclusive
@@ -194,7 +208,7 @@ Feature = Callable[[Option, Look], float | bool]
 
 # measured on the default party and generated 2x4 and 4x12 parties (runtime.greedy_rank_blend)
 BALANCE = Blend(idle=0.5, idle_scarce=4.0, follow=1.0, spare=0.25)
-OPENING, TAIL, FREE_SPARE = 0.5, 0.5, 0.5
+OPENING, TAIL, FREE_SPARE, NEAR = 0.5, 0.5, 0.5, 0.5
 
 FEATURES: dict[str, Feature] = {
     "leads": lambda o, look: o.waiting.perform.uri in look.statics.positioning and look.fresh(o),
@@ -207,6 +221,7 @@ FEATURES: dict[str, Feature] = {
     "balance-open": replace(BALANCE, opening=OPENING),
     "balance-tail": replace(BALANCE, tail=TAIL),
     "balance-free": replace(BALANCE, spare=FREE_SPARE, free=True),
+    "balance-near": replace(BALANCE, travel=NEAR),
 }
 
 RULES: dict[str, tuple[str, ...]] = {
@@ -214,6 +229,7 @@ RULES: dict[str, tuple[str, ...]] = {
     "balance-open": ("balance-open", "fresh", "start"),
     "balance-tail": ("balance-tail", "fresh", "start"),
     "balance-free": ("balance-free", "fresh", "start"),
+    "balance-near": ("balance-near", "fresh", "start"),
     "start-follow": ("leads", "start", "fresh", "end", "follow"),
     "start": ("leads", "start", "fresh", "end"),
     "end-follow": ("leads", "end", "fresh", "follow", "start"),
@@ -222,14 +238,15 @@ RULES: dict[str, tuple[str, ...]] = {
     "start-follow-any": ("start", "fresh", "end", "follow"),
 }
 
-# (rule, strict) best first. Makespans (s) on the default party, generated parties 2x4 and 4x12 (seed 1)
-# and the hospital: balance 155.7 / 179.1 / 290.0 / 199.9, balance-tail 159.4 / 163.9 / 310.9 / 199.9,
-# balance-open 148.7 / 177.6 / 299.5 / 206.2, balance-free 155.7 / 185.3 / 268.6 / 220.0;
-# end-shared (first before) 209.8 / 199.2 / 425.5 / 215.5.
+# (rule, strict) best first. Makespans (s) on the default party, generated parties 2x4, 4x12 and 8x30
+# (seed 1) and the hospital: balance 155.7 / 179.1 / 293.1 / 442.5 / 199.9, balance-near the same but
+# 304.8 on 4x12 and 422.4 on 8x30 (only its first plan is ready in a minute there), balance-tail
+# 159.4 / 163.9 / 310.9 / - / 199.9, balance-open 148.7 / 177.6 / 299.5 / - / 206.2, balance-free
+# 155.7 / 185.3 / 268.6 / 483.4 / 220.0; end-shared (first before) 209.8 / 199.2 / 425.5 / - / 215.5.
 # start-follow-any wins a nested instance (depth 4, seed 1: 12.3 s, balance 18.0 s); end-shared won
 # nothing measured but stays a fallback; the permissive pass last catches programs that must undo a need
 ORDER: tuple[tuple[str, bool], ...] = (
-    ("balance", True), ("balance-free", True), ("balance-tail", True), ("balance-open", True),
+    ("balance-near", True), ("balance-free", True), ("balance-tail", True), ("balance-open", True),
     ("start-follow-any", True),
     ("end-shared", True), ("start-follow-any", False),
 )

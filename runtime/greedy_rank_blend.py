@@ -21,7 +21,11 @@ almost every step; the parties need several costs traded against each other:
   gets the order out sooner);
 - tail: subtracted, the work that must follow the step in sequence
   (runtime.greedy_rank_tail): long chains first, as list scheduling by
-  critical path does.
+  critical path does;
+- travel: the step's drive beyond the shortest drive any robot offered for
+  the same Perform needs (runtime.greedy_rank.Look.excess): a robot that is
+  free now but far away should leave the step to a nearer one that is free
+  a little later (on big maps half the busy time is driving).
 The weights in runtime.greedy_rank were measured on the default party, the
 generated 2x4 and 4x12 parties and the hospital. Seeded rank noise (GRASP:
 0.2-0.5 of the step's time, four seeds) never beat these deterministic blends
@@ -50,6 +54,7 @@ class Blend:
     opening: float = 0.0  # times the step's ticks, when it begins a part nothing of which has run
     tail: float = 0.0  # subtracted: long tails first (runtime.greedy_rank_tail)
     free: bool = False  # spare only steps whose robot the part has not fixed yet
+    travel: float = 0.0  # times the ticks the step drives beyond the nearest robot's drive
 
     def __call__(self, o: Option, look: Look) -> float:
         key = o.step.end + look.wait(o) + self.follow * look.statics.follow.get(o.waiting.perform.uri, 0)
@@ -61,4 +66,6 @@ class Blend:
             key += self.opening * o.step.duration
         if self.tail:
             key -= self.tail * look.tails.get(o.waiting.perform.uri, 0)
+        if self.travel:
+            key += self.travel * look.excess(o)
         return key

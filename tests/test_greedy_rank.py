@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from pathlib import Path
 
@@ -12,16 +13,19 @@ from party_model import CP, party
 from compiler import model as m
 from compiler.load import load
 from compiler.pipeline import resolve_goal
-from runtime.greedy import construct
-from runtime.greedy_rank import ORDER, RULES
+from runtime.greedy import construct, know
+from runtime.greedy_rank import ORDER, RULES, Look
 from runtime.greedy_rank_load import loads, loads_of
 from runtime.greedy_rank_tail import tails_of
+from runtime.greedy_steps import options
+from runtime.greedy_timeline import GrowingTimeline
 from runtime.plan import Plan
+from runtime.program import initial_program
 from runtime.validate import validate
 
 ROOT = Path(__file__).resolve().parent.parent
 TIMEOUT = 60.0  # a loaded machine is slow, not wrong
-BALANCING = ["balance", "balance-open", "balance-tail", "balance-free"]
+BALANCING = ["balance", "balance-open", "balance-tail", "balance-free", "balance-near"]
 
 
 @functools.cache
@@ -170,7 +174,32 @@ def test_loads_spare_the_party_arm_robot_from_orders_not_from_picking() -> None:
     assert loads_of(model) is shares and loads(model) == shares  # computed once per model
 
 
+@pytest.mark.parametrize(("pico_at", "drives"), [("far", {"AMIGO": 40, "PICO": 0}),
+                                                 ("near", {"AMIGO": 40, "PICO": 50}),
+                                                 ("start", {"AMIGO": 40, "PICO": 40})])
+def test_excess_is_the_drive_beyond_the_nearest_robots(pico_at: str, drives: dict[str, int]) -> None:
+    """One Look at `far` (4 m from `start`, 5 m from `near`), either robot: 'balance-near' charges each
+    option the ticks it drives beyond the shortest drive offered for the Look."""
+    look = action("Look", 5.0, ("Kinect", "Base"), travel=True)
+    model, goal = single_model(lambda a: perform(a[0], "look", to=m.Const(EX + "far")), [look])
+    pico = model.world.robots[EX + "PICO"]
+    model.world.robots[pico.uri] = dataclasses.replace(pico, location=EX + pico_at)
+    known, timeline = know(model), GrowingTimeline(model, ())
+    found = options(initial_program(model, goal), (), timeline, known.grounder)
+    seen = Look(model, timeline, found, known.statics, known.deadends.musts)
+    assert {o.step.robot.removeprefix(EX): seen.drive(o) for o in found} == drives
+    nearest = min(drives.values())
+    assert {o.step.robot.removeprefix(EX): seen.excess(o) for o in found} == {
+        r: d - nearest for r, d in drives.items()}
+
+
+def test_near_differs_from_balance_only_by_the_drive_charge() -> None:
+    """On the default party the drive charge flips no choice: 'balance-near' makes 'balance''s plan."""
+    assert party_plan("balance-near").steps == party_plan("balance").steps
+
+
 def test_every_balancing_rule_is_registered_and_ordered() -> None:
     assert all(RULES[name][0] == name for name in BALANCING)
-    assert ORDER[0] == ("balance", True) and all(name in RULES for name, _ in ORDER)
-    assert {name for name, _ in ORDER} >= set(BALANCING) and any(not strict for _, strict in ORDER)
+    assert ORDER[0] == ("balance-near", True) and all(name in RULES for name, _ in ORDER)
+    assert {name for name, _ in ORDER} >= set(BALANCING) - {"balance"}
+    assert any(not strict for _, strict in ORDER)
