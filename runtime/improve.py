@@ -113,6 +113,7 @@ class Search:
         d = self.replayer.relink(d)
         self.current, self.ids = d, ids
         self.estimator.learn(d, ids, current=True)
+        self.estimator.keep_orders(ids)  # an exact list breaks no learnt order: else no move from it would
         draft = Draft.of(d, ids)
         slots = self.estimator.schedule(draft.specs, draft.ids)
         self.draft = draft.with_slots(slots) if slots is not None else draft

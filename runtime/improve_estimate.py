@@ -133,6 +133,19 @@ class Estimator:
         self.extra.setdefault(sid, set()).update(preds - {sid})
         self._merged, self._last = {}, ()
 
+    def keep_orders(self, ids: list[int]) -> None:
+        """Forget the learnt orders that list `ids` (an exact replay's) breaks.
+
+        Extras come from replays of other lists; one the interpreter accepted
+        in another order was not binding there.
+        """
+        where = {sid: k for k, sid in enumerate(ids)}
+        for sid, preds in self.extra.items():
+            k = where.get(sid)
+            if k is not None:
+                preds.difference_update({p for p in preds if where.get(p, -1) > k})
+        self._merged, self._last = {}, ()
+
     def _supporters(self, step: PlanStep, before: list[PlanStep], ids: list[int]) -> set[int]:
         """Ids of the last earlier steps that add each atom the step's preconditions need."""
         needed = self._atoms(step, preconditions=True)
@@ -223,6 +236,7 @@ class Estimator:
         out: list[Slot] = []
         floors: dict[str | None, int] = {}  # the last start per robot when free, else one for all
         touched: dict[int, int] = {}  # when the last step that needs, adds or deletes a fact ends
+        arrived: dict[str, int] = {}  # when each robot's last drive ends
         present = set(ids)
         facts = set(self._initial())  # in list order: a can picked up twice shows here
         free = self.free
@@ -241,6 +255,8 @@ class Estimator:
                         t0 = end
             if not info.needed <= facts or any(where.get(robot) != loc for robot, loc in info.placed):
                 return None
+            for robot, _ in info.placed:  # it needs the robot there: after the drive there ends
+                t0 = max(t0, arrived.get(robot, 0))
             facts -= info.dels
             facts |= info.adds
             if free:
@@ -248,6 +264,8 @@ class Estimator:
                     t0 = max(t0, touched.get(a, 0))
             slot = self._place(info, t0, busy, where)
             end = ends[sid] = slot[0] + slot[1]
+            if info.target is not None and info.robot is not None:
+                arrived[info.robot] = end
             for r in parties:
                 floors[r] = slot[0]
             if free:
