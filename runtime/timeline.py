@@ -24,8 +24,9 @@ from runtime.plan import PlanStep
 
 def same_value(a: m.Const, b: m.Const) -> bool:
     """Whether two constants denote the same individual or data value."""
-    if a.is_individual or b.is_individual:
-        return a.is_individual and b.is_individual and a.value == b.value
+    individual = a.datatype is None  # is_individual, read directly: this runs millions of times
+    if individual or b.datatype is None:
+        return individual and b.datatype is None and a.value == b.value
     return a.value == b.value or str(a.value) == str(b.value)
 
 
@@ -39,10 +40,11 @@ class State:
 
     def candidates(self, atom: m.Atom) -> Iterator[m.Atom]:
         """Facts that may match `atom`: same predicate, robot positions, or class instances."""
-        for fact in by_predicate(self.facts).get(atom.predicate, ()):
-            if not self._moved(fact):
-                yield fact
-        if atom.predicate == AT:
+        facts = by_predicate(self.facts).get(atom.predicate, ())
+        if atom.predicate != AT:  # only a robot's placement can be moved
+            yield from facts
+        else:
+            yield from (fact for fact in facts if not self._moved(fact))
             yield from self.positions or ()
         if len(atom.args) == 1:
             for ind in self.world.instances(atom.predicate):
@@ -67,24 +69,48 @@ def by_predicate(facts: frozenset[m.Atom]) -> dict[str, tuple[m.Atom, ...]]:
     return {p: tuple(fs) for p, fs in out.items()}
 
 
-def _unify(term: m.Term, value: m.Const, env: dict) -> dict | None:
-    if isinstance(term, m.Const):
-        return env if same_value(term, value) else None
-    if term in env:
-        return env if same_value(env[term], value) else None
-    return {**env, term: value}
-
-
 def _solve_atom(atom: m.Atom, state: State, env: dict) -> Iterator[dict]:
+    """`env` extended by each fact that matches the atom, in the state's order.
+
+    Constants and bound variables are compared first, and `env` is copied once
+    per match (not once per argument it binds).
+    """
     prefix = atom.predicate == m.FINISHED  # finished(P) means "some run of P finished"
-    for fact in state.candidates(atom):
-        if len(fact.args) != len(atom.args) and not (prefix and len(fact.args) > len(atom.args)):
+    n = len(atom.args)
+    fixed: list[tuple[int, m.Const]] = []
+    free: list[tuple[int, m.Var]] = []
+    for k, term in enumerate(atom.args):
+        value = term if isinstance(term, m.Const) else env.get(term)
+        (fixed.append((k, value)) if value is not None else free.append((k, term)))  # type: ignore
+    for fact in state.candidates(_looked_up(atom, fixed)):
+        args = fact.args
+        if len(args) != n and not (prefix and len(args) > n):
             continue
-        e: dict | None = env
-        for term, value in zip(atom.args, fact.args, strict=False):
-            e = _unify(term, value, e) if e is not None else None
-        if e is not None:
-            yield e
+        if all(same_value(v, args[k]) for k, v in fixed):
+            e = _bind_free(free, args, env)
+            if e is not None:
+                yield e
+
+
+def _looked_up(atom: m.Atom, fixed: list[tuple[int, m.Const]]) -> m.Atom:
+    """The atom with a bound first variable filled in, so an indexed state can look its facts up."""
+    if fixed and fixed[0][0] == 0 and isinstance(atom.args[0], m.Var):
+        return m.Atom(atom.predicate, (fixed[0][1], *atom.args[1:]))
+    return atom
+
+
+def _bind_free(free: list[tuple[int, m.Var]], args: tuple, env: dict) -> dict | None:
+    """`env` plus the free variables bound to the fact's arguments (a repeated one must agree)."""
+    if not free:
+        return env
+    e = dict(env)
+    for k, var in free:
+        old = e.get(var)
+        if old is None:
+            e[var] = args[k]
+        elif not same_value(old, args[k]):
+            return None
+    return e
 
 
 def _compare(op: str, a: m.Const, b: m.Const) -> bool:
@@ -101,11 +127,16 @@ def _solve_compare(c: m.Compare, state: State, env: dict) -> Iterator[dict]:
 
 
 def _solve_and(c: m.And, state: State, env: dict) -> Iterator[dict]:
-    if not c.args:
+    return _solve_from(c.args, 0, state, env)
+
+
+def _solve_from(args: tuple[m.Condition, ...], i: int, state: State, env: dict) -> Iterator[dict]:
+    """Solutions of the conjunction of args[i:], left to right."""
+    if i == len(args):
         yield env
         return
-    for e in solutions(c.args[0], state, env):
-        yield from _solve_and(m.And(c.args[1:]), state, e)
+    for e in solutions(args[i], state, env):
+        yield from _solve_from(args, i + 1, state, e)
 
 
 def _solve_or(c: m.Or, state: State, env: dict) -> Iterator[dict]:

@@ -1,4 +1,5 @@
-"""Incremental timelines (Timeline.extended, Program.timeline) answer exactly as timelines built afresh."""
+"""Incremental timelines (Timeline.extended, Program.timeline) answer exactly as timelines built afresh;
+an atom matches the facts as argument-by-argument unification does."""
 
 from __future__ import annotations
 
@@ -8,10 +9,12 @@ from dataclasses import replace
 import pytest
 from party_model import party
 
+from compiler import model as m
 from runtime.greedy import construct
+from runtime.greedy_timeline import IndexedState, fact_index
 from runtime.plan import PlanStep
 from runtime.program import initial_program, progress, step_order
-from runtime.timeline import Timeline
+from runtime.timeline import State, Timeline, by_predicate, same_value, solutions
 
 
 @functools.cache
@@ -62,3 +65,48 @@ def test_progress_keeps_the_timeline_of_its_steps() -> None:
     copy = replace(program, configs=program.configs[:1])  # as pruning and capping make them
     assert copy.timeline() is program.timeline()
     assert replace(program, steps=program.steps[:3]).timeline() is not program.timeline()
+
+
+# ------------------------------------------------------------ matching ----
+EX = "http://example.org/t#"
+A, B, C = (m.Const(EX + x) for x in "abc")
+X, Y = m.Var(EX + "x", EX + "T"), m.Var(EX + "y", EX + "T")
+P = EX + "p"
+FACTS = frozenset({m.Atom(P, (A, B)), m.Atom(P, (A, C)), m.Atom(P, (B, B)), m.Atom(P, (C, m.Const(1, "int"))),
+                   m.Atom(EX + "q", (A,))})
+
+
+def naive(atom: m.Atom, facts: list[m.Atom], env: dict) -> list[dict]:
+    """Argument by argument, a copy per binding: how matching is defined."""
+    out = []
+    for fact in facts:
+        if fact.predicate != atom.predicate or len(fact.args) != len(atom.args):
+            continue
+        e: dict | None = dict(env)
+        for term, value in zip(atom.args, fact.args, strict=True):
+            have = term if isinstance(term, m.Const) else e.get(term)  # type: ignore[union-attr]
+            if have is None:
+                e[term] = value  # type: ignore[index]
+            elif not same_value(have, value):
+                e = None
+                break
+        if e is not None:
+            out.append(e)
+    return out
+
+
+@pytest.mark.parametrize("args, env", [
+    ((X, Y), {}), ((A, Y), {}), ((X, X), {}), ((X, B), {}), ((X, Y), {X: A}), ((X, Y), {X: B, Y: C}),
+    ((X, X), {X: B}), ((X, m.Const("1", "string")), {}), ((Y, X), {X: m.Const(1, "int")}),
+    ((X, Y), {X: m.Const(1, "int")}),
+])
+def test_an_atom_matches_the_facts_an_argument_by_argument_unification_does(args, env) -> None:
+    """Plain and indexed states (a bound first argument is looked up) give the same solutions, in order."""
+    world = m.World()
+    atom = m.Atom(P, args)
+    plain = State(FACTS, world)
+    indexed = IndexedState(FACTS, world, None, {}, fact_index(FACTS))
+    want = naive(atom, list(by_predicate(FACTS)[P]), env)
+    assert list(solutions(atom, plain, env)) == want
+    assert list(solutions(atom, indexed, env)) == want
+    assert State(FACTS, world).holds(atom, env) is bool(want)
