@@ -30,6 +30,7 @@ from runtime.timeline import same_value
 log = logging.getLogger(__name__)
 
 MAX_MUSTS = 100_000  # nodes whose must-run Performs are remembered
+MAX_LASTS = 500_000  # must questions remembered (past it, the table starts afresh at the next step)
 
 @dataclass
 class Lookahead:
@@ -39,8 +40,8 @@ class Lookahead:
     steps: Sequence[PlanStep]  # in the order progress consumes them
     pruned: int = 0  # readings dropped so far
     _later: dict[str, list[tuple[int, PlanStep]]] = field(default_factory=dict)
-    _answers: dict[tuple, bool] = field(default_factory=dict)  # (process, ready, values, i) -> matched
-    _envs: dict[frozenset, dict] = field(default_factory=dict)  # bindings as dicts, this step
+    # (process, ready, values) -> index of the last step that fits (-1: none); the same for every i
+    _lasts: dict[tuple, int] = field(default_factory=dict)
     _must_memo: dict[int, tuple] = field(default_factory=dict)  # node id -> (node, its timed musts)
 
     def __post_init__(self) -> None:
@@ -50,20 +51,30 @@ class Lookahead:
 
     def __call__(self, configs: tuple[pg.Config, ...], i: int) -> tuple[pg.Config, ...]:
         """The readings after step `i` that later steps can finish (all of them if none can)."""
-        self._answers, self._envs = {}, {}  # readings share most musts: each question once per step
+        if len(self._lasts) >= MAX_LASTS:
+            self._lasts.clear()
         kept = tuple(c for c in configs if not self.doomed(c, i))
         if not kept:
             return configs  # the replay fails anyway; let the plain one say where
         self.pruned += len(configs) - len(kept)
         return kept
 
+    def viable(self, node: pg.Node, env: frozenset, i: int) -> bool:
+        """Whether later steps can still finish a part of a reading (progress's early test).
+
+        A part's musts are the reading's too, so a part that is not viable dooms
+        the reading: dropping it early drops exactly what `__call__` would.
+        """
+        if self.doomed((node, env), i):
+            self.pruned += 1
+            return False
+        return True
+
     def doomed(self, config: pg.Config, i: int) -> bool:
         """Whether some Perform the reading must run matches no step after step `i`."""
         node, env = config
-        bound = self._envs.get(env)
-        if bound is None:
-            bound = self._envs[env] = dict(env)
-        return any(not self._matched(p, ready, bound, i) for p, ready in self._musts(node))
+        bound = pg.as_dict(env)
+        return any(self._last(p, ready, bound) <= i for p, ready in self._musts(node))
 
     def _musts(self, node: pg.Node) -> tuple[tuple[m.Perform, int], ...]:
         """timed_musts of a node, remembered per node (readings share their untouched parts)."""
@@ -90,22 +101,23 @@ class Lookahead:
         return itertools.chain(*(self._musts(p) for p in parts),
                                timed_musts(rest, self.model) if rest is not None else ())
 
-    def _matched(self, perform: m.Perform, ready: int, bound: dict, i: int) -> bool:
-        want = [(uri, t if isinstance(t, m.Const) else bound.get(t)) for uri, t in perform.args]
-        want = [(uri, v) for uri, v in want if v is not None]
-        key = (perform.process, ready, tuple(want), i)
-        answer = self._answers.get(key)
-        if answer is None:
-            answer = self._answers[key] = self._search(perform.process, ready, want, i)
-        return answer
+    def _last(self, perform: m.Perform, ready: int, bound: dict) -> int:
+        """The index of the last step that could run the Perform: it is matched after step i if > i."""
+        want = tuple((uri, t if isinstance(t, m.Const) else bound.get(t)) for uri, t in perform.args)
+        key = (perform.process, ready, want)
+        last = self._lasts.get(key)
+        if last is None:
+            last = self._lasts[key] = self._search(perform.process, ready,
+                                                   [(u, v) for u, v in want if v is not None])
+        return last
 
-    def _search(self, process: str, ready: int, want: list[tuple[str, m.Const]], i: int) -> bool:
-        """Whether a step after step `i`, starting at `ready` or later, fits the bound values."""
+    def _search(self, process: str, ready: int, want: list[tuple[str, m.Const]]) -> int:
+        """The last step starting at `ready` or later that fits the bound values (-1: none)."""
         outputs = self._outputs.get(process, set())
-        for j, step in self._later.get(process, ()):
-            if j > i and step.start >= ready and _fits(step, want, outputs):
-                return True
-        return False
+        for j, step in reversed(self._later.get(process, ())):
+            if step.start >= ready and _fits(step, want, outputs):
+                return j
+        return -1
 
 
 def _fits(step: PlanStep, want: list[tuple[str, m.Const]], outputs: set[str]) -> bool:

@@ -38,8 +38,41 @@ from runtime.timeline import State, Timeline, same_value
 log = logging.getLogger(__name__)
 T = TypeVar("T")
 
-Bindings = frozenset  # of (Var, Const) pairs: hashable, order-free
 INSTANCE = "@@"  # separates a variable's id from the instance that renamed it
+
+
+class Bindings(frozenset):
+    """(Var, Const) pairs: hashable and order-free, with their dict view made once and shared.
+
+    Bindings grow to hundreds of pairs; a dict built anew for each test of
+    each reading rehashed every variable (the validator's main cost at 8x30).
+    """
+
+    __slots__ = ("_map",)
+
+    def __new__(cls, pairs: Iterable = (), mapping: dict | None = None) -> Bindings:
+        self = super().__new__(cls, pairs)
+        self._map = mapping
+        return self
+
+    def as_dict(self) -> dict:
+        """The pairs as a dict (shared: do not change it)."""
+        if self._map is None:
+            self._map = dict(self)
+        return self._map
+
+    def extended(self, new: dict) -> Bindings:
+        """These bindings plus `new` (whose keys are not bound here)."""
+        merged = None
+        if self._map is not None:  # copying a dict reuses its hashes
+            merged = self._map.copy()
+            merged.update(new)
+        return Bindings(frozenset.union(self, new.items()), merged)
+
+
+def as_dict(env: frozenset) -> dict:
+    """Bindings (or any frozenset of pairs) as a dict; shared for Bindings, so do not change it."""
+    return env.as_dict() if isinstance(env, Bindings) else dict(env)
 
 
 class ProgressError(OwlsError):
@@ -142,7 +175,9 @@ class Static:
     entries: dict[int, dict] = field(default_factory=dict)
     advanced: dict[int, tuple] = field(default_factory=dict)  # Seq id -> (Seq, the Seq moved on)
     reach: dict[str, frozenset[str]] = field(default_factory=dict)  # process -> atomics it may run
-    performs: dict[int, tuple] = field(default_factory=dict)  # node/construct id -> (it, its atomics)
+    performs: dict[int, tuple] = field(default_factory=dict)  # construct id -> (it, its atomics)
+    output_uris: dict[str, frozenset[str]] = field(default_factory=dict)  # process -> its outputs
+    types: dict[tuple, bool] = field(default_factory=dict)  # (type, value) -> type_ok
 
     def entered(self, consumed: int) -> dict:
         """The enter() results of contexts that have consumed `consumed` steps (a few counts kept)."""
@@ -152,6 +187,22 @@ class Static:
                 del self.entries[next(iter(self.entries))]  # the oldest count
             table = self.entries[consumed] = {}
         return table
+
+    def outputs(self, process: str) -> frozenset[str]:
+        """The URIs of a process's output parameters, found once."""
+        found = self.output_uris.get(process)
+        if found is None:
+            outputs = self.model.processes[process].outputs
+            found = self.output_uris[process] = frozenset(p.uri for p in outputs)
+        return found
+
+    def type_ok(self, cls: str, value: m.Const) -> bool:
+        """runtime.program.type_ok in this model's world, remembered per type and value."""
+        key = (cls, value)
+        verdict = self.types.get(key)
+        if verdict is None:
+            verdict = self.types[key] = type_ok(cls, value, self.model.world)
+        return verdict
 
     def label(self, uri: str) -> str:
         """A construct for messages: "Sequence seq"."""
@@ -227,12 +278,26 @@ def _single_use(model: m.ProcessModel, proc: m.CompositeProcess) -> set[str]:
 
 
 def symmetry_key(node: Node, static: Static) -> object:
-    """A key equal for parts that behave alike from now on.
+    """A key equal for parts that behave alike from now on, made once per node.
 
     Two parallel branches with equal keys differ only in URIs, instance tags
     and variables that link nothing, so trying a step on the second one
     repeats the first.
     """
+    return _cached(node, "_sym", static, lambda: _symmetry_key(node, static))
+
+
+def _cached(node: Node, name: str, static: Static, compute: Callable[[], T]) -> T:
+    """`compute()`, kept in the node itself (nodes are shared by readings) for this `static`."""
+    hit = node.__dict__.get(name)
+    if hit is not None and hit[0] is static:
+        return hit[1]
+    value = compute()
+    object.__setattr__(node, name, (static, value))
+    return value
+
+
+def _symmetry_key(node: Node, static: Static) -> object:
     if isinstance(node, Pending):
         return ("Pending", _strip(node.construct, static), node.ready.t)
     if isinstance(node, Waiting):
@@ -374,6 +439,9 @@ class Guard(Node):
 Config = tuple[Node, Bindings]
 
 
+CACHES = ("_hash", "_sym", "_reach", "_entered", "_later")  # per-node memos kept in the node's __dict__
+
+
 def _hash_once(cls: type) -> None:
     """Make a frozen node class compute its (deep) hash once: readings are deduplicated every step."""
     deep = cls.__hash__
@@ -386,7 +454,7 @@ def _hash_once(cls: type) -> None:
         return h
 
     def state(self: Node) -> dict:
-        return {k: v for k, v in self.__dict__.items() if k != "_hash"}  # hashes differ per process
+        return {k: v for k, v in self.__dict__.items() if k not in CACHES}  # hashes differ per process
 
     cls.__hash__, cls.__getstate__ = cached, state  # type: ignore[method-assign]
 
@@ -396,6 +464,9 @@ for _cls in (Empty, Done, Pending, Waiting, Seq, Par, AnyOrd, Guard):
 
 
 # ------------------------------------------------------------- context ----
+Why = str | Callable[[], str]  # a diagnostic, or how to word it when it is reported
+
+
 @dataclass
 class Ctx:
     """What trans/final need besides the node: model facts, the clock of states, diagnostics."""
@@ -403,23 +474,38 @@ class Ctx:
     static: Static
     timeline: Timeline
     consumed: int = 0  # steps consumed before the current one (names instances)
-    misses: list[tuple[int, PlanStep | None, str]] = field(default_factory=list)
+    misses: list[tuple[int, PlanStep | None, Why]] = field(default_factory=list)
     now: float = float("inf")  # start of the step being consumed; no later test can matter
     states: dict[float, State] = field(default_factory=dict)  # state_at is costly: once per time
     envs: dict[Bindings, dict] = field(default_factory=dict)  # bindings as dicts, built once
     befores: dict[tuple, bool] = field(default_factory=dict)  # holds_before_now, once per question
+    silenced: Ctx | None = field(default=None, repr=False)  # silent(), made once
+    viable: Callable[[Node, Bindings], bool] | None = None  # False: a part no later steps can finish
 
-    def miss(self, step: PlanStep | None, why: str, rank: int = 1) -> None:
-        """Remember why a candidate did not fit; the first of the lowest rank is reported."""
+    def miss(self, step: PlanStep | None, why: Why, rank: int = 1) -> None:
+        """Remember why a candidate did not fit; the first of the lowest rank is reported.
+
+        `why` may be a function making the message: most misses are never
+        reported (another reading takes the step), so they are worded on demand.
+        """
         self.misses.append((rank, step, why))
 
     def first_miss(self, step: PlanStep | None) -> str | None:
         ranked = sorted((r, i) for i, (r, s, _) in enumerate(self.misses) if s == step)
-        return self.misses[ranked[0][1]][2] if ranked else None
+        if not ranked:
+            return None
+        why = self.misses[ranked[0][1]][2]
+        return why if isinstance(why, str) else why()
 
     def quiet(self) -> Ctx:
-        """The same context, but diagnostics go nowhere."""
-        return replace(self, misses=[])
+        """The same context with diagnostics of its own (read them with first_miss)."""
+        return replace(self, misses=[], silenced=None)
+
+    def silent(self) -> Ctx:
+        """The same context, but diagnostics go nowhere (made once: finals ask it often)."""
+        if self.silenced is None:
+            self.silenced = replace(self, misses=_Discard(), silenced=None)
+        return self.silenced
 
     def holds(self, cond: m.Condition, t: int, env: Bindings) -> bool:
         mine = self._own(cond, env)
@@ -443,6 +529,8 @@ class Ctx:
 
     def env(self, env: Bindings) -> dict:
         """The bindings as a dict (shared: do not change it); bindings grow to hundreds of pairs."""
+        if isinstance(env, Bindings):
+            return env.as_dict()
         out = self.envs.get(env)
         if out is None:
             out = self.envs[env] = dict(env)
@@ -475,6 +563,13 @@ class Ctx:
         """A step for messages: "a2 by PICO at t=50"."""
         by = f" by {local(step.robot)}" if step.robot else ""
         return f"{self.static.name(step.process)}{by} at t={step.start}"
+
+
+class _Discard(list):
+    """A diagnostics list that keeps nothing."""
+
+    def append(self, item: object) -> None:
+        pass
 
 
 MAX_VERDICTS = 200_000  # remembered condition tests per interpreter run before starting afresh
@@ -598,9 +693,14 @@ def enter(p: Pending, ctx: Ctx, seen: Seen) -> tuple[list[Node], Seen]:
     step's progress enter the same nodes again: the result depends only on the
     node's value and the step count, so it is kept per count for all contexts.
     """
+    hit = p.__dict__.get("_entered")  # this very node entered before, at this count?
+    if hit is not None and hit[0] is ctx.static and hit[1] == ctx.consumed and hit[2] == seen:
+        return hit[3]
     key = (id(p.construct), p.tag, p.ready, seen)  # equal Pendings are made anew (Sequences advancing)
     table = ctx.static.entered(ctx.consumed)
-    return _memo(table, key, p.construct, lambda: _enter(p, ctx, seen), MAX_ENTRIES)
+    out = _memo(table, key, p.construct, lambda: _enter(p, ctx, seen), MAX_ENTRIES)
+    object.__setattr__(p, "_entered", (ctx.static, ctx.consumed, seen, out))
+    return out
 
 
 def _memo(memo: dict, key: object, owner: object, compute: Callable[[], T], cap: int) -> T:
@@ -647,25 +747,32 @@ def end(node: Node) -> Mark:
     return node.ready  # type: ignore[attr-defined]
 
 
-def _unify_step(w: Waiting, step: PlanStep, env: Bindings, ctx: Ctx) -> Bindings | str:
-    """Bind the Perform's terms to the step's arguments, or say why they do not fit."""
+def _unify_step(w: Waiting, step: PlanStep, env: Bindings, ctx: Ctx) -> Bindings | Callable[[], str]:
+    """Bind the Perform's terms to the step's arguments, or say (on demand) why they do not fit."""
     values, old = dict(step.args), ctx.env(env)
     new: dict[m.Var, m.Const] = {}  # bindings this step adds; the rest are shared, not rehashed
-    proc = ctx.static.model.processes[w.perform.process]
     for uri, term in w.perform.args:
         value = values.get(uri)
         if value is None:
-            if uri in {p.uri for p in proc.outputs}:
+            if uri in ctx.static.outputs(w.perform.process):
                 continue  # an output the planner did not report
-            return f"lacks the argument {local(uri)}"
-        bound = term if isinstance(term, m.Const) else old.get(term, new.get(term))
+            return lambda: f"lacks the argument {local(uri)}"
+        if isinstance(term, m.Const):
+            bound, known = term, term in old
+        else:
+            bound = old.get(term)
+            known = bound is not None
+            if bound is None:
+                bound = new.get(term)
         if bound is not None and not same_value(bound, value):
-            return f"has {local(uri)}={value}, but {show(term)} is {bound} ({local(w.perform.uri)})"
-        if bound is None and not type_ok(term.type, value, ctx.static.model.world):  # type: ignore
-            return f"has {local(uri)}={value}, which is not a {local(term.type)}"  # type: ignore
-        if term not in old:
+            return lambda: f"has {local(uri)}={value}, but {show(term)} is {bound} ({local(w.perform.uri)})"
+        if bound is None and not ctx.static.type_ok(term.type, value):  # type: ignore[union-attr]
+            return lambda: f"has {local(uri)}={value}, which is not a {local(term.type)}"  # type: ignore
+        if not known:
             new.setdefault(term, value)  # type: ignore[arg-type]  # constants too, as before
-    return env | Bindings(new.items()) if new else env
+    if not new:
+        return env
+    return env.extended(new) if isinstance(env, Bindings) else Bindings(frozenset.union(env, new.items()))
 
 
 def type_ok(cls: str, value: m.Const, world: m.World) -> bool:
@@ -686,11 +793,11 @@ def _trans_waiting(w: Waiting, env: Bindings, step: PlanStep, ctx: Ctx, seen: Se
     if step.process != w.perform.process:
         return []
     if step.start < w.ready.t:
-        ctx.miss(step, f"{ctx.describe(step)} starts before {w.ready.because()}")
+        ctx.miss(step, lambda: f"{ctx.describe(step)} starts before {w.ready.because()}")
         return []
     bound = _unify_step(w, step, env, ctx)
-    if isinstance(bound, str):
-        ctx.miss(step, f"{ctx.describe(step)} {bound}")
+    if callable(bound):
+        ctx.miss(step, lambda: f"{ctx.describe(step)} {bound()}")  # type: ignore[operator]
         return []
     return [(Done(Mark(step.end, ctx.static.name(step.process))), bound)]
 
@@ -721,31 +828,32 @@ def _put(nodes: tuple[Node, ...], i: int, n: Node) -> tuple[Node, ...]:
 
 
 def _trans_seq(node: Seq, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> list[Config]:
-    out = [(replace(node, current=c), e) for c, e in _trans(node.current, env, step, ctx, seen)]
+    out = [(Seq(node.uri, c, node.rest, node.detached), e)
+           for c, e in _trans(node.current, env, step, ctx, seen)]
     for i, d in enumerate(node.detached):
-        out += [(replace(node, detached=_put(node.detached, i, c)), e)
+        out += [(Seq(node.uri, node.current, node.rest, _put(node.detached, i, c)), e)
                 for c, e in _trans(d, env, step, ctx, seen)]
     nxt = _advance(node, ctx)
-    if nxt is not None and _final(node.current, env, ctx.quiet(), seen):
+    if nxt is not None and _final(node.current, env, ctx.silent(), seen):
         out += _trans(nxt, env, step, ctx, seen)  # may repeat a detached move: deduplicated later
-    elif nxt is not None and _performs_later(node, step.process):
-        _too_early(node, env, step, ctx, seen)
-    return out
+    elif nxt is not None and _performs_later(node, step.process, ctx.static):
+        ctx.miss(step, lambda: _too_early(node, env, step, ctx, seen))
+    viable = ctx.viable
+    return out if viable is None else [(n, e) for n, e in out if viable(n, e)]
 
 
-def _performs_later(node: Seq, process: str) -> bool:
+def _performs_later(node: Seq, process: str, static: Static) -> bool:
     """Whether a later child of the Sequence performs `process` directly."""
-    return any(isinstance(x, m.Perform) and x.process == process
-               for c, _ in node.rest for x in m.walk(c))
+    return process in _cached(node, "_later", static, lambda: frozenset(
+        x.process for c, _ in node.rest for x in m.walk(c) if isinstance(x, m.Perform)))
 
 
-def _too_early(node: Seq, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> None:
+def _too_early(node: Seq, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> str:
     """Explain a step that belongs after the Sequence's unfinished current child."""
     probe = ctx.quiet()
     _final(node.current, env, probe, seen)
     missing = probe.first_miss(None) or "it is unfinished"
-    ctx.miss(step, f"{ctx.describe(step)} comes too early in {ctx.static.label(node.uri)}: "
-                   f"{missing}")
+    return f"{ctx.describe(step)} comes too early in {ctx.static.label(node.uri)}: {missing}"
 
 
 def distinct(nodes: Iterable[Node], static: Static) -> Iterator[tuple[int, Node]]:
@@ -759,7 +867,7 @@ def distinct(nodes: Iterable[Node], static: Static) -> Iterator[tuple[int, Node]
 
 
 def _trans_par(node: Par, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> list[Config]:
-    return [(replace(node, branches=_put(node.branches, i, c)), e)
+    return [(Par(node.uri, _put(node.branches, i, c), node.ready), e)
             for i, b in distinct(node.branches, ctx.static)
             for c, e in _trans(b, env, step, ctx, seen)]
 
@@ -769,7 +877,8 @@ def _trans_any_order(node: AnyOrd, env: Bindings, step: PlanStep, ctx: Ctx,
     out: list[Config] = []
     lock = node.lock
     if node.current is not None:
-        out += [(replace(node, current=c), e) for c, e in _trans(node.current, env, step, ctx, seen)]
+        out += [(AnyOrd(node.uri, c, node.pending, node.tag, node.lock), e)
+                for c, e in _trans(node.current, env, step, ctx, seen)]
         if not _final(node.current, env, ctx, seen):
             return out
         lock = relabel(later(node.lock, end(node.current)), ctx.static.label(node.uri))
@@ -788,7 +897,7 @@ MAX_INSTANT = 3  # instant children whose every subset is tried; beyond, all or 
 def _instant(pending: tuple[m.Construct, ...], tag: str, lock: Mark, env: Bindings, ctx: Ctx,
              seen: Seen) -> tuple[int, ...]:
     """Pending children that may finish with no step at `lock` (an If whose branch there is empty)."""
-    return tuple(j for j, c in enumerate(pending) if _final(Pending(c, tag, lock), env, ctx.quiet(), seen))
+    return tuple(j for j, c in enumerate(pending) if _final(Pending(c, tag, lock), env, ctx.silent(), seen))
 
 
 def _rests(pending: tuple[m.Construct, ...], i: int,
@@ -817,8 +926,8 @@ def _trans_guard(g: Guard, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) 
     kept = [(c, e) for c, e in out if ctx.holds(g.condition, step.start, e) == g.expect]
     if out and not kept:
         branch = "the part run when " + _branch_words(g)
-        ctx.miss(step, f"{ctx.describe(step)} is in {branch} ({ctx.static.label(g.uri)}), "
-                       f"but at t={step.start} it {'does not' if g.expect else 'does'}")
+        ctx.miss(step, lambda: f"{ctx.describe(step)} is in {branch} ({ctx.static.label(g.uri)}), "
+                               f"but at t={step.start} it {'does not' if g.expect else 'does'}")
     return kept  # the guard is discharged by the first step
 
 
@@ -845,11 +954,11 @@ def may_perform(node: Node, process: str, static: Static) -> bool:
     return process in reach or ANY_PROCESS in reach
 
 
-MAX_PERFORMS = 200_000  # nodes and constructs whose reach is remembered
+MAX_PERFORMS = 200_000  # constructs whose reach is remembered (nodes keep their own)
 
 
 def _remembered(obj: object, static: Static, compute: Callable[[], frozenset[str]]) -> frozenset[str]:
-    """The reach of a node or construct, computed once per object."""
+    """The reach of a construct, computed once per object."""
     return _memo(static.performs, id(obj), obj, compute, MAX_PERFORMS)
 
 
@@ -886,14 +995,12 @@ _NODE_REACH: dict[type, Callable[[Node, Static], frozenset[str]]] = {
 
 def _node_reach(node: Node, static: Static) -> frozenset[str]:
     """The atomic processes a node may still execute, remembered per node."""
-    if isinstance(node, Pending):
-        return _construct_reach(node.construct, static)
-    return _remembered(node, static, lambda: _NODE_REACH[type(node)](node, static))
+    return _cached(node, "_reach", static, lambda: _NODE_REACH[type(node)](node, static))
 
 
 def _final_waiting(w: Waiting, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
-    ctx.miss(None, f"{ctx.static.label(w.perform.uri)} ({ctx.static.name(w.perform.process)}) "
-                   f"has not been executed")
+    ctx.miss(None, lambda: f"{ctx.static.label(w.perform.uri)} ({ctx.static.name(w.perform.process)}) "
+                           f"has not been executed")
     return False
 
 
@@ -921,10 +1028,10 @@ def _final_any_order(node: AnyOrd, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
 def _final_guard(g: Guard, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
     if ctx.holds_before_now(g.condition, g.ready.t, env, g.expect):
         return _final(g.body, env, ctx, seen)
-    if _final(g.body, env, ctx.quiet(), seen):  # the guard alone stops it: say so first
-        ctx.miss(None, f"{ctx.static.label(g.uri)} cannot end at t={g.ready.t}: its condition "
-                       f"{'does not hold' if g.expect else 'holds'} there, so more steps "
-                       f"must follow", rank=0)
+    if _final(g.body, env, ctx.silent(), seen):  # the guard alone stops it: say so first
+        ctx.miss(None, lambda: f"{ctx.static.label(g.uri)} cannot end at t={g.ready.t}: its condition "
+                               f"{'does not hold' if g.expect else 'holds'} there, so more steps "
+                               f"must follow", rank=0)
     return False
 
 
@@ -1080,14 +1187,19 @@ def progress(program: Program, executed: list[PlanStep], keep: Keep | None = Non
 
     `keep` may drop readings after each step (given the step's index in
     consumption order), e.g. runtime.lookahead's for a plan known in full.
+    If it has a `viable(node, env, i)` method too, parts of readings are
+    judged as the step is consumed (a Sequence that moved): a reading whose
+    part is not viable is dropped before the rest of it is built.
     """
     steps = sorted(executed, key=step_order)
     after = program.steps + tuple(steps)
     timeline = _remember_timeline(program.model, after, program.timeline().extended(steps))
     states: dict[float, State] = {}
     configs = program.configs
+    early = getattr(keep, "viable", None)
     for i, step in enumerate(steps):
-        ctx = Ctx(program.static, timeline, len(program.steps) + i, now=step.start, states=states)
+        ctx = Ctx(program.static, timeline, len(program.steps) + i, now=step.start, states=states,
+                  viable=(lambda n, e, i=i: early(n, e, i)) if early is not None else None)
         following = dict.fromkeys(c for node, env in configs
                                   for c in _trans(node, env, step, ctx))
         if not following:

@@ -79,6 +79,18 @@ def test_big_party_plan_validates_with_few_readings(dest: Path) -> None:
     assert look.pruned > 100 and widest[0] <= 20  # unpruned: 1848 readings at step 36
 
 
+@pytest.mark.parametrize("name", SMALL + ["party-s1-robots4-guests12__greedy.json"])
+def test_judging_parts_early_keeps_the_readings_judging_after_each_step_keeps(name: str, dest: Path) -> None:
+    """Lookahead.viable (parts judged as a step is consumed) drops exactly the readings __call__ would."""
+    model, goal = party(*((4, 12) if "guests12" in name else (2, 4)), dest)
+    steps = sorted(stored(name).steps, key=pg.step_order)
+    late, early = Lookahead(model, steps), Lookahead(model, steps)
+    after = pg.progress(pg.initial_program(model, goal), steps, keep=lambda c, i: late(c, i))
+    during = pg.progress(pg.initial_program(model, goal), steps, keep=early)
+    assert set(during.configs) == set(after.configs) and pg.is_final(during)[0]
+    assert early.pruned > 0 and late.pruned > 0
+
+
 @pytest.mark.parametrize("name", SMALL)
 def test_pruning_keeps_every_finished_reading(name: str, dest: Path) -> None:
     """Every reading that ends finished without pruning survives pruning (so verdicts agree)."""
