@@ -46,6 +46,7 @@ CONFIRM_STALL = 2  # an improvement is replayed after 2 rounds without another (
 STALL, KICK = 3, 4  # after 3 rounds without gain, 4 random moves shake the draft
 BATCH = 4  # improving rounds between replays: the estimate is rarely wrong
 RUIN_EVERY = 3  # every third stall (from the first) is met by rebuilding a scope instance rather than a kick
+RUIN_COST = 1.0  # timed searches rebuild only where a replay takes under a second (big parties: kicks)
 RUIN_SLACK = 0.1  # a rebuilt list estimated more than 10 % longer than the current one is not walked on
 
 
@@ -136,7 +137,9 @@ class Search:
             self.confirm()
         if self.stalled >= STALL:
             self.stalls += 1
-            if not (self.stalls % RUIN_EVERY == 1 % RUIN_EVERY and self.ruin()):
+            dear = self.timed and self.replay_cost > RUIN_COST
+            ruin = self.stalls % RUIN_EVERY == 1 % RUIN_EVERY and not dear
+            if not (ruin and self.ruin()):
                 self.kick()
 
     def due(self) -> bool:

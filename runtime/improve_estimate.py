@@ -100,7 +100,7 @@ class Estimator:
             marked = [j for j, s in enumerate(before) if mark.step and s.end == mark.t
                       and self._name(s) == mark.step]
             found = {ids[j] for j in marked} | self._barrier(d, k, marked, ids)
-            found |= self._supporters(step, before, ids)
+            found |= self._supporters(step, before, ids) | _kin(d, k, ids)
             if step.start > max(mark.t, floor):
                 mine = {r for need in self.demands(step) for r in need.options}
                 found |= {ids[j] for j, s in enumerate(before) if s.end == step.start
@@ -255,8 +255,9 @@ class Estimator:
                         t0 = end
             if not info.needed <= facts or any(where.get(robot) != loc for robot, loc in info.placed):
                 return None
-            for robot, _ in info.placed:  # it needs the robot there: after the drive there ends
-                t0 = max(t0, arrived.get(robot, 0))
+            for robot, _ in info.placed:  # it needs another robot there: once its drive there ends
+                if robot != info.robot:
+                    t0 = max(t0, arrived.get(robot, 0))
             facts -= info.dels
             facts |= info.adds
             if free:
@@ -309,6 +310,19 @@ class Estimator:
         if info.target is not None and info.robot is not None:
             where[info.robot] = info.target
         return t, ticks
+
+
+def _kin(d: Decoded, k: int, ids: list[int]) -> set[int]:
+    """Ids of earlier steps sharing a variable with step k and ending by when program order let it start.
+
+    The interpreter names only the last step a wait ended with: a tray's drive
+    to the meeting point is forgotten when the pick-up there ended later.
+    (Steps released together, the pick-up and the drive, stay free.)
+    """
+    mine = {t for _, t in d.links[k] if isinstance(t, m.Var)}
+    ready = d.marks[k].t
+    return {ids[j] for j in range(k) if d.steps[j].end <= ready
+            and any(isinstance(t, m.Var) and t in mine for _, t in d.links[j])}
 
 
 def _ground_atoms(proc: m.AtomicProcess, step: PlanStep, preconditions: bool) -> frozenset[m.Atom]:
