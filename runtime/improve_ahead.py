@@ -47,8 +47,5 @@ class Ahead(Lookahead):
                    for p, ready in timed_musts(node, self.model))
 
     def _after(self, perform: m.Perform, ready: int, bound: dict, i: int) -> bool:
-        """Whether a spec after `i` can run the Perform (runtime.lookahead answers by last index, or by i)."""
-        last = getattr(self, "_last", None)
-        if last is not None:
-            return last(perform, ready, bound) > i
-        return self._matched(perform, ready, bound, i)
+        """Whether a spec after `i` can run the Perform (runtime.lookahead: the last spec that can)."""
+        return self._last(perform, ready, bound) > i
