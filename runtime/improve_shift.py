@@ -111,7 +111,7 @@ def _places(d: Draft, i: int, ctx: Context, times: Draft) -> list[int]:
 
 
 def _late_step(d: Draft, rng: random.Random, fits) -> int | None:
-    """A step that `fits`: mostly one of the robot that ends last (its later steps likelier)."""
+    """A step that `fits`: mostly one of the robot that ends last."""
     ok = [k for k in range(len(d.specs)) if fits(k)]
     if not ok:
         return None
@@ -120,7 +120,7 @@ def _late_step(d: Draft, rng: random.Random, fits) -> int | None:
         last = max(ends, key=lambda r: (ends[r], r))
         mine = [k for k in ok if d.specs[k].robot == last]
         if mine:
-            return mine[min(int(len(mine) * rng.random() ** 0.5), len(mine) - 1)]
+            return rng.choice(mine)
     return rng.choice(ok)
 
 
