@@ -100,15 +100,23 @@ class Search:
     nodes: int = 0
     limit: int = field(init=False)
     named: frozenset[str] = field(init=False)  # the goal's individuals: never twins
+    stack: list[_Frame] | None = field(init=False, default=None)  # kept: a run cut by its deadline goes on
 
     def __post_init__(self) -> None:
         self.limit = step_limit(self.model, self.goal)
         self.named = goal_named(self.goal)
 
+    @property
+    def cut(self) -> bool:
+        """Whether the last run stopped at its deadline with search left (run again, later, to go on)."""
+        return bool(self.stack) and self.nodes < NODE_FACTOR * self.limit
+
     def run(self) -> Program | None:
         """The first finished program this rule reaches, or None (budget, deadline or no plan)."""
-        start = initial_program(self.model, self.goal)
-        stack = [self.frame(start, (), GrowingTimeline(self.model, ()))]
+        if self.stack is None:
+            start = initial_program(self.model, self.goal)
+            self.stack = [self.frame(start, (), GrowingTimeline(self.model, ()))]
+        stack = self.stack
         budget = NODE_FACTOR * self.limit
         while stack and self.nodes < budget and time.monotonic() < self.deadline:
             top = stack[-1]
@@ -189,23 +197,53 @@ def construct(model: m.ProcessModel, goal: m.Goal, timeout: float = 60.0, budget
     t0 = time.monotonic()
     if no_plan_reason(model, goal):
         return None
-    known = know(model)
-    found: list[Plan] = []
-    for name, strict in passes:
-        if found and time.monotonic() - t0 >= budget or stop is not None and stop():
-            break
-        search = Search(model, goal, RULES[name], strict, t0 + timeout, known)
-        done = search.run()
-        if done is not None:
-            found.append(_plan(done, model))
-        log.debug("greedy %s%s: %s, %d nodes, %.2f s", name, " (strict)" if strict else "",
-                  f"makespan {found[-1].makespan} ticks" if done is not None else "no plan",
-                  search.nodes, time.monotonic() - t0)
-    best = _cheapest(found, model, goal, check)
-    log.info("greedy: %s in %.2f s (%d of %d passes)",
-             f"makespan {best.makespan} ticks" if best else "no plan",
-             time.monotonic() - t0, len(found), len(passes))
-    return best
+    job = Construction(model, goal, passes, budget)
+    job.run(t0 + timeout, stop)
+    return job.best(check)
+
+
+class Construction:
+    """`construct`'s passes as a job that stops at a deadline and, run again, goes on where it
+    stopped: a first plan begun in the foreground is finished beside an engine, not begun again."""
+
+    def __init__(self, model: m.ProcessModel, goal: m.Goal, passes: tuple[tuple[str, bool], ...] = PASSES,
+                 budget: float = 1.0) -> None:
+        self.model, self.goal, self.passes, self.budget = model, goal, passes, budget
+        self.known = know(model)
+        self.found: list[Plan] = []
+        self.next = 0  # the pass to run, or the one a deadline cut
+        self.search: Search | None = None  # the pass a deadline cut
+        self.spent = 0.0  # seconds run so far, all runs (the budget counts these)
+
+    def run(self, deadline: float, stop: Callable[[], bool] | None = None) -> None:
+        """Run passes until the deadline, `stop()`, the budget after a plan, or the last pass."""
+        t0 = time.monotonic()
+        while self.next < len(self.passes) and time.monotonic() < deadline:
+            over = self.spent + time.monotonic() - t0 >= self.budget
+            if self.found and over or stop is not None and stop():
+                break
+            name, strict = self.passes[self.next]
+            if self.search is None:
+                self.search = Search(self.model, self.goal, RULES[name], strict, deadline, self.known)
+            self.search.deadline = deadline
+            done = self.search.run()
+            if done is None and self.search.cut:
+                break  # the next run goes on with this pass
+            if done is not None:
+                self.found.append(_plan(done, self.model))
+            log.debug("greedy %s%s: %s, %d nodes, %.2f s", name, " (strict)" if strict else "",
+                      f"makespan {self.found[-1].makespan} ticks" if done is not None else "no plan",
+                      self.search.nodes, self.spent + time.monotonic() - t0)
+            self.search, self.next = None, self.next + 1
+        self.spent += time.monotonic() - t0
+
+    def best(self, check: bool = True) -> Plan | None:
+        """The cheapest plan found so far (validated when `check`), or None."""
+        best = _cheapest(self.found, self.model, self.goal, check)
+        log.info("greedy: %s in %.2f s (%d of %d passes)",
+                 f"makespan {best.makespan} ticks" if best else "no plan",
+                 self.spent, len(self.found), len(self.passes))
+        return best
 
 
 def _cheapest(found: list[Plan], model: m.ProcessModel, goal: m.Goal, check: bool) -> Plan | None:

@@ -119,19 +119,14 @@ def _failure(attempts: list[PlanningOutcome], timeout: float, goal: str, notes: 
     return NoPlan(f"every planner failed ({said})", NoPlan.FAILED)
 
 
-def _seed(comp: Compilation, timeout: float, t0: float) -> PlanningOutcome:
-    """A first plan from the constructive planner (validated), its time counted from `t0`; a failed
-    outcome when it finds none in time."""
-    from runtime.greedy import construct
-
-    started = time.perf_counter()
-    plan = construct(comp.model, comp.goal, timeout=timeout, budget=0.0)  # one pass: first plan soonest
-    seconds = time.perf_counter() - started
+def _outcome(job, comp: Compilation, t0: float) -> PlanningOutcome:
+    """The constructive planner's outcome so far (its plan validated), the first plan timed from `t0`."""
+    plan = job.best()
     if plan is None:
-        return PlanningOutcome(PlanStatus.TIMEOUT, SEED_PLANNER, None, seconds,
+        return PlanningOutcome(PlanStatus.TIMEOUT, SEED_PLANNER, None, job.spent,
                                "no plan found by list scheduling")
     plan.encoding = _encoding(comp)
-    return PlanningOutcome(PlanStatus.SOLVED_SATISFICING, SEED_PLANNER, plan, seconds,
+    return PlanningOutcome(PlanStatus.SOLVED_SATISFICING, SEED_PLANNER, plan, job.spent,
                            extra={"first_plan_seconds": time.perf_counter() - t0})
 
 
@@ -254,19 +249,24 @@ class _Beside:
 
     def first(self, seconds: float) -> None:
         """Try for a first plan in the foreground (before an engine starts: the soonest first plan)."""
-        self.outcome = _seed(self.comp, seconds, self.t0)
+        from runtime.greedy import Construction
+
+        self.job = Construction(self.comp.model, self.comp.goal, budget=0.0)  # one pass: first plan soonest
+        self.job.run(time.monotonic() + seconds)
+        self.outcome = _outcome(self.job, self.comp, self.t0)
 
     def run(self, done: Callable[[], bool], beside: bool = True) -> None:
-        """Shorter plans than the first until `done()`; first the first plan, over the whole timeout,
-        if the foreground try had none (it is the fallback, whatever the engine does).
+        """Shorter plans than the first until `done()`; first the first plan, for as long as the engine
+        may take, if the foreground try had none (it is the fallback, whatever the engine does).
 
         In the foreground (`beside` false) the other rules get what is left
         of the first plan's share of the timeout, and local search is left to
         the caller's polish.
         """
         try:
-            if self.outcome.plan is None and beside:
-                self.outcome = _seed(self.comp, self.timeout, self.t0)
+            if self.outcome.plan is None and beside:  # go on where the foreground try stopped
+                self.job.run(time.monotonic() + self.timeout)
+                self.outcome = _outcome(self.job, self.comp, self.t0)
             plan = self.outcome.plan
             if plan is None or not self.polish or plan.makespan <= self.bound().ticks:
                 return  # at the bound it is optimal already

@@ -20,7 +20,7 @@ from compiler.generate import write_party
 from compiler.load import load
 from compiler.pipeline import resolve_goal
 from runtime.bounds import lower_bound
-from runtime.greedy import PASSES, Search, construct, know
+from runtime.greedy import PASSES, Construction, Search, construct, know
 from runtime.greedy_needs import robot_needs
 from runtime.greedy_rank import RULES
 from runtime.greedy_sift import KEEP, values
@@ -131,6 +131,17 @@ def test_default_party_is_planned_and_deterministic() -> None:
     assert again is not None and _step_names(again) == _step_names(party_plan())
     assert validate(party_plan(), model, goal).ok
     assert party_plan().makespan >= lower_bound(model, goal).ticks
+
+
+def test_a_construction_cut_by_its_deadline_goes_on_to_the_same_plan() -> None:
+    """Cut every 20 ms, the first pass resumes where it stopped: the plan it would make uncut."""
+    model, goal = party()
+    job, runs = Construction(model, goal, budget=0.0), 0
+    while not job.found and job.next < len(job.passes):
+        job.run(time.monotonic() + 0.02)
+        runs += 1
+    assert runs > 3 and job.next == 1  # cut many times, all in the first pass
+    assert _step_names(job.best(check=False)) == _step_names(party_plan())
 
 
 def test_generated_party_2x4_is_solved(tmp_path: Path) -> None:

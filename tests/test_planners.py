@@ -100,7 +100,7 @@ def test_auto_without_an_installed_engine_plans_alone(compiled, monkeypatch) -> 
 
 def test_without_a_plan_the_reason_names_the_engines(fakes, compiled, monkeypatch) -> None:
     monkeypatch.setitem(planners.AUTO_ORDER, "htn", ("fake-crash",))
-    monkeypatch.setattr("runtime.greedy.construct", lambda *a, **k: None)
+    monkeypatch.setattr("runtime.greedy.Construction.best", lambda self, check=True: None)
     with pytest.raises(NoPlan, match=r"every planner failed \(fake-crash: fake-crash crashed"):
         plan_compiled(compiled, planner="auto", timeout=5.0)
 
