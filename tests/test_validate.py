@@ -548,3 +548,17 @@ def test_endless_empty_loop_terminates_as_unfinished(body):
     mg = single_model(lambda a: m.RepeatWhile(EX + "w", m.TRUE, body), [A1])
     result = verdict(mg)
     assert not result.ok and "Repeat-While w" in result.reason
+
+
+def test_bindings_keep_their_dict_view_through_extension_and_pickling():
+    import pickle
+
+    from runtime.program import Bindings, as_dict
+    x, y = m.Var(EX + "x", OP + "Robot"), m.Var(EX + "y", OP + "Robot")
+    first = Bindings([(x, m.Const(EX + "AMIGO"))])
+    grown = first.extended({y: m.Const(EX + "PICO")})
+    assert as_dict(first) == {x: m.Const(EX + "AMIGO")}  # made on demand, then shared
+    assert grown == frozenset({(x, m.Const(EX + "AMIGO")), (y, m.Const(EX + "PICO"))})
+    assert as_dict(grown) == dict(grown) and first.as_dict() == {x: m.Const(EX + "AMIGO")}
+    back = pickle.loads(pickle.dumps(grown))
+    assert isinstance(back, Bindings) and back == grown and as_dict(back) == dict(grown)
