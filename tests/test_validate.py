@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pickle
 from dataclasses import replace
 
 import pytest
@@ -12,7 +13,9 @@ from compiler import model as m
 from compiler.errors import ModelError
 from runtime.plan import Plan
 from runtime.program import (
+    Bindings,
     ProgressError,
+    as_dict,
     final,
     initial_program,
     is_final,
@@ -551,9 +554,6 @@ def test_endless_empty_loop_terminates_as_unfinished(body):
 
 
 def test_bindings_keep_their_dict_view_through_extension_and_pickling():
-    import pickle
-
-    from runtime.program import Bindings, as_dict
     x, y = m.Var(EX + "x", OP + "Robot"), m.Var(EX + "y", OP + "Robot")
     first = Bindings([(x, m.Const(EX + "AMIGO"))])
     grown = first.extended({y: m.Const(EX + "PICO")})
