@@ -3,8 +3,14 @@
 (a) every encoding compiles every tree, and what it writes parses back;
 (b) every plan a planner finds is one our validator accepts;
 (c) the htn and flat encodings agree on whether a plan exists.
-Example counts keep the file near a minute on a loaded 2-core machine;
-OWLSPLAN_PROPERTY_SCALE=N runs N times as many (a long search for bugs).
+Example counts keep the file near a minute on a loaded 2-core machine. The
+default run draws the same examples every time (a CI run is red only for a
+change, not for a lucky draw); OWLSPLAN_PROPERTY_SCALE=N runs N times as many,
+drawn at random (a long search for bugs). Known open case: the interpreter
+makes a construct wait for Split children nested inside it (only a Split
+directly in a Sequence or an Any-Order releases what follows), while the
+encodings let them run past it, so a random search may find a planner's
+plan for Sequence(Sequence(a, Split(b)), c) with c beside b rejected.
 """
 
 from __future__ import annotations
@@ -34,7 +40,7 @@ TIMEOUT = 30.0  # aries on a loaded machine
 AGREE_TIMEOUT = 10.0  # per side in (c): a timeout is inconclusive, so a short one only skips more
 SCALE = int(os.environ.get("OWLSPLAN_PROPERTY_SCALE", "1"))
 PROVERS = {"htn": "aries", "flat": "tamer", "classical": "fast-downward"}  # quick to prove "no plan"
-SETTINGS = {"deadline": None, "suppress_health_check": [HealthCheck.too_slow]}
+SETTINGS = {"deadline": None, "suppress_health_check": [HealthCheck.too_slow], "derandomize": SCALE == 1}
 
 
 def compilation(inst: gen.Instance, encoding: str) -> Compilation:
