@@ -113,7 +113,7 @@ def _failure(attempts: list[PlanningOutcome], timeout: float, goal: str, notes: 
     if prover:
         return NoPlan(f"{prover} proved that {goal} has no plan", NoPlan.PROVEN)
     if any(a.status is PlanStatus.TIMEOUT for a in attempts) and not notes:
-        return NoPlan(f"no plan found within {timeout:g} s", NoPlan.TIMEOUT)
+        return NoPlan(f"no plan found within {timeout:g} s (a longer --timeout may find one)", NoPlan.TIMEOUT)
     said = "; ".join(notes) if notes else "; ".join(
         f"{a.planner}: {a.message or a.status.value}" for a in attempts)
     return NoPlan(f"every planner failed ({said})", NoPlan.FAILED)
