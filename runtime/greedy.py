@@ -101,6 +101,7 @@ class Search:
     limit: int = field(init=False)
     named: frozenset[str] = field(init=False)  # the goal's individuals: never twins
     stack: list[_Frame] | None = field(init=False, default=None)  # kept: a run cut by its deadline goes on
+    stop: Callable[[], bool] | None = None  # turning true cuts the run as the deadline does
 
     def __post_init__(self) -> None:
         self.limit = step_limit(self.model, self.goal)
@@ -118,7 +119,8 @@ class Search:
             self.stack = [self.frame(start, (), GrowingTimeline(self.model, ()))]
         stack = self.stack
         budget = NODE_FACTOR * self.limit
-        while stack and self.nodes < budget and time.monotonic() < self.deadline:
+        while stack and self.nodes < budget and time.monotonic() < self.deadline and \
+                not (self.stop is not None and self.stop()):
             top = stack[-1]
             if top.children is None:
                 return top.program
@@ -189,8 +191,8 @@ def construct(model: m.ProcessModel, goal: m.Goal, timeout: float = 60.0, budget
     turn until one finds a plan; further passes run only while less than
     `budget` seconds have gone by. The plan is validated (runtime.validate)
     unless `check` is False, for a caller that validates every plan itself.
-    `stop()` turning true skips the passes not yet begun (a caller running
-    passes beside a planner stops when the planner is done).
+    `stop()` turning true ends the pass under way and skips the rest (a caller
+    running passes beside a planner stops when the planner is done).
     None means no pass finished within `timeout` seconds, or the cheap "no
     plan" checks (runtime.feasibility) fired: it proves nothing about solvability.
     """
@@ -225,7 +227,7 @@ class Construction:
             name, strict = self.passes[self.next]
             if self.search is None:
                 self.search = Search(self.model, self.goal, RULES[name], strict, deadline, self.known)
-            self.search.deadline = deadline
+            self.search.deadline, self.search.stop = deadline, stop
             done = self.search.run()
             if done is None and self.search.cut:
                 break  # the next run goes on with this pass

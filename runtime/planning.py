@@ -263,9 +263,10 @@ class _Beside:
         of the first plan's share of the timeout, and local search is left to
         the caller's polish.
         """
+        until = time.monotonic() + self.timeout  # when the engine beside runs out of time
         try:
             if self.outcome.plan is None and beside:  # go on where the foreground try stopped
-                self.job.run(time.monotonic() + self.timeout)
+                self.job.run(until)
                 self.outcome = _outcome(self.job, self.comp, self.t0)
             plan = self.outcome.plan
             if plan is None or not self.polish or plan.makespan <= self.bound().ticks:
@@ -274,9 +275,10 @@ class _Beside:
                 left = max(0.0, SEED_SHARE * self.timeout - self.outcome.seconds)
                 self.outcome.plan = _other_passes(plan, self.comp, left)
                 return
-            plan = self.outcome.plan = _other_passes(plan, self.comp, self.timeout, done)
+            plan = self.outcome.plan = _other_passes(plan, self.comp, until - time.monotonic(), done)
             self.before = plan.makespan
-            self.outcome.plan = improve_plan(plan, self.comp.model, self.comp.goal, self.timeout, stop=done)
+            self.outcome.plan = improve_plan(plan, self.comp.model, self.comp.goal, until - time.monotonic(),
+                                             stop=done)
         except Exception:  # noqa: BLE001 - a failed side job must not lose the engine's answer
             log.exception("the constructive planner beside the engine failed")
 

@@ -144,6 +144,14 @@ def test_a_construction_cut_by_its_deadline_goes_on_to_the_same_plan() -> None:
     assert _step_names(job.best(check=False)) == _step_names(party_plan())
 
 
+def test_stop_cuts_the_pass_under_way() -> None:
+    model, goal = party()
+    calls = []
+    job = Construction(model, goal, budget=0.0)
+    job.run(time.monotonic() + TIMEOUT, stop=lambda: calls.append(1) or len(calls) > 5)
+    assert not job.found and job.next == 0 and job.search.cut and job.search.nodes <= 5
+
+
 def test_generated_party_2x4_is_solved(tmp_path: Path) -> None:
     write_party(tmp_path, robots=2, guests=4, seed=1)
     model = load([tmp_path / "world.ttl", ROOT / "domains" / "cocktail_party"])
