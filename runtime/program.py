@@ -943,17 +943,11 @@ _TRANS: dict[type, Callable[..., list[Config]]] = {
 
 def _trans(node: Node, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen = NOTHING_SEEN) -> list[Config]:
     """Every configuration the node can be in after consuming `step`."""
-    hit = node.__dict__.get("_reach")  # may_perform, inlined: this runs millions of times
+    hit = node.__dict__.get("_reach")  # _node_reach, inlined: this runs millions of times
     reach = hit[1] if hit is not None and hit[0] is ctx.static else _node_reach(node, ctx.static)
     if step.process not in reach and ANY_PROCESS not in reach:
         return []  # nothing in it runs this process: no move and nothing to explain
     return _TRANS[type(node)](node, env, step, ctx, seen)
-
-
-def may_perform(node: Node, process: str, static: Static) -> bool:
-    """Whether some step of `process` could ever be consumed inside the node."""
-    reach = _node_reach(node, static)
-    return process in reach or ANY_PROCESS in reach
 
 
 MAX_PERFORMS = 200_000  # constructs whose reach is remembered (nodes keep their own)
