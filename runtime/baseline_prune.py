@@ -121,9 +121,9 @@ class Pruner:
         return program if len(keep) == len(program.configs) else replace(program, configs=keep)
 
     def _doomed(self, config: pg.Config) -> bool:
-        """Whether some Perform the configuration must run is dead (its bindings made a dict once)."""
+        """Whether some Perform the configuration must run is dead (its bindings' shared dict view)."""
         node, env = config
-        bound = dict(env)
+        bound = pg.as_dict(env)
         return any(self.dead(p, bound) for p in must_performs(node, self.model))
 
 
