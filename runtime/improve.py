@@ -73,8 +73,7 @@ def by_start(d: Draft) -> Draft:
     order = sorted(range(len(d.specs)), key=lambda k: (d.slots[k][0], k))
     if order == list(range(len(order))):
         return d
-    return Draft(tuple(d.specs[k] for k in order), tuple(d.links[k] for k in order),
-                 tuple(d.ids[k] for k in order), d.pins, tuple(d.slots[k] for k in order))
+    return d.permuted(order)
 
 
 @dataclass

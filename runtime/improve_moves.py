@@ -68,6 +68,11 @@ class Draft:
         """The same draft with new estimated times."""
         return replace(self, slots=tuple(slots))
 
+    def permuted(self, order: list[int]) -> Draft:
+        """The draft whose k-th entry is this one's entry order[k]."""
+        return Draft(tuple(self.specs[k] for k in order), tuple(self.links[k] for k in order),
+                     tuple(self.ids[k] for k in order), self.pins, tuple(self.slots[k] for k in order))
+
     def spec_pins(self) -> frozenset[tuple[int, str]]:
         """The pins by list position, as the replay takes them."""
         where = {sid: k for k, sid in enumerate(self.ids)}

@@ -177,17 +177,11 @@ def trade(d: Draft, ctx: Context, rng: random.Random) -> Draft | None:
     order = list(range(len(d.specs)))
     for x, y in zip(ours, theirs, strict=True):
         order[x], order[y] = y, x
-    return _permuted(new, order)
+    return new.permuted(order)
 
 
 def _steps_of(uses: list[tuple[int, str]]) -> list[int]:
     return sorted({k for k, _ in uses})
-
-
-def _permuted(d: Draft, order: list[int]) -> Draft:
-    """The draft whose k-th entry is d's entry order[k]."""
-    return Draft(tuple(d.specs[k] for k in order), tuple(d.links[k] for k in order),
-                 tuple(d.ids[k] for k in order), d.pins, tuple(d.slots[k] for k in order))
 
 
 def reverse(d: Draft, ctx: Context, rng: random.Random) -> Draft | None:
@@ -205,4 +199,4 @@ def reverse(d: Draft, ctx: Context, rng: random.Random) -> Draft | None:
     order = list(range(len(d.specs)))
     for k, src in zip(run, reversed(run), strict=True):
         order[k] = src
-    return _permuted(d, order)
+    return d.permuted(order)
