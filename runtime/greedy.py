@@ -109,7 +109,7 @@ class Search:
 
     @property
     def cut(self) -> bool:
-        """Whether the last run stopped at its deadline with search left (run again, later, to go on)."""
+        """Whether the last run stopped at its deadline or stop() with search left (run again to go on)."""
         return bool(self.stack) and self.nodes < NODE_FACTOR * self.limit
 
     def run(self) -> Program | None:

@@ -13,6 +13,7 @@ validator rejects is reported and, with `auto`, the next planner is tried.
 
 from __future__ import annotations
 
+import functools
 import logging
 import time
 from collections.abc import Callable
@@ -38,7 +39,7 @@ from runtime.planners import (
 log = logging.getLogger(__name__)
 
 SEED_PLANNER = "greedy"  # runtime.greedy: the constructive planner behind `auto`'s first plan
-SEED_SHARE = 0.5  # of the timeout: the constructive planner's first plan and other rules, in the foreground
+SEED_SHARE = 0.5  # of the timeout: the constructive planner's first plan and other rules when it runs alone
 FIRST_SHARE = 0.2  # of the timeout: a first plan in the foreground before an engine starts; later, beside it
 POLISH_SHARE, MIN_POLISH_SECONDS, MAX_POLISH_SECONDS = 0.3, 1.5, 10.0  # one party replay: ~0.5 s CPU
 
@@ -199,7 +200,7 @@ def plan_compiled(
     attempts: list[PlanningOutcome] = []
     notes: list[str] = []
     engines = [] if planner == SEED_PLANNER else _planners(_encoding(comp), planner, optimal)
-    bound = _Bound(comp)
+    bound = functools.cache(functools.partial(lower_bound, comp.model, comp.goal))  # after the first plan
     side = _Beside(comp, timeout, bound, polish, t0) if planner in ("auto", SEED_PLANNER) else None
     if side is not None:
         side.first(FIRST_SHARE * timeout if engines else timeout)
@@ -227,31 +228,20 @@ def plan_compiled(
     return result
 
 
-class _Bound:
-    """The problem's lower bound, computed once when first asked (after the first plan: it is slower)."""
-
-    def __init__(self, comp: Compilation) -> None:
-        self.comp, self.value = comp, None
-
-    def __call__(self) -> LowerBound:
-        if self.value is None:
-            self.value = lower_bound(self.comp.model, self.comp.goal)
-        return self.value
-
-
 class _Beside:
     """The constructive planner, its other rules and local search, in this process, beside an engine."""
 
-    def __init__(self, comp: Compilation, timeout: float, bound: _Bound, polish: bool, t0: float) -> None:
+    def __init__(self, comp: Compilation, timeout: float, bound: Callable[[], LowerBound], polish: bool,
+                 t0: float) -> None:
+        from runtime.greedy import Construction
+
         self.comp, self.timeout, self.bound, self.polish, self.t0 = comp, timeout, bound, polish, t0
+        self.job = Construction(comp.model, comp.goal, budget=0.0)  # one pass: first plan soonest
         self.outcome = PlanningOutcome(PlanStatus.TIMEOUT, SEED_PLANNER)  # the first plan, later polished
         self.before: int | None = None  # the makespan local search started from (None: not polished)
 
     def first(self, seconds: float) -> None:
         """Try for a first plan in the foreground (before an engine starts: the soonest first plan)."""
-        from runtime.greedy import Construction
-
-        self.job = Construction(self.comp.model, self.comp.goal, budget=0.0)  # one pass: first plan soonest
         self.job.run(time.monotonic() + seconds)
         self.outcome = _outcome(self.job, self.comp, self.t0)
 
