@@ -188,10 +188,12 @@ class Search:
             candidate = create_move(name)(draft, self.context, self.rng)
             self.moves += 1
             slots = self.estimator.schedule(candidate.specs, candidate.ids) if candidate else None
-            if slots is None or not self.accept(score(candidate.specs, slots), value):  # type: ignore
+            if slots is None:
                 continue
-            draft = candidate.with_slots(slots)  # type: ignore[union-attr]
-            value = score(draft.specs, slots)
+            new = score(candidate.specs, slots)  # type: ignore[union-attr]
+            if not self.accept(new, value):
+                continue
+            draft, value = candidate.with_slots(slots), new  # type: ignore[union-attr]
             if value[:3] < best_value[:3]:
                 self.gains[name] = self.gains.get(name, 0) + 1
             if value <= best_value:
