@@ -953,13 +953,8 @@ def _trans(node: Node, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen = NOT
 MAX_PERFORMS = 200_000  # constructs whose reach is remembered (nodes keep their own)
 
 
-def _remembered(obj: object, static: Static, compute: Callable[[], frozenset[str]]) -> frozenset[str]:
-    """The reach of a construct, computed once per object."""
-    return _memo(static.performs, id(obj), obj, compute, MAX_PERFORMS)
-
-
 def _construct_reach(c: m.Construct, static: Static) -> frozenset[str]:
-    """The atomic processes a construct may execute (unknown constructs: anything)."""
+    """The atomic processes a construct may execute (unknown constructs: anything), once per object."""
     def compute() -> frozenset[str]:
         out: set[str] = set()
         for x in m.walk(c):
@@ -968,7 +963,7 @@ def _construct_reach(c: m.Construct, static: Static) -> frozenset[str]:
             elif isinstance(x, m.Perform):
                 out |= static.reach.get(x.process, {ANY_PROCESS})
         return frozenset(out)
-    return _remembered(c, static, compute)
+    return _memo(static.performs, id(c), c, compute, MAX_PERFORMS)
 
 
 def _parts_reach(nodes: Iterable[Node], constructs: Iterable[m.Construct],
