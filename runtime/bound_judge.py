@@ -111,13 +111,14 @@ class Judge:
                                     self._busy(work, var, [self.world.robots[u] for u in uris])[0])
         own, flexible = self._loads(work)
         terms["share"] = share(own, flexible, tours)
+        drives = self._drives(work) if self.world.robots else 0
         if self.world.robots:
             # the drives' tree holds every place driven to, each by any robot: never below the fleet's
-            travel = max(sum(tours.values()), self._drives(work))
+            travel = max(sum(tours.values()), drives)
             terms["bodies"] = math.ceil((work["bodies",] + travel) / len(self.world.robots))
         everyone = frozenset(self.world.robots)  # other sets: their drives cost more than they gained
         terms["classes"] = class_ticks(work, lambda robots, places: (
-            self._drives(work) if robots == everyone else self._fleet_of(robots, places)))
+            drives if robots == everyone else self._fleet_of(robots, places)))
         # exact only between the other terms and the best way so far: all that can change the least
         terms["split"] = split(own, flexible, self._walk, max(terms.values()), cutoff, self._head)
         term = max(terms, key=lambda t: terms[t])
@@ -235,8 +236,8 @@ class Judge:
                    for k in work if k[0] == "loc"}
         spread: dict = {}
         for k, n in work.items():
-            if k[0] == SPREAD and places_needed(k[2], n) > 1:
-                spread[k[1], k[3]] = max(spread.get((k[1], k[3]), 0), places_needed(k[2], n))
+            if k[0] == SPREAD and (needed := places_needed(k[2], n)) > 1:
+                spread[k[1], k[3]] = max(spread.get((k[1], k[3]), 0), needed)
         key = (frozenset(drives), frozenset(spread.items()))
         if key not in self.drives:
             self.drives[key] = visits_travel_ticks(self.world, key[0], self.legs_of_drives, spread)
