@@ -38,6 +38,8 @@ class Scope:
 
 
 Table = dict[str, tuple[Scope, ...]]
+
+
 @per_model
 def scopes_of(model: m.ProcessModel, goal: str) -> Table:
     """Atomic Perform URI -> its scopes, innermost first (cached per model and goal process)."""
