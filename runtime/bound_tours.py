@@ -75,9 +75,8 @@ def walk_floor_ticks(world: m.World, robot: m.Robot, groups: Iterable[frozenset[
     return _grow_tree({p: leg(todo[0], p) for p in todo[1:]}, leg)
 
 
-def fleet_travel_ticks(world: m.World, places: Iterable[str], among: Iterable[str] | None = None) -> int:
-    """Least total travel of all robots (or those `among`) together to reach every place (each from its
-    own start).
+def fleet_travel_ticks(world: m.World, places: Iterable[str], among: Iterable[str]) -> int:
+    """Least total travel of the robots `among` together to reach every place (each from its own start).
 
     The legs of all robots' walks form a graph joining every place to some
     start, so their total is at least a minimum spanning tree over the places
@@ -85,7 +84,7 @@ def fleet_travel_ticks(world: m.World, places: Iterable[str], among: Iterable[st
     walks are at most one path per robot, the degree-penalised tree of
     runtime.bound_paths, which is at least that.
     """
-    robots = [world.robots[u] for u in among] if among is not None else list(world.robots.values())
+    robots = [world.robots[u] for u in among]
     if not robots or any(r.location not in world.locations for r in robots):
         return 0  # a robot placed nowhere may begin anywhere
     fast = max(robots, key=lambda r: r.speed).uri
