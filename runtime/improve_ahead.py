@@ -43,9 +43,5 @@ class Ahead(Lookahead):
         """Whether a Perform the reading must run, and the repair will not, matches no spec after `i`."""
         node, env = config
         bound = dict(env)
-        return any(p.uri not in self.excused and not self._after(p, ready, bound, i)
+        return any(p.uri not in self.excused and self._last(p, ready, bound) <= i
                    for p, ready in timed_musts(node, self.model))
-
-    def _after(self, perform: m.Perform, ready: int, bound: dict, i: int) -> bool:
-        """Whether a spec after `i` can run the Perform (runtime.lookahead: the last spec that can)."""
-        return self._last(perform, ready, bound) > i
