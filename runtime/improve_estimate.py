@@ -79,6 +79,10 @@ class Estimator:
             self._merged[sid] = frozenset(self.base.get(sid, set()) | self.extra.get(sid, set()))
         return self._merged[sid]
 
+    def _forget(self) -> None:
+        """Drop what depends on the learnt orders: the merged predecessors, the last schedule."""
+        self._merged, self._last = {}, ()
+
     def learn(self, d: Decoded, ids: list[int], current: bool, only: frozenset[int] | None = None) -> None:
         """Take the predecessors an exact replay shows (ids: one per decoded step).
 
@@ -89,7 +93,7 @@ class Estimator:
         """
         if current:
             self.base = {}
-        self._merged, self._last = {}, ()
+        self._forget()
         table = self.base if current else self.extra
         floor = 0
         for k, step in enumerate(d.steps):
@@ -131,7 +135,7 @@ class Estimator:
     def add_preds(self, sid: int, preds: set[int]) -> None:
         """Step `sid` must come after `preds` from now on (a replay showed the order binding)."""
         self.extra.setdefault(sid, set()).update(preds - {sid})
-        self._merged, self._last = {}, ()
+        self._forget()
 
     def keep_orders(self, ids: list[int]) -> None:
         """Forget the learnt orders that list `ids` (an exact replay's) breaks.
@@ -144,7 +148,7 @@ class Estimator:
             k = where.get(sid)
             if k is not None:
                 preds.difference_update({p for p in preds if where.get(p, -1) > k})
-        self._merged, self._last = {}, ()
+        self._forget()
 
     def _supporters(self, step: PlanStep, before: list[PlanStep], ids: list[int]) -> set[int]:
         """Ids of the last earlier steps that add each atom the step's preconditions need."""
