@@ -45,6 +45,15 @@ def charge(work: Work, sets: list[frozenset[str]], robots: frozenset[str], ticks
             work[LOC, group, place] = 1
 
 
+def class_shares(world: m.World, robots: frozenset[str], ticks: int,
+                 classes: Iterable[str]) -> dict[str | None, Fraction | int]:
+    """A step's ticks per item class for `charge` when it holds items, not a whole robot: over the most
+    items of each class a robot able to run it holds."""
+    return {cls: Fraction(ticks, max(1, max(sum(1 for h in world.robots[r].hardware if cls in h.types)
+                                             for r in robots)))
+            for cls in classes}
+
+
 def unions(sets: Iterable[frozenset[str]], limit: int = MAX_UNIONS) -> list[frozenset[str]]:
     """The capable sets and their unions (smallest first; at most `limit`)."""
     found = set(sets)

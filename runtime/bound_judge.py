@@ -14,7 +14,7 @@ from fractions import Fraction
 from typing import Protocol
 
 from compiler import model as m
-from runtime.bound_classes import charge, class_ticks
+from runtime.bound_classes import charge, class_shares, class_ticks
 from runtime.bound_fleet import SPREAD, VISIT, Legs, places_needed, visits_travel_ticks
 from runtime.bound_options import Ways, Work
 from runtime.bound_split import Flexible, Load, share, split
@@ -82,9 +82,7 @@ class Judge:
         producers, else over the most items of each class they hold a capable robot has."""
         if sup.whole:
             return dict.fromkeys(self.b.classes or (None,), need)
-        robots = [self.world.robots[r] for r in sup.robots]
-        return {cls: Fraction(need, max(1, max(sum(1 for h in r.hardware if cls in h.types) for r in robots)))
-                for cls in sup.classes}
+        return class_shares(self.world, sup.robots, need, sup.classes)
 
     def cheap(self, work: Work) -> int:
         """The bound of one way without travel (a lower bound of `full`)."""

@@ -57,7 +57,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from compiler import model as m
-from runtime.bound_classes import capable_sets, charge
+from runtime.bound_classes import capable_sets, charge, class_shares
 from runtime.bound_fleet import SPREAD, VISIT
 from runtime.bound_guards import Guards, occurrences, scoped
 from runtime.bound_judge import KINDS, Judge, Who
@@ -210,11 +210,8 @@ class _Bounder:
                  whole: bool) -> None:
         """A step's ticks and place on the sets of robots holding its capable set (runtime.bound_classes)."""
         ticks = proc.duration.ticks
-        world = self.model.world
-        per: dict = dict.fromkeys(self.classes or (None,), ticks) if whole else {
-            cls: Fraction(ticks, max(1, max(sum(1 for h in world.robots[r].hardware if cls in h.types)
-                                             for r in robots)))
-            for cls in dict.fromkeys(proc.requires)}
+        per: dict = dict.fromkeys(self.classes or (None,), ticks) if whole else class_shares(
+            self.model.world, robots, ticks, dict.fromkeys(proc.requires))
         place = places[0] if proc.duration.travel_to and len(places) == 1 else None
         charge(work, self.sets, robots, per, place)
 
