@@ -25,6 +25,7 @@ from dataclasses import dataclass, replace
 from compiler import model as m
 from compiler.world import AT
 from runtime.improve_replay import Decoded
+from runtime.memo import per_model
 from runtime.plan import PlanStep
 from runtime.timeline import State, same_value, solutions, step_env
 
@@ -167,15 +168,10 @@ def _fits_everywhere(value: str, uses: list[tuple[int, str]], d: Draft, model: m
 
 
 OWL_THING = "http://www.w3.org/2002/07/owl#Thing"
-_TYPES: dict[int, tuple[m.ProcessModel, dict[str, frozenset[str]]]] = {}
-
-
+@per_model
 def _types(model: m.ProcessModel) -> dict[str, frozenset[str]]:
     """Each individual's types (cached per model: the world's lookup is a linear scan)."""
-    hit = _TYPES.get(id(model))
-    if hit is None or hit[0] is not model:
-        hit = _TYPES[id(model)] = (model, {i.uri: i.types for i in model.world.individuals()})
-    return hit[1]
+    return {i.uri: i.types for i in model.world.individuals()}
 
 
 def _inputs(d: Draft, i: int, model: m.ProcessModel) -> list[m.Var]:
@@ -298,18 +294,12 @@ class _Rebinding:
         return replace(d, specs=tuple(specs), pins=frozenset(pins))
 
 
-_STATICS: dict[int, tuple[m.ProcessModel, frozenset[str], State]] = {}
-
-
+@per_model
 def _statics(model: m.ProcessModel) -> tuple[frozenset[str], State]:
     """Predicates no process changes, and the initial state (cached per model)."""
-    hit = _STATICS.get(id(model))
-    if hit is None or hit[0] is not model:
-        changed = {e.atom.predicate for p in model.atomic for r in p.results for e in r.effects}
-        used = {a.predicate for p in model.atomic for a in m.atoms(p.preconditions)}
-        fixed = frozenset(used - changed - {AT, m.FINISHED})
-        hit = _STATICS[id(model)] = (model, fixed, State(frozenset(model.world.facts), model.world))
-    return hit[1], hit[2]
+    changed = {e.atom.predicate for p in model.atomic for r in p.results for e in r.effects}
+    used = {a.predicate for p in model.atomic for a in m.atoms(p.preconditions)}
+    return frozenset(used - changed - {AT, m.FINISHED}), State(frozenset(model.world.facts), model.world)
 
 
 
