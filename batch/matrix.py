@@ -16,7 +16,7 @@ import json
 import logging
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 from batch.pseudo import PSEUDO_PLANNERS, pseudo_planner
 from compiler.errors import UsageError
@@ -107,33 +107,18 @@ def _check_encodings(encodings: list[str]) -> None:
         raise UsageError(f"unknown encoding {unknown[0]!r} (known: {', '.join(ENCODINGS)})")
 
 
-class Placement(NamedTuple):
-    """Where one planner/encoding pair lands: the cell's encoding, why it is n/a ('' if not), the spec."""
-
-    encoding: str
-    refusal: str
-    spec: dict[str, Any]  # the engine's registry entry ({} for a pseudo-planner)
-
-    @property
-    def applicable(self) -> bool:
-        return not self.refusal
-
-
-def placement(planner: str, encoding: str) -> Placement:
-    """The cell of one planner/encoding pair; a model-only pseudo-planner gets `-` whatever was asked."""
+def place_cell(instance: Instance, planner: str, encoding: str, timeout: float, **limits: Any) -> Cell:
+    """The cell of one instance with one planner on one encoding (n/a, with the reason, if it cannot run);
+    a model-only pseudo-planner gets `-` whatever was asked."""
     pseudo = pseudo_planner(planner)
     if pseudo is None:
         spec = planner_entry(planner)
-        takes = encoding in spec["encodings"]
-        return Placement(encoding, "" if takes else f"{planner} does not take the {encoding} encoding", spec)
-    return Placement(NO_ENCODING if pseudo.model_only else encoding, pseudo.refusal(encoding), {})
-
-
-def place_cell(instance: Instance, planner: str, encoding: str, timeout: float, **limits: Any) -> Cell:
-    """The cell of one instance with one planner on one encoding (n/a, with the reason, if it cannot run)."""
-    where = placement(planner, encoding)
-    return Cell(instance, planner, where.encoding, timeout, applicable=where.applicable, spec=where.spec,
-                refusal=where.refusal, **limits)
+        refusal = "" if encoding in spec["encodings"] else f"{planner} does not take the {encoding} encoding"
+    else:
+        spec, refusal = {}, pseudo.refusal(encoding)
+        encoding = NO_ENCODING if pseudo.model_only else encoding
+    return Cell(instance, planner, encoding, timeout, applicable=not refusal, spec=spec, refusal=refusal,
+                **limits)
 
 
 def _pairs(planners: list[str], encodings: list[str]) -> list[tuple[str, str]]:
