@@ -14,7 +14,6 @@ from __future__ import annotations
 from bisect import bisect_left
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field, replace
-from itertools import groupby
 
 from compiler import model as m
 from compiler.world import AT
@@ -22,7 +21,7 @@ from runtime.plan import PlanStep
 
 # progress's own loop, for one step on a given timeline: the interpreter keeps these private
 from runtime.program import Ctx, Program, _trans
-from runtime.timeline import State, Timeline, apply_step, consumed
+from runtime.timeline import State, Timeline
 
 
 @dataclass(frozen=True)
@@ -98,6 +97,7 @@ class GrowingTimeline(Timeline):
         """This timeline plus `step`, which starts no earlier than any step here."""
         new = object.__new__(GrowingTimeline)
         new.model, new.world, new._initial, new.classes = self.model, self.world, self._initial, self.classes
+        new._model = self.model
         new.indexes = self.indexes if len(self.indexes) < MAX_INDEXES else {}
         new.steps = sorted([*self.steps, step], key=lambda s: (s.end, s.start, s.process))
         new._travel = {**self._travel, step: self.model.processes.get(step.process)}
@@ -106,17 +106,7 @@ class GrowingTimeline(Timeline):
         keep = bisect_left(self._times, split)
         new._times, new._states = self._times[:keep], self._states[:keep]
         facts = set(self._states[keep - 1] if keep else self._initial)
-        later = [e for e in new._events() if e[:2] >= split]
-        for when, group in groupby(later, key=lambda e: e[:2]):
-            for _, start, s in group:
-                proc = new._travel[s]
-                if isinstance(proc, m.AtomicProcess):
-                    if start:
-                        facts -= consumed(proc, s)
-                    else:
-                        apply_step(facts, proc, s, new.world)
-            new._times.append(when)
-            new._states.append(frozenset(facts))
+        new._replay(facts, [e for e in new._events() if e[:2] >= split])
         return new
 
 
