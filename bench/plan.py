@@ -49,6 +49,7 @@ OPTIMUM = "aries-opt"  # its row gives the proven optimum the others are compare
 # (planner, encoding) rows per party: the prover, the engines' own plans, then owlsplan's planners
 ROWS = ((OPTIMUM, "htn"), ("aries", "htn"), ("aries", "flat"), ("tamer", "flat"),
         ("fast-downward", "classical"), (GREEDY, NO_ENCODING), (AUTO, "htn"))
+PLANNERS = tuple(dict.fromkeys(p for p, _ in ROWS))  # the rows' planners, each once, in order
 SOLVED = ("solved", "optimal")
 HEADER = (f"{'party':<6} {'encoding':<9} {'planner':<13} {'compile s':>9} {'first s':>7} {'plan s':>7} "
           f"{'makespan':>8} {'bound':>7} {'gap':>5} {'to opt':>6}  status")
@@ -70,10 +71,10 @@ def parse_sizes(text: str) -> list[tuple[int, int]]:
 def party_cells(sizes: list[tuple[int, int]], planners: list[str], seed: int, timeout: float,
                 opt_timeout: float, memory_mb: int) -> list[Cell]:
     """One cell per party size and row of ROWS whose planner was asked for, in table order."""
-    unknown = sorted(set(planners) - {p for p, _ in ROWS})
+    unknown = sorted(set(planners) - set(PLANNERS))
     if unknown:
         raise UsageError(f"--planners {unknown[0]!r}: not a row of bench/plan.py "
-                         f"(rows: {', '.join(dict.fromkeys(p for p, _ in ROWS))})")
+                         f"(rows: {', '.join(PLANNERS)})")
     cells = []
     for robots, guests in sizes:
         (party,) = grid_instances("party", {"robots": [robots], "guests": [guests]}, [seed])
@@ -182,7 +183,7 @@ def _arguments(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--timeout", type=float, default=60.0, help="planner timeout per cell (s)")
     parser.add_argument("--opt-timeout", type=float, default=60.0, help="aries-opt's timeout (s)")
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--planners", default=",".join(dict.fromkeys(p for p, _ in ROWS)),
+    parser.add_argument("--planners", default=",".join(PLANNERS),
                         help="which rows to run (default: all)")
     parser.add_argument("--memory-mb", type=int, default=8192, help="address-space limit per cell")
     parser.add_argument("--out", type=Path, help="keep the results here (a rerun resumes)")
