@@ -81,15 +81,6 @@ def _summary(result: PlanResult) -> str:
     return "; ".join(said + result.notes)
 
 
-def _engineless(cell: Cell) -> list[str]:
-    """The note of an auto cell whose encoding has no installed engine: greedy plans alone."""
-    from runtime.planners import candidates
-
-    if cell.planner != AUTO or candidates(cell.encoding):
-        return []
-    return [f"no installed engine takes the {cell.encoding} encoding: list scheduling alone"]
-
-
 def _pipeline(cell: Cell, comp: Compilation, record: dict[str, Any]) -> Plan | None:
     """Run `owlsplan plan`'s pipeline with the cell's planner (greedy or auto), polish included."""
     from compiler.errors import NoPlan
@@ -104,7 +95,7 @@ def _pipeline(cell: Cell, comp: Compilation, record: dict[str, Any]) -> Plan | N
         return None
     first = result.first_plan_seconds
     record.update(status="optimal" if result.optimal else "solved",
-                  message="; ".join(_engineless(cell) + [_summary(result)]),
+                  message=_summary(result),
                   plan_s=round(result.planning_seconds, 3),
                   first_plan_s=None if first is None else round(first, 3),
                   polished_from=result.polished_from)

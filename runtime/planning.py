@@ -214,6 +214,8 @@ def plan_compiled(
     solved = [o for o in (found, seed) if o is not None and o.status.solved]  # ties: the proof counts
     if not solved:
         raise _failure(attempts, timeout, goal_name, notes)
+    if planner == "auto" and not engines:
+        notes.append(f"no installed engine takes the {_encoding(comp)} encoding: list scheduling alone")
     best = min(solved, key=lambda o: objective(o.plan))
     proven = found is best and best.status is PlanStatus.SOLVED_OPTIMALLY and \
         create_planner(best.planner).proves == "makespan"

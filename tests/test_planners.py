@@ -96,6 +96,7 @@ def test_auto_without_an_installed_engine_plans_alone(compiled, monkeypatch) -> 
     result = plan_compiled(compiled, planner="auto", timeout=5.0)
     assert [a.planner for a in result.attempts] == ["greedy"] and result.plan.planner == "greedy"
     assert validate(result.plan, compiled.model, compiled.goal).ok
+    assert result.notes == ["no installed engine takes the htn encoding: list scheduling alone"]
 
 
 def test_without_a_plan_the_reason_names_the_engines(fakes, compiled, monkeypatch) -> None:
