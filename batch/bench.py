@@ -14,7 +14,8 @@ from typing import Any
 
 from batch.backends import create_backend
 from batch.matrix import Cell, with_inputs
-from batch.results import ResultLog, finished_keys, load_matrix, result_line, save_matrix
+from batch.results import ResultLog, finished, load_matrix, result_line, save_matrix
+from compiler.errors import UsageError
 
 log = logging.getLogger(__name__)
 
@@ -36,9 +37,23 @@ class BenchSummary:
         return not self.failed
 
 
+LIMITS = ("timeout", "improve", "memory_mb")  # a finished line counts for a cell only under the same limits
+
+
 def pending(cells: list[Cell], out: Path) -> tuple[list[Cell], int]:
-    """The cells without a results line in out, and how many were skipped."""
-    done = finished_keys(out)
+    """The cells without a results line in out, and how many were skipped.
+
+    A line written under other limits (e.g. an earlier --timeout) would mix
+    two settings in one table, so it is an error, not a finished cell.
+    """
+    done = finished(out)
+    for cell in cells:
+        line = done.get(cell.key)
+        changed = [k for k in LIMITS if line is not None and k in line and line[k] != getattr(cell, k)]
+        if changed:
+            k = changed[0]
+            raise UsageError(f"{out}: cell {cell.key} finished with {k} {line[k]}, this run asks "
+                             f"{getattr(cell, k)}: give a fresh --out folder, or the same limits to resume")
     todo = [c for c in cells if c.key not in done]
     return todo, len(cells) - len(todo)
 
@@ -52,8 +67,8 @@ def run_bench(cells: list[Cell], out: Path, backend: str = "local", jobs: int = 
     """Run every cell of the matrix that has no line in out yet; append one line per finished cell."""
     out = Path(out).resolve()
     cells = with_inputs(cells, out)
+    todo, skipped = pending(cells, out)  # before the matrix is saved: a refused batch changes nothing
     save_matrix(out, cells)
-    todo, skipped = pending(cells, out)
     summary = BenchSummary(out, len(cells), skipped=skipped)
     log.info("bench: %d cells, %d finished before, %d to run", len(cells), skipped, len(todo))
     if started is not None:

@@ -63,9 +63,9 @@ def read_results(folder: Path) -> list[dict[str, Any]]:
     return lines
 
 
-def finished_keys(folder: Path) -> set[str]:
-    """Keys of the cells that already have a line."""
-    return {line["key"] for line in read_results(folder)}
+def finished(folder: Path) -> dict[str, dict[str, Any]]:
+    """The line of each cell that already has one, by key."""
+    return {line["key"]: line for line in read_results(folder)}
 
 
 class ResultLog:

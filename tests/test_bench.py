@@ -533,3 +533,8 @@ def test_bench_plan_json_on_a_small_party_and_its_rerun_resumes(tmp_path, capsys
     assert bench_plan.main(argv) == 0  # finished cells are not rerun
     again = capsys.readouterr()
     assert "0 cells to run" in again.err and json.loads(again.out)["rows"] == doc["rows"]
+    changed = [*argv[:argv.index("--timeout")], "--timeout", "30", *argv[argv.index("--timeout") + 2:]]
+    assert bench_plan.main(changed) == 2  # results under another timeout are not mixed in
+    err = capsys.readouterr().err
+    assert "finished with timeout 20.0, this run asks 30.0" in err and "fresh --out" in err
+    assert len(read_results(tmp_path)) == 1  # nothing rerun or added
