@@ -26,6 +26,7 @@ from typing import Any
 
 from batch.matrix import Cell
 from batch.measure import failure, is_memout
+from batch.pseudo import not_taken
 
 log = logging.getLogger(__name__)
 
@@ -140,7 +141,7 @@ def run_cell(doc: dict[str, Any]) -> dict[str, Any]:
     """Run one cell (given as JSON, so any backend can ship it) and return its result record."""
     cell = Cell.from_json(doc)
     if not cell.applicable:
-        why = cell.refusal or f"{cell.planner} does not take the {cell.encoding} encoding"  # older matrices
+        why = cell.refusal or not_taken(cell.planner, cell.encoding)  # matrices saved before refusals
         return {"status": "n/a", "message": why}
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="owlsplan-cell-") as tmp:

@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from batch.pseudo import PSEUDO_PLANNERS, pseudo_planner
+from batch.pseudo import PSEUDO_PLANNERS, not_taken, pseudo_planner
 from compiler.errors import UsageError
 
 log = logging.getLogger(__name__)
@@ -113,7 +113,7 @@ def place_cell(instance: Instance, planner: str, encoding: str, timeout: float, 
     pseudo = pseudo_planner(planner)
     if pseudo is None:
         spec = planner_entry(planner)
-        refusal = "" if encoding in spec["encodings"] else f"{planner} does not take the {encoding} encoding"
+        refusal = "" if encoding in spec["encodings"] else not_taken(planner, encoding)
     else:
         spec, refusal = {}, pseudo.refusal(encoding)
         encoding = NO_ENCODING if pseudo.model_only else encoding

@@ -41,6 +41,11 @@ BASELINE, GREEDY, AUTO = "baseline", "greedy", "auto"
 Search = Callable[["Cell", "Compilation", dict[str, Any]], "Plan | None"]
 
 
+def not_taken(planner: str, encoding: str) -> str:
+    """The refusal of a cell whose planner does not take its encoding (one wording for every planner)."""
+    return f"{planner} does not take the {encoding} encoding"
+
+
 @dataclass(frozen=True)
 class PseudoPlanner:
     """One of owlsplan's own searches as a bench planner: how to run it, which encodings it takes."""
@@ -59,7 +64,7 @@ class PseudoPlanner:
         """Why this planner cannot run on `encoding` here; '' when it can."""
         if self.model_only or encoding in self.encodings:
             return ""
-        return f"{self.name} does not take the {encoding} encoding"
+        return not_taken(self.name, encoding)
 
 
 def _baseline(cell: Cell, comp: Compilation, record: dict[str, Any]) -> Plan | None:
