@@ -9,11 +9,14 @@ alternative configurations at once (the NFA view of the search), so choices,
 loop iterations and "which Perform was this" need no backtracking.
 
 Conventions (see the report in DESIGN.md terms):
-- a Split directly inside a Sequence releases its successors at once (they
-  are ordered after the Split's predecessors only), and one directly inside
-  an Any-Order holds the lock for no time (its branches run beside the other
-  children); every other construct, and a composite Perform, waits for all
-  its parts, Split children included;
+- a Split is complete as soon as it is entered (DESIGN: "completes once all
+  are started", the flat encoding's "done immediately"), wherever it is: its
+  successors are ordered after its predecessors only. So a construct is
+  complete for its successors (`_complete`) once its own line is, apart from
+  Split branches released inside it; those branches are hoisted into the
+  enclosing part when it moves on (a Sequence's `detached` parts, beside an
+  Any-Order's lock, out of a Split-Join's join) and must all still run
+  before the goal is done (`_final`);
 - a branch or loop condition is evaluated when the chosen part starts: at its
   first step's start, or at the time it is ready when it has no steps;
 - conditional effects of a step are evaluated at its end, in the state just
@@ -173,7 +176,7 @@ class Static:
     verdicts: dict[tuple, bool] = field(default_factory=dict)
     # steps consumed -> what enter() made of each node then: shared by every context of that count
     entries: dict[int, dict] = field(default_factory=dict)
-    advanced: dict[int, tuple] = field(default_factory=dict)  # Seq id -> (Seq, the Seq moved on)
+    advanced: dict = field(default_factory=dict)  # Seq id (, what it hands on) -> (Seq, it moved on)
     reach: dict[str, frozenset[str]] = field(default_factory=dict)  # process -> atomics it may run
     performs: dict[int, tuple] = field(default_factory=dict)  # construct id -> (it, its atomics)
     output_uris: dict[str, frozenset[str]] = field(default_factory=dict)  # process -> its outputs
@@ -241,16 +244,21 @@ def build_static(model: m.ProcessModel) -> Static:
 
 
 ANY_PROCESS = "*"  # in a reach set: the part may run anything (it performs an unknown process)
+RELEASES = "|Split"  # in a reach set: the part may release Split branches (never a process URI)
 
 
 def _process_reach(model: m.ProcessModel) -> dict[str, frozenset[str]]:
-    """For every process, the processes running it may perform (itself and its callees, transitively)."""
+    """For every process, the processes running it may perform (itself and its callees, transitively).
+
+    A process whose body (or a callee's) has a Split also reaches RELEASES.
+    """
     direct: dict[str, set[str]] = {p.uri: {p.uri} for p in model.atomic}
     calls: dict[str, set[str]] = {}
     for proc in model.composite:
-        called = {c.process for c in m.walk(proc.body) if isinstance(c, m.Perform)} \
-            if proc.body is not None else set()
-        direct[proc.uri] = {proc.uri} | {u if u in model.processes else ANY_PROCESS for u in called}
+        parts = list(m.walk(proc.body)) if proc.body is not None else []
+        called = {c.process for c in parts if isinstance(c, m.Perform)}
+        splits = {RELEASES} if any(isinstance(c, m.Split) for c in parts) else set()
+        direct[proc.uri] = {proc.uri} | splits | {u if u in model.processes else ANY_PROCESS for u in called}
         calls[proc.uri] = {u for u in called if isinstance(model.processes.get(u), m.CompositeProcess)}
     changed = True
     while changed:  # close over calls (recursive processes reach a fixed point)
@@ -437,6 +445,7 @@ class Guard(Node):
 
 
 Config = tuple[Node, Bindings]
+Held = tuple[Node, ...]  # the Split branches a complete part leaves running (hoisted when it moves on)
 
 
 CACHES = ("_hash", "_sym", "_reach", "_entered", "_later")  # per-node memos kept in the node's __dict__
@@ -622,6 +631,16 @@ def _enter_parallel(p: Pending, ctx: Ctx) -> list[Node]:
     return [Par(p.construct.uri, tuple(Pending(x, p.tag, p.ready) for x in kids), p.ready)]
 
 
+def _released(split: m.Split, tag: str, ready: Mark) -> Par:
+    """A Split's branches, running from `ready` on, detached from what follows the Split."""
+    return Par(split.uri, tuple(Pending(x, tag, ready) for x in split.children), ready)
+
+
+def _enter_split(p: Pending, ctx: Ctx) -> list[Node]:
+    """A Split is complete at once (a Sequence of nothing), its branches detached beside it."""
+    return [Seq(p.construct.uri, Empty(p.ready), (), (_released(p.construct, p.tag, p.ready),))]  # type: ignore
+
+
 def _enter_choice(p: Pending, ctx: Ctx) -> list[Node]:
     return [Pending(x, p.tag, p.ready) for x in p.construct.children]  # type: ignore[attr-defined]
 
@@ -631,17 +650,17 @@ def _enter_any_order(p: Pending, ctx: Ctx) -> list[Node]:
 
     A Split child takes no time and holds the lock for no time, so choosing it
     first is never worse than later: its branches (ready when the Any-Order is)
-    run detached beside the other children, as in a Sequence. The Any-Order
-    still waits for them, so it becomes a Par of the locked rest and the Splits.
+    run detached beside the other children, as in a Sequence. Successors of
+    the Any-Order do not wait for them either: it becomes a Sequence of the
+    locked rest alone, the Splits its detached parts.
     """
     c: m.AnyOrder = p.construct  # type: ignore[assignment]
     locked = tuple(x for x in c.children if not isinstance(x, m.Split))
     node = AnyOrd(c.uri, None, locked, p.tag, p.ready)
     if len(locked) == len(c.children):
         return [node]
-    splits = tuple(Par(x.uri, tuple(Pending(y, p.tag, p.ready) for y in x.children), p.ready)
-                   for x in c.children if isinstance(x, m.Split))
-    return [Par(c.uri, (node, *splits), p.ready)]
+    splits = tuple(_released(x, p.tag, p.ready) for x in c.children if isinstance(x, m.Split))
+    return [Seq(c.uri, node, (), splits)]
 
 
 def _branch(c: m.Construct | None, tag: str, ready: Mark) -> Node:
@@ -680,7 +699,7 @@ def _enter_until(p: Pending, ctx: Ctx) -> list[Node]:
 
 
 _ENTER: dict[type, Callable[[Pending, Ctx], list[Node]]] = {
-    m.Perform: _enter_perform, m.Sequence: _enter_sequence, m.Split: _enter_parallel,
+    m.Perform: _enter_perform, m.Sequence: _enter_sequence, m.Split: _enter_split,
     m.SplitJoin: _enter_parallel, m.Choice: _enter_choice, m.AnyOrder: _enter_any_order,
     m.IfThenElse: _enter_if, m.RepeatWhile: _enter_while, m.RepeatUntil: _enter_until,
 }
@@ -733,11 +752,14 @@ def _enter(p: Pending, ctx: Ctx, seen: Seen) -> tuple[list[Node], Seen]:
 
 # ------------------------------------------------------ trans / final ----
 def end(node: Node) -> Mark:
-    """When the steps absorbed so far end (the node's ready time if none)."""
+    """When the node's own steps absorbed so far end (the ready time if none), released Splits aside.
+
+    This is when its successors may start once it is complete.
+    """
     if isinstance(node, Done):
         return node.end
     if isinstance(node, Seq):
-        return later(end(node.current), *(end(d) for d in node.detached))
+        return end(node.current)  # not its detached Split branches: successors do not wait for them
     if isinstance(node, Par):
         return later(node.ready, *(end(b) for b in node.branches))
     if isinstance(node, AnyOrd):
@@ -808,19 +830,48 @@ def _trans_pending(p: Pending, env: Bindings, step: PlanStep, ctx: Ctx, seen: Se
 
 
 def _advance(node: Seq, ctx: Ctx) -> Seq | None:
-    """The Sequence moved on to its next child (a Split is released at once), made once per node."""
+    """The Sequence moved on past a final current child (a Split is released at once), made once per node.
+
+    A final child has nothing left running, so nothing of it is kept.
+    """
     if not node.rest:
         return None
     return _memo(ctx.static.advanced, id(node), node, lambda: _advanced(node, ctx), MAX_ADVANCED)
 
 
-def _advanced(node: Seq, ctx: Ctx) -> Seq:
+def _advances(node: Seq, env: Bindings, ctx: Ctx, seen: Seen) -> list[Seq]:
+    """The Sequence moved on past its current child, once per way that child is complete now.
+
+    The child's unfinished Split branches join the Sequence's detached parts;
+    a child that can release none is complete just when it is final.
+    """
+    if not node.rest:
+        return []
+    if not _releases(node.current, ctx.static):
+        return [_advance(node, ctx)] if _final(node.current, env, ctx, seen) else []  # type: ignore[list-item]
+    return [_memo(ctx.static.advanced, (id(node), held), node, lambda h=held: _advanced(node, ctx, h),
+                  MAX_ADVANCED) for held in _complete(node.current, env, ctx, seen)]
+
+
+def _advanced(node: Seq, ctx: Ctx, held: Held = ()) -> Seq:
     (child, tag), rest = node.rest[0], node.rest[1:]
     ready = relabel(end(node.current), ctx.static.label(node.uri))
+    detached = node.detached + held
     if isinstance(child, m.Split):
-        branches = tuple(Pending(x, tag, ready) for x in child.children)
-        return Seq(node.uri, Empty(ready), rest, node.detached + (Par(child.uri, branches, ready),))
-    return Seq(node.uri, Pending(child, tag, ready), rest, node.detached)
+        return Seq(node.uri, Empty(ready), rest, detached + (_released(child, tag, ready),))
+    return Seq(node.uri, Pending(child, tag, ready), rest, detached)
+
+
+def _with_current(node: Seq, current: Node) -> Seq:
+    """The Sequence with its current child moved on.
+
+    A last child that became a Sequence of itself alone holding Split
+    branches (an Any-Order that passed its lock on) is merged into this one:
+    the same parts, without a new level per released Split.
+    """
+    if not node.rest and isinstance(current, Seq) and not current.rest and current.detached:
+        return Seq(node.uri, current.current, (), node.detached + current.detached)
+    return Seq(node.uri, current, node.rest, node.detached)
 
 
 def _put(nodes: tuple[Node, ...], i: int, n: Node) -> tuple[Node, ...]:
@@ -828,15 +879,14 @@ def _put(nodes: tuple[Node, ...], i: int, n: Node) -> tuple[Node, ...]:
 
 
 def _trans_seq(node: Seq, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> list[Config]:
-    out = [(Seq(node.uri, c, node.rest, node.detached), e)
-           for c, e in _trans(node.current, env, step, ctx, seen)]
+    out = [(_with_current(node, c), e) for c, e in _trans(node.current, env, step, ctx, seen)]
     for i, d in enumerate(node.detached):
         out += [(Seq(node.uri, node.current, node.rest, _put(node.detached, i, c)), e)
                 for c, e in _trans(d, env, step, ctx, seen)]
-    nxt = _advance(node, ctx)
-    if nxt is not None and _final(node.current, env, ctx.silent(), seen):
+    moved = _advances(node, env, ctx.silent(), seen)
+    for nxt in moved:
         out += _trans(nxt, env, step, ctx, seen)  # may repeat a detached move: deduplicated later
-    elif nxt is not None and _performs_later(node, step.process, ctx.static):
+    if node.rest and not moved and _performs_later(node, step.process, ctx.static):
         ctx.miss(step, lambda: _too_early(node, env, step, ctx, seen))
     viable = ctx.viable
     return out if viable is None else [(n, e) for n, e in out if viable(n, e)]
@@ -851,7 +901,7 @@ def _performs_later(node: Seq, process: str, static: Static) -> bool:
 def _too_early(node: Seq, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> str:
     """Explain a step that belongs after the Sequence's unfinished current child."""
     probe = ctx.quiet()
-    _final(node.current, env, probe, seen)
+    _complete(node.current, env, probe, seen)
     missing = probe.first_miss(None) or "it is unfinished"
     return f"{ctx.describe(step)} comes too early in {ctx.static.label(node.uri)}: {missing}"
 
@@ -874,46 +924,66 @@ def _trans_par(node: Par, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -
 
 def _trans_any_order(node: AnyOrd, env: Bindings, step: PlanStep, ctx: Ctx,
                      seen: Seen) -> list[Config]:
+    """The current child takes the step, or, once it is complete, the next child starts with it.
+
+    The lock passes on when the current child is complete apart from the
+    Split branches it released; those keep running beside the Any-Order.
+    """
     out: list[Config] = []
-    lock = node.lock
+    lock, ways = node.lock, [()]
     if node.current is not None:
         out += [(AnyOrd(node.uri, c, node.pending, node.tag, node.lock), e)
                 for c, e in _trans(node.current, env, step, ctx, seen)]
-        if not _final(node.current, env, ctx, seen):
+        ways = _complete(node.current, env, ctx.silent(), seen)
+        if not ways:
             return out
         lock = relabel(later(node.lock, end(node.current)), ctx.static.label(node.uri))
     children = (Pending(c, node.tag, lock) for c in node.pending)
     instant = _instant(node.pending, node.tag, lock, env, ctx, seen)
     for i, child in distinct(children, ctx.static):
-        for rest in _rests(node.pending, i, instant):
-            out += [(AnyOrd(node.uri, c, rest, node.tag, lock), e)
-                    for c, e in _trans(child, env, step, ctx, seen)]
+        moves = _trans(child, env, step, ctx, seen)
+        for rest, dropped in (_rests(node.pending, i, instant) if moves else ()):
+            for held in _unique(w + dropped for w in ways):
+                out += [(_hold(node.uri, AnyOrd(node.uri, c, rest, node.tag, lock), held), e)
+                        for c, e in moves]
     return out
+
+
+def _hold(uri: str, node: Node, held: Held) -> Node:
+    """`node` with the Split branches `held` running beside it: a Sequence of it alone, detached."""
+    return Seq(uri, node, (), held) if held else node
 
 
 MAX_INSTANT = 3  # instant children whose every subset is tried; beyond, all or one at a time
 
 
 def _instant(pending: tuple[m.Construct, ...], tag: str, lock: Mark, env: Bindings, ctx: Ctx,
-             seen: Seen) -> tuple[int, ...]:
-    """Pending children that may finish with no step at `lock` (an If whose branch there is empty)."""
-    return tuple(j for j, c in enumerate(pending) if _final(Pending(c, tag, lock), env, ctx.silent(), seen))
+             seen: Seen) -> dict[int, list[Held]]:
+    """Pending children that may be complete with no step at `lock`, with the ways each is.
+
+    E.g. an If whose branch there is empty (leaving nothing), or a Sequence
+    of only a Split (leaving its branches running).
+    """
+    ways = {j: _complete(Pending(c, tag, lock), env, ctx.silent(), seen) for j, c in enumerate(pending)}
+    return {j: w for j, w in ways.items() if w}
 
 
 def _rests(pending: tuple[m.Construct, ...], i: int,
-           instant: tuple[int, ...]) -> list[tuple[m.Construct, ...]]:
-    """What stays pending once child `i` starts: all others, or without some that ran instantly before it.
+           instant: dict[int, list[Held]]) -> list[tuple[tuple[m.Construct, ...], Held]]:
+    """What stays pending once child `i` starts, with the Split branches left by those that did not stay.
 
-    An Any-Order runs one child at a time, so a child that needs no step at
-    this moment (its condition read now) may have run, taking no time, just
-    before child `i` starts; later its condition may read otherwise.
+    All others stay, or some ran instantly before it: an Any-Order runs one
+    child at a time, so a child that needs no step at this moment (its
+    condition read now) may have run, taking no time, just before child `i`
+    starts; later its condition may read otherwise.
     """
     others = [j for j in instant if j != i]
     if len(others) <= MAX_INSTANT:
         drops = [set(d) for r in range(len(others) + 1) for d in itertools.combinations(others, r)]
     else:
         drops = [set(), set(others)] + [{j} for j in others]
-    return [tuple(c for j, c in enumerate(pending) if j != i and j not in d) for d in drops]
+    return [(tuple(c for j, c in enumerate(pending) if j != i and j not in d), held)
+            for d in drops for held in _joined([instant[j] for j in sorted(d)])]
 
 
 def _branch_words(g: Guard) -> str:
@@ -954,12 +1024,17 @@ MAX_PERFORMS = 200_000  # constructs whose reach is remembered (nodes keep their
 
 
 def _construct_reach(c: m.Construct, static: Static) -> frozenset[str]:
-    """The atomic processes a construct may execute (unknown constructs: anything), once per object."""
+    """The atomic processes a construct may execute (unknown constructs: anything), once per object.
+
+    RELEASES in it: the construct may release Split branches.
+    """
     def compute() -> frozenset[str]:
         out: set[str] = set()
         for x in m.walk(c):
             if type(x) not in _ENTER:
                 out.add(ANY_PROCESS)
+            elif isinstance(x, m.Split):
+                out.add(RELEASES)
             elif isinstance(x, m.Perform):
                 out |= static.reach.get(x.process, {ANY_PROCESS})
         return frozenset(out)
@@ -972,11 +1047,17 @@ def _parts_reach(nodes: Iterable[Node], constructs: Iterable[m.Construct],
                              *(_construct_reach(c, static) for c in constructs))
 
 
+def _seq_reach(node: Seq, static: Static) -> frozenset[str]:
+    """A Sequence's parts' reach; with detached parts it holds released Split branches (RELEASES)."""
+    parts = _parts_reach((node.current, *node.detached), (c for c, _ in node.rest), static)
+    return (parts | {RELEASES}) if node.detached else parts
+
+
 _NODE_REACH: dict[type, Callable[[Node, Static], frozenset[str]]] = {
     Empty: lambda n, s: frozenset(), Done: lambda n, s: frozenset(),
     Waiting: lambda n, s: frozenset({n.perform.process}),  # type: ignore[attr-defined]
     Pending: lambda n, s: _construct_reach(n.construct, s),  # type: ignore[attr-defined]
-    Seq: lambda n, s: _parts_reach((n.current, *n.detached), (c for c, _ in n.rest), s),  # type: ignore
+    Seq: _seq_reach,  # type: ignore[dict-item]
     Par: lambda n, s: _parts_reach(n.branches, (), s),  # type: ignore[attr-defined]
     AnyOrd: lambda n, s: _parts_reach((n.current,) if n.current is not None else (),  # type: ignore
                                       n.pending, s),  # type: ignore[attr-defined]
@@ -987,6 +1068,12 @@ _NODE_REACH: dict[type, Callable[[Node, Static], frozenset[str]]] = {
 def _node_reach(node: Node, static: Static) -> frozenset[str]:
     """The atomic processes a node may still execute, remembered per node."""
     return _cached(node, "_reach", static, lambda: _NODE_REACH[type(node)](node, static))
+
+
+def _releases(node: Node, static: Static) -> bool:
+    """Whether the node may be complete for its successors while Split branches of it still run."""
+    reach = _node_reach(node, static)
+    return RELEASES in reach or ANY_PROCESS in reach
 
 
 def _final_waiting(w: Waiting, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
@@ -1001,12 +1088,9 @@ def _final_pending(p: Pending, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
 
 
 def _final_seq(node: Seq, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
-    if not _final(node.current, env, ctx, seen):
-        return False
-    nxt = _advance(node, ctx)
-    if nxt is not None:
-        return _final(nxt, env, ctx, seen)
-    return all(_final(d, env, ctx, seen) for d in node.detached)
+    if node.rest:  # moving on hoists what the current child leaves running: the rest's final sees it
+        return any(_final(nxt, env, ctx, seen) for nxt in _advances(node, env, ctx, seen))
+    return _final(node.current, env, ctx, seen) and all(_final(d, env, ctx, seen) for d in node.detached)
 
 
 def _final_any_order(node: AnyOrd, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
@@ -1020,10 +1104,15 @@ def _final_guard(g: Guard, env: Bindings, ctx: Ctx, seen: Seen) -> bool:
     if ctx.holds_before_now(g.condition, g.ready.t, env, g.expect):
         return _final(g.body, env, ctx, seen)
     if _final(g.body, env, ctx.silent(), seen):  # the guard alone stops it: say so first
-        ctx.miss(None, lambda: f"{ctx.static.label(g.uri)} cannot end at t={g.ready.t}: its condition "
-                               f"{'does not hold' if g.expect else 'holds'} there, so more steps "
-                               f"must follow", rank=0)
+        _guard_shut(g, ctx)
     return False
+
+
+def _guard_shut(g: Guard, ctx: Ctx) -> None:
+    """Report that only the guard's condition keeps the part from ending now."""
+    ctx.miss(None, lambda: f"{ctx.static.label(g.uri)} cannot end at t={g.ready.t}: its condition "
+                           f"{'does not hold' if g.expect else 'holds'} there, so more steps "
+                           f"must follow", rank=0)
 
 
 _FINAL: dict[type, Callable[..., bool]] = {
@@ -1034,8 +1123,76 @@ _FINAL: dict[type, Callable[..., bool]] = {
 
 
 def _final(node: Node, env: Bindings, ctx: Ctx, seen: Seen = NOTHING_SEEN) -> bool:
-    """Whether the node may stop here (every required part done, conditions met)."""
+    """Whether the node may stop here (every required part done, released Split branches too)."""
     return _FINAL[type(node)](node, env, ctx, seen)
+
+
+# ------------------------------------------------------------ complete ----
+MAX_WAYS = 64  # ways of being complete kept per part (each is a reading of its conditions)
+
+
+def _complete(node: Node, env: Bindings, ctx: Ctx, seen: Seen = NOTHING_SEEN) -> list[Held]:
+    """Every way the node may be complete for its successors now, each with the Split branches it leaves.
+
+    None: it is not complete. A part that can release no Split is complete
+    just when it is final, and leaves nothing (the fast common case).
+    """
+    if not _releases(node, ctx.static):
+        return [()] if _final(node, env, ctx, seen) else []
+    return _COMPLETE[type(node)](node, env, ctx, seen)
+
+
+def _unique(ways: Iterable[Held]) -> list[Held]:
+    """The ways without repeats, in order, at most MAX_WAYS of them."""
+    return list(itertools.islice(dict.fromkeys(ways), MAX_WAYS))
+
+
+def _joined(parts: list[list[Held]]) -> list[Held]:
+    """The ways several parts are complete together: one way of each, their branches together."""
+    return _unique(tuple(itertools.chain.from_iterable(combo)) for combo in itertools.product(*parts))
+
+
+def _complete_pending(p: Pending, env: Bindings, ctx: Ctx, seen: Seen) -> list[Held]:
+    nodes, seen = enter(p, ctx, seen)
+    return _unique(w for n in nodes for w in _complete(n, env, ctx, seen))
+
+
+def _complete_seq(node: Seq, env: Bindings, ctx: Ctx, seen: Seen) -> list[Held]:
+    if node.rest:
+        return _unique(w for nxt in _advances(node, env, ctx, seen) for w in _complete(nxt, env, ctx, seen))
+    return [node.detached + w for w in _complete(node.current, env, ctx, seen)]
+
+
+def _complete_all(parts: Iterable[Node], env: Bindings, ctx: Ctx, seen: Seen) -> list[Held]:
+    """The ways all `parts` are complete together (none as soon as one is not)."""
+    ways = []
+    for part in parts:
+        found = _complete(part, env, ctx, seen)
+        if not found:
+            return []
+        ways.append(found)
+    return _joined(ways)
+
+
+def _complete_any_order(node: AnyOrd, env: Bindings, ctx: Ctx, seen: Seen) -> list[Held]:
+    current = (node.current,) if node.current is not None else ()
+    lock = end(node)
+    rest = (Pending(c, node.tag, lock) for c in node.pending)  # each instantly, at the lock
+    return _complete_all(itertools.chain(current, rest), env, ctx, seen)
+
+
+def _complete_guard(g: Guard, env: Bindings, ctx: Ctx, seen: Seen) -> list[Held]:
+    if ctx.holds_before_now(g.condition, g.ready.t, env, g.expect):
+        return _complete(g.body, env, ctx, seen)
+    if _complete(g.body, env, ctx.silent(), seen):
+        _guard_shut(g, ctx)
+    return []
+
+
+_COMPLETE: dict[type, Callable[..., list[Held]]] = {  # the parts that may release Splits
+    Pending: _complete_pending, Seq: _complete_seq, AnyOrd: _complete_any_order, Guard: _complete_guard,
+    Par: lambda n, env, ctx, seen: _complete_all(n.branches, env, ctx, seen),
+}
 
 
 # ------------------------------------------------------------ frontier ----
@@ -1058,13 +1215,10 @@ def _frontier_parts(node: Node, env: Bindings, ctx: Ctx, now: int, seen: Seen) -
     if isinstance(node, Par):
         parts: list[Node] = list(node.branches)
     elif isinstance(node, Seq):
-        parts = [node.current, *node.detached]
-        nxt = _advance(node, ctx)
-        if nxt is not None and _final(node.current, env, ctx, seen):
-            parts.append(nxt)
+        parts = [node.current, *node.detached, *_advances(node, env, ctx, seen)]
     else:
         parts = [node.current] if node.current is not None else []  # type: ignore[attr-defined]
-        if node.current is None or _final(node.current, env, ctx, seen):  # type: ignore
+        if node.current is None or _complete(node.current, env, ctx, seen):  # type: ignore
             parts += [Pending(c, node.tag, end(node)) for c in node.pending]  # type: ignore
     for part in parts:
         yield from _frontier(part, env, ctx, now, seen)
