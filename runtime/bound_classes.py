@@ -27,20 +27,21 @@ from fractions import Fraction
 
 from compiler import model as m
 from runtime.bound_options import Work
-from runtime.bound_supply import capable_robots
+from runtime.bound_supply import Supply, capable_robots
 
 KEY, LOC = "class", "class loc"  # (KEY, U, class or None) ticks; (LOC, U, place) 1: see `charge`
+USED = "class used"  # (USED, U, class or None) ticks: as KEY, with producers charged at their uses
 MAX_UNIONS = 64  # sets of robots judged per way
 Fleet = Callable[[frozenset[str], frozenset[str]], int]  # robots, places -> least total travel
 
 
 def charge(work: Work, sets: list[frozenset[str]], robots: frozenset[str], ticks: dict,
-           place: str | None) -> None:
+           place: str | None, key: str = KEY) -> None:
     """Add a step's ticks per class (None: whole robot) and its one place to every judged set holding its
     capable set: each set's count survives the merging of ways (runtime.bound_options) on its own."""
     for group in [robots, *(s for s in sets if s > robots)]:
         for cls, value in ticks.items():
-            work[KEY, group, cls] += value
+            work[key, group, cls] += value
         if place is not None:
             work[LOC, group, place] = 1
 
@@ -52,6 +53,15 @@ def class_shares(world: m.World, robots: frozenset[str], ticks: int,
     return {cls: Fraction(ticks, max(1, max(sum(1 for h in world.robots[r].hardware if cls in h.types)
                                              for r in robots)))
             for cls in classes}
+
+
+def producer_shares(world: m.World, sup: Supply, classes: tuple[str, ...],
+                    ticks: int) -> dict[str | None, Fraction | int]:
+    """Producers' ticks per item class for `charge`: all of them for whole-robot producers (every class,
+    None when no step holds part of a robot), else over the most items of each class a robot holds."""
+    if sup.whole:
+        return dict.fromkeys(classes or (None,), ticks)
+    return class_shares(world, sup.robots, ticks, sup.classes)
 
 
 def unions(sets: Iterable[frozenset[str]], limit: int = MAX_UNIONS) -> list[frozenset[str]]:
@@ -70,14 +80,22 @@ def capable_sets(model: m.ProcessModel) -> list[frozenset[str]]:
     return unions(frozenset(r.uri for r in capable_robots(model.world, p)) for p in model.atomic if p.agent)
 
 
+def busy_ticks(work: Work) -> dict[frozenset[str], Fraction | int]:
+    """Each set U's least busy ticks: its busiest item class, counted with the producers of used-up facts
+    once (KEY, with runtime.bound_judge's supplies) or at their uses (USED), whichever is more."""
+    busy: dict[frozenset[str], Fraction | int] = {}
+    for key, ticks in work.items():
+        if key[0] in (KEY, USED):
+            busy[key[1]] = max(busy.get(key[1], 0), ticks)
+    return busy
+
+
 def class_ticks(work: Work, fleet: Fleet) -> int:
     """The largest floor over robot sets U: U's busy ticks and travel over |U|."""
-    busy: dict[frozenset[str], Fraction | int] = {}
+    busy = busy_ticks(work)
     places: dict[frozenset[str], set[str]] = {}
-    for key, ticks in work.items():
-        if key[0] == KEY:
-            busy[key[1]] = max(busy.get(key[1], 0), ticks)
-        elif key[0] == LOC:
+    for key in work:
+        if key[0] == LOC:
             places.setdefault(key[1], set()).add(key[2])
     return max((math.ceil((ticks + fleet(group, frozenset(places.get(group, ())))) / len(group))
                 for group, ticks in busy.items() if group), default=0)

@@ -19,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 from compiler import model as m
-from runtime.bound_paths import tree_ticks
+from runtime.bound_paths import loose_paths_ticks, tree_ticks
 
 Visit = tuple[frozenset[str], frozenset[str]]  # places (any one will do), robots able to make it
 Node = tuple[frozenset[str], frozenset[str], int]  # a visit and its copy: copies stand at distinct places
@@ -49,13 +49,28 @@ def visits_travel_ticks(world: m.World, visits: Iterable[Visit], legs: Legs | No
     return tree_ticks(cost, [len(uris)] + [2] * (len(uris) + len(nodes)))
 
 
-def _needed(world: m.World, uris: list[str], visits: Iterable[Visit], spread: dict[Visit, int]) -> list[Node]:
+def free_paths_ticks(world: m.World, visits: Iterable[Visit], paths: int, legs: Legs | None = None,
+                     spread: dict[Visit, int] | None = None) -> int:
+    """Least total travel of `paths` robots, each from wherever it stands, making every visit (as
+    `visits_travel_ticks`): the robots' walks are at most `paths` paths through them
+    (runtime.bound_paths.loose_paths_ticks)."""
+    uris = sorted(world.robots)
+    nodes = _needed(world, uris, visits, spread or {}, starts=False)
+    if not nodes or paths < 1:
+        return 0
+    legs = legs or Legs(world)
+    cost = [[0 if v == w else legs.between(v, w) for w in nodes] for v in nodes]
+    return loose_paths_ticks(cost, paths, NEVER)
+
+
+def _needed(world: m.World, uris: list[str], visits: Iterable[Visit], spread: dict[Visit, int],
+            starts: bool = True) -> list[Node]:
     """The visits to time: each made by one of the robots, none implied by another (a visit to fewer
-    places by fewer robots makes the wider one too), none made at a start without driving; and the
-    copies of each visit spread over distinct places."""
+    places by fewer robots makes the wider one too), none made at a start without driving (when the
+    robots set out from their starts); and the copies of each visit spread over distinct places."""
     found = {(places, robots & set(uris)) for places, robots in [*visits, *spread]}
     found = {(p, r) for p, r in found if p and r
-             and not any(world.robots[u].location in p for u in r)}
+             and not (starts and any(world.robots[u].location in p for u in r))}
     kept = [(*v, 0) for v in found if not any(w != v and w[0] <= v[0] and w[1] <= v[1] for w in found)]
     copies = [(p, r & set(uris), i) for (p, r), n in spread.items() for i in range(1, min(n, len(p)))]
     return sorted(set(kept) | {c for c in copies if c[1]}, key=lambda v: (sorted(v[0]), sorted(v[1]), v[2]))

@@ -10,13 +10,13 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Callable
-from fractions import Fraction
 from typing import Protocol
 
 from compiler import model as m
-from runtime.bound_classes import charge, class_shares, class_ticks
-from runtime.bound_fleet import SPREAD, VISIT, Legs, places_needed, visits_travel_ticks
+from runtime.bound_classes import charge, class_ticks, producer_shares
+from runtime.bound_fleet import SPREAD, VISIT, Legs, free_paths_ticks, places_needed, visits_travel_ticks
 from runtime.bound_options import Ways, Work
+from runtime.bound_release import release_ticks
 from runtime.bound_split import Flexible, Load, share, split
 from runtime.bound_supply import Supply
 from runtime.bound_tours import fleet_travel_ticks, tour_ticks, walk_floor_ticks
@@ -41,6 +41,7 @@ class Walk(Protocol):
     arrival: dict[str, int]  # location -> earliest arrival of any capable robot
     able_at: dict[str, set[str]]  # location -> robots some step may drive there
     first: dict[tuple, int]  # load key -> earliest start of a step adding to it
+    released: dict[frozenset[str], int]  # capable set -> earliest start of its steps
     cut: float  # earliest start of a recursive perform
     shared: dict[m.Var, set[str]]  # robot variable -> robots that may fill it
     steps: list[tuple[int, m.Term | None, list[str]]]  # earliest start, agent, capable robots
@@ -56,6 +57,7 @@ class Judge:
         self.tours: dict[tuple[str, frozenset, bool], int] = {}
         self.fleets: dict[tuple[frozenset[str], frozenset[str]], int] = {}
         self.drives: dict[tuple[frozenset, frozenset], int] = {}
+        self.free: dict[tuple[frozenset, frozenset, frozenset], int] = {}
         self.legs_of_drives = Legs(self.world)
         self.before: set[tuple[tuple, tuple]] = set()  # the precedences of the way being judged
         self.indexed: tuple[Work, dict[Who, Load]] | None = None
@@ -74,15 +76,9 @@ class Judge:
             if sup.robot:
                 out["robot", sup.robot] += need
             if sup.robots:
-                charge(out, self.b.sets, sup.robots, self._per_class(sup, need), None)
+                shares = producer_shares(self.world, sup, self.b.classes, need)
+                charge(out, self.b.sets, sup.robots, shares, None)
         return out
-
-    def _per_class(self, sup: Supply, need: int) -> dict[str | None, Fraction | int]:
-        """The producers' ticks per item class for runtime.bound_classes: all of them for whole-robot
-        producers, else over the most items of each class they hold a capable robot has."""
-        if sup.whole:
-            return dict.fromkeys(self.b.classes or (None,), need)
-        return class_shares(self.world, sup.robots, need, sup.classes)
 
     def cheap(self, work: Work) -> int:
         """The bound of one way without travel (a lower bound of `full`)."""
@@ -117,6 +113,7 @@ class Judge:
         everyone = frozenset(self.world.robots)  # other sets: their drives cost more than they gained
         terms["classes"] = class_ticks(work, lambda robots, places: (
             drives if robots == everyone else self._fleet_of(robots, places)))
+        terms["release"] = release_ticks(work, self.b.released, self.b.cut, self._free_paths)
         # exact only between the other terms and the best way so far: all that can change the least
         terms["split"] = split(own, flexible, self._walk, max(terms.values()), cutoff, self._head)
         term = max(terms, key=lambda t: terms[t])
@@ -240,6 +237,14 @@ class Judge:
         if key not in self.drives:
             self.drives[key] = visits_travel_ticks(self.world, key[0], self.legs_of_drives, spread)
         return self.drives[key]
+
+    def _free_paths(self, robots: frozenset[str], drives: frozenset, spread: frozenset) -> int:
+        """`free_paths_ticks` of some robots through drives only they can make (cached)."""
+        key = (robots, drives, spread)
+        if key not in self.free:
+            legs = self.legs_of_drives
+            self.free[key] = free_paths_ticks(self.world, drives, len(robots), legs, dict(spread))
+        return self.free[key]
 
     def _tour(self, robot: m.Robot, groups: frozenset, free: bool) -> int:
         """`tour_ticks`, cached per robot, set of groups and start."""

@@ -38,6 +38,39 @@ def paths_ticks(root: list[int], leg: Callable[[int, int], int], paths: int) -> 
     return tree_ticks(cost, [min(max(1, paths), n)] + [2] * n)
 
 
+def loose_paths_ticks(cost: list[list[int]], paths: int, never: int) -> int:
+    """Least total ticks of at most `paths` walks, each starting at any place, meeting every place.
+
+    `cost[i][j]` gives the ticks between places i and j (symmetric; `never` or more: no walk takes that
+    leg). The walks cut the places into at most `paths` paths, so their total is at least the minimum
+    spanning tree less its `paths` - 1 longest edges. With a root joined to every place at the length
+    `level` of the longest edge that cut keeps, the paths and `paths` root edges form a tree in which
+    the root has at most `paths` neighbours and every place at most two: the degree-penalised tree
+    (`tree_ticks`) less `paths` * `level` bounds the walks too, and starts from that cut tree.
+    """
+    n = len(cost)
+    if n <= paths:
+        return 0
+    edges = sorted(_tree_edges(cost), reverse=True)
+    level = edges[paths - 1]
+    if level >= never:  # more groups of places than walks that can join them: no bound attempted
+        return 0
+    rooted = [[0] + [level] * n] + [[level, *row] for row in cost]
+    return max(sum(edges[paths - 1:]), tree_ticks(rooted, [paths] + [2] * n) - paths * level)
+
+
+def _tree_edges(cost: list[list[int]]) -> list[int]:
+    """The edge weights of a minimum spanning tree of nodes 0..n-1 (Prim)."""
+    best = {v: cost[0][v] for v in range(1, len(cost))}
+    edges = []
+    while best:
+        u = min(best, key=best.__getitem__)
+        edges.append(best.pop(u))
+        for v in best:
+            best[v] = min(best[v], cost[u][v])
+    return edges
+
+
 def tree_ticks(cost: list[list[int]], caps: list[int]) -> int:
     """Least cost of a spanning tree of nodes 0..n-1 in which node i has at most caps[i] neighbours (a
     lower bound: the best penalised tree over the subgradient steps). `cost` is symmetric."""

@@ -39,8 +39,15 @@ Two bounds, the larger wins:
   * classes: per set U of robots (unions of the steps' capable sets), the
     steps only robots of U can run, with U's fleet travel (for all robots,
     also the drives' travel above), over |U| robots (runtime.bound_classes;
-    any size, and kept per set when ways merge).
-  Producers of used-up facts are counted per use (runtime.bound_supply).
+    any size, and kept per set when ways merge);
+  * release: the same per set U from the earliest start of any of its steps
+    (an arm robot picks up no drink before an order is taken), with the
+    least travel of |U| walks from anywhere through their drives
+    (runtime.bound_release).
+  Producers of used-up facts are counted per use (runtime.bound_supply), and
+  for classes and release also charged at each use (one PickUp per HandOver
+  or PlaceOnTray), so a serve's work stays whichever way it goes when ways
+  merge.
 The term that gives the bound is reported (LowerBound.term, logged at debug).
 A branch whose guard no earlier step can make true is left out, and a
 Repeat-While whose exit needs its own body's effect runs once
@@ -57,7 +64,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from compiler import model as m
-from runtime.bound_classes import capable_sets, charge, class_shares
+from runtime.bound_classes import USED, capable_sets, charge, class_shares, producer_shares
 from runtime.bound_fleet import SPREAD, VISIT
 from runtime.bound_guards import Guards, occurrences, scoped
 from runtime.bound_judge import KINDS, Judge, Who
@@ -102,6 +109,7 @@ class _Bounder:
         self.arrival: dict[str, int] = {}  # location -> earliest arrival of any capable robot
         self.able_at: dict[str, set[str]] = {}  # location -> robots any step of any way may drive there
         self.first: dict[tuple, int] = {}  # robot load key -> earliest start of a step adding to it
+        self.released: dict[frozenset[str], int] = {}  # capable set -> earliest start of its steps
         self.cut = math.inf  # earliest start of a recursive perform (not walked)
         self.stack: list[str] = []
         self.scopes = [""]  # the composite run being walked: its own variables are named apart
@@ -169,6 +177,9 @@ class _Bounder:
         """One step's fixed ticks on every resource it is sure to occupy."""
         ticks, work = proc.duration.ticks, Counter()
         produces = adds(proc) & set(self.supplies)
+        if proc.agent and robots:  # for runtime.bound_release: no step of these robots' work starts sooner
+            able = frozenset(r.uri for r in robots)
+            self.released[able] = min(self.released.get(able, start), start)
         if proc.agent and not produces:  # agent-less web services hold no robot; producers: _supplied
             for cls in proc.requires:
                 work["hw", cls] += ticks
@@ -194,8 +205,9 @@ class _Bounder:
             self.steps.append((start, args.get(proc.agent), [r.uri for r in robots]))
             if isinstance(args.get(proc.agent), m.Var):  # the robot filling it can run this
                 work["able", args[proc.agent], frozenset(r.uri for r in robots)] = 1
-        if proc.agent and robots and not produces:  # producers: _supplied
+        if proc.agent and robots and not produces:  # producers: _supplied, or at their uses
             self._capable(work, proc, frozenset(r.uri for r in robots), places, whole)
+        self._uses(work, proc)
         step = (robots, places, path, capacity)
         if proc.agent and len(robots) == 1:  # producers are charged once, in _supplied
             self._charge(work, proc, robots[0].uri, step, start, counted=not produces)
@@ -214,6 +226,17 @@ class _Bounder:
             self.model.world, robots, ticks, dict.fromkeys(proc.requires))
         place = places[0] if proc.duration.travel_to and len(places) == 1 else None
         charge(work, self.sets, robots, per, place)
+        charge(work, self.sets, robots, per, None, USED)
+
+    def _uses(self, work: Work, proc: m.AtomicProcess) -> None:
+        """The producers a step's uses of used-up facts need, on the producers' robot sets (USED): a
+        fact true nowhere at the start and made once per producer step takes a producer per use. Charged
+        at the use, a serve's PickUp and PlaceOnTray stay in every way, however ways merge."""
+        for pred in consumes(proc) & set(self.supplies):
+            sup = self.supplies[pred]
+            if sup.initial == 0 and sup.per_step == 1 and sup.robots:
+                charge(work, self.sets, sup.robots, producer_shares(self.model.world, sup, self.classes,
+                                                                    sup.ticks), None, USED)
 
     def _sources(self, work: Work, proc: m.AtomicProcess, args: dict[str, m.Term], who: Who,
                  step: Step) -> None:

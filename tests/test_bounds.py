@@ -797,4 +797,154 @@ def test_big_party_bound_counts_each_drive_by_a_robot_able_to_make_it(generated)
     # 4 robots x 12 guests: 480 s of whole-robot work; travel through every drive (arm robots' pick-ups
     # over three storages at their 0.5 m/s) lifts the bound from 139.7 s (plain fleet travel)
     _, _, bound = generated({"family": "party", "seed": 1, "params": {"robots": 4, "guests": 12}})
-    assert bound.term in {"bodies", "classes"} and 1470 <= bound.ticks <= 4255  # the stored greedy plan
+    assert 1470 <= bound.ticks <= 4255  # the stored greedy plan
+
+
+def test_big_party_arm_work_starts_once_the_first_order_is_taken(generated) -> None:
+    # 4 robots x 12 guests: no arm robot picks up a drink before someone has found a guest and taken the
+    # order (20.4 s at the earliest), nor an empty before all are spotted; then each guest's drink takes
+    # 10 s of a pick-up and 2.5 s of one of two arms loading a tray (or 15 s with a hand-over), each of
+    # the 6 empties 15 s: 240 s over the two arm robots, plus their least travel through the storages
+    _, _, bound = generated({"family": "party", "seed": 1, "params": {"robots": 4, "guests": 12}})
+    assert bound.term == "release" and 204 + (12 * 125 + 6 * 150) // 2 < bound.ticks
+
+
+def _grabs_after_a_look(grabs: int, apart: float):
+    """Sequence(Look by anyone, 10 s; Split-Join of `grabs` arm-only 10 s grabs at spot i, `apart` * i m
+    from the start); AMIGO, a twin and PICO, each grab and the look on a fresh robot variable."""
+    from builders import AMIGO_KIT, location, robot
+
+    look, grab = action("Look", 10, requires=("Camera",)), action("Grab", 10, requires=("Arm",), travel=True)
+    body = lambda a: m.Sequence(EX + "s", (perform(a[0], "look"), m.SplitJoin(EX + "sj", tuple(  # noqa: E731
+        perform(a[1], f"g{i}", to=m.Const(EX + f"spot{i}")) for i in range(grabs)))))
+    model, goal = single_model(body, [look, grab])
+    for i in range(grabs):
+        spot = location(f"spot{i}", apart * i, 0)
+        model.world.locations[spot.uri] = spot
+    twin = robot("AMIGO2", AMIGO_KIT)
+    model.world.robots[twin.uri] = twin
+    return model, goal
+
+
+@pytest.mark.parametrize("apart, ticks", [
+    (0, 100 + 1000 // 2),  # no grab before the look ends: 10 s, then 100 s of grabs on two arm robots (best)
+    (1, 100 + (1000 + 80) // 2),  # and two walks from anywhere along spots 1 m apart: 9 m less the gap
+])
+def test_work_only_some_robots_can_do_starts_no_sooner_than_its_first_step_can(apart: float,
+                                                                             ticks: int) -> None:
+    model, goal = _grabs_after_a_look(10, apart)  # 2^10 fillings of the grabs: too many to split
+    bound = lower_bound(model, goal)
+    assert (bound.ticks, bound.term) == (ticks, "release")
+
+
+def _fill_or_grab(choices: int):
+    """`choices` Choices between an arm-only 15 s Grab and Sequence(Fill, Use): Fill (10 s, arm robots)
+    makes `full` true, which each Use (1 s, PICO's tray) uses up; nothing is full at the start."""
+    from builders import AMIGO_KIT, location, robot
+
+    grab, fill = action("Grab", 15, requires=("Arm",), travel=True), action("Fill", 10, requires=("Arm",),
+                                                                             travel=True)
+    full = m.Atom(EX + "full", ())
+    fill = m.AtomicProcess(fill.uri, fill.name, fill.parameters, agent=fill.agent, requires=fill.requires,
+                           duration=fill.duration, results=(m.Result(effects=(m.Effect(full),)),))
+    use = action("Use", 1, requires=("Tray",))
+    used_up = (m.Result(effects=(m.Effect(full, False),)),)
+    use = m.AtomicProcess(use.uri, use.name, use.parameters, full, used_up, agent=use.agent,
+                          requires=use.requires, duration=use.duration)
+    spot = lambda i: m.Const(EX + f"spot{i}")  # noqa: E731
+    option = lambda a, i: m.Choice(EX + f"c{i}", (perform(a[0], f"g{i}", to=spot(i)), m.Sequence(  # noqa: E731
+        EX + f"s{i}", (perform(a[1], f"f{i}", to=spot(i)), perform(a[2], f"u{i}")))))
+    model, goal = single_model(lambda a: m.SplitJoin(EX + "sj", tuple(option(a, i) for i in range(choices))),
+                               [grab, fill, use])
+    for i in range(choices):
+        model.world.locations[EX + f"spot{i}"] = location(f"spot{i}", 0, 0)
+    twin = robot("AMIGO2", AMIGO_KIT)
+    model.world.robots[twin.uri] = twin
+    return model, goal
+
+
+def test_producers_counted_at_their_uses_stay_when_choices_are_merged(monkeypatch) -> None:
+    import runtime.bounds
+
+    monkeypatch.setattr(runtime.bounds, "MAX_DETAIL_STEPS", 0)  # as on a big program
+    model, goal = _fill_or_grab(8)  # 2^8 ways merged: a Grab's way and a Use's way keep neither step
+    # every choice takes 10 s of an arm robot at least (a Fill for its Use, or a Grab): 80 s over two;
+    # the best plan fills four times on each arm robot, then PICO uses the last fill: 41 s
+    assert lower_bound(model, goal).ticks == 400
+
+
+def _best_free_walks(places: list, leg, paths: int) -> int:
+    """Least total of at most `paths` walks, each starting at any place, through every place."""
+    return _best_walks(dict.fromkeys(places, 0), leg, paths)
+
+
+def test_walks_from_anywhere_never_exceed_the_best_and_never_fall_below_the_cut_spanning_tree() -> None:
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from runtime.bound_fleet import NEVER
+    from runtime.bound_paths import _tree_edges, loose_paths_ticks
+
+    @settings(max_examples=80, deadline=None)
+    @given(st.lists(st.tuples(st.integers(-20, 20), st.integers(-20, 20)), min_size=1, max_size=6),
+           st.integers(1, 3))
+    def check(coords: list[tuple[int, int]], paths: int) -> None:
+        leg = lambda i, j: math.ceil(math.dist(coords[i], coords[j]))  # noqa: E731
+        cost = [[leg(i, j) for j in range(len(coords))] for i in range(len(coords))]
+        cut = sum(sorted(_tree_edges(cost), reverse=True)[paths - 1:])
+        bound = loose_paths_ticks(cost, paths, NEVER)
+        assert cut <= bound <= _best_free_walks(list(range(len(coords))), leg, paths)
+    check()
+
+
+@pytest.mark.parametrize("points, paths, least, most", [
+    ([(0, 0), (10, 0), (20, 0)], 1, 20, 20),
+    ([(0, 0), (10, 0), (30, 0)], 2, 10, 10),  # the longer gap between two walks
+    ([(0, 0), (10, 0), (0, 10), (-10, 0)], 1, 31, 35),  # a walk, not a star: above the tree's 30
+    ([(0, 0), (10, 0)], 2, 0, 0),
+])
+def test_walks_from_anywhere_keep_at_most_two_neighbours_per_place(points: list, paths: int, least: int,
+                                                                  most: int) -> None:
+    from runtime.bound_fleet import NEVER
+    from runtime.bound_paths import loose_paths_ticks
+
+    cost = [[math.ceil(math.dist(p, q)) for q in points] for p in points]
+    assert least <= loose_paths_ticks(cost, paths, NEVER) <= most
+
+
+def _best_free_fleet_walks(world: m.World, drives: list) -> int:
+    """Least total travel over every assignment of drives to able robots, order and place, each robot
+    from wherever it stands (brute force)."""
+    import itertools
+
+    best = math.inf
+    for owners in itertools.product(*(sorted(robots) for _, robots in drives)):
+        total = 0
+        for uri in set(owners):
+            mine = [places for (places, _), who in zip(drives, owners, strict=True) if who == uri]
+            total += min(sum(world.travel_ticks(uri, a, b) for a, b in itertools.pairwise(spots))
+                         for order in itertools.permutations(mine)
+                         for spots in itertools.product(*(sorted(p) for p in order)))
+        best = min(best, total)
+    return best
+
+
+def test_fleet_drives_from_anywhere_never_exceed_the_best_walks() -> None:
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from runtime.bound_fleet import free_paths_ticks
+
+    spot = st.tuples(st.integers(-6, 6), st.integers(-6, 6))
+    robots = st.sets(st.sampled_from([EX + "AMIGO", EX + "PICO"]), min_size=1).map(frozenset)
+
+    @settings(max_examples=60, deadline=None)
+    @given(st.tuples(st.sampled_from([1.0, 2.0]), st.sampled_from([1.0, 0.5])),
+           st.lists(spot, min_size=4, max_size=4),
+           st.lists(st.tuples(st.sets(st.integers(0, 3), min_size=1, max_size=2), robots),
+                    min_size=1, max_size=4))
+    def check(speeds, spots, picks) -> None:
+        world = _two_speed_world(speeds, spots)
+        drives = [(frozenset(EX + f"p{i}" for i in places), who) for places, who in picks]
+        assert free_paths_ticks(world, drives, 2) <= _best_free_fleet_walks(world, drives)
+    check()
