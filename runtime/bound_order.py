@@ -11,6 +11,7 @@ Only pairs that may fall on one robot are kept: two named robots walk apart.
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Callable
 
 from runtime.bound_options import Ways, Work
 
@@ -22,14 +23,15 @@ def visits(work: Work) -> list[tuple]:
     return [k[1:] for k in work if k[0] == "node"]
 
 
-def ordered(first: Ways, second: Ways) -> Ways:
-    """`first.then(second)`, each way with the precedences of `first`'s visits before `second`'s."""
+def ordered(first: Ways, second: Ways, done: Callable[[tuple], bool] = lambda visit: True) -> Ways:
+    """`first.then(second)`, each way with the precedences of `first`'s visits before `second`'s (only
+    the visits `done` says end before `second` starts: not those a Split released)."""
     if not any(visits(w) for w in first) or not any(visits(w) for w in second):
         return first.then(second)
     combined = []
     for a in first:
         for b in second:
-            combined.append(Ways(a + b + _pairs(visits(a), visits(b))))
+            combined.append(Ways(a + b + _pairs([v for v in visits(a) if done(v)], visits(b))))
     return Ways.of(combined)
 
 

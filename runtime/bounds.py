@@ -93,7 +93,7 @@ class LowerBound:
         return 0.0 if self.ticks <= 0 else (makespan - self.ticks) / self.ticks
 
 
-Walked = tuple[int, Ways]  # earliest end, unavoidable work
+Walked = tuple[int, int, Ways]  # earliest end for successors, earliest end of all it releases, work
 
 
 class _Bounder:
@@ -113,39 +113,52 @@ class _Bounder:
         self.cut = math.inf  # earliest start of a recursive perform (not walked)
         self.stack: list[str] = []
         self.scopes = [""]  # the composite run being walked: its own variables are named apart
+        self.splits: set[str] = set()  # Split constructs walked: their branches come before nothing
         self.shared: dict[m.Var, set[str]] = {}  # robot variable -> robots that may fill it
         self.classes = part_classes(model)  # item classes some step holds without its whole robot
         self.sets = capable_sets(model)  # robot sets judged by runtime.bound_classes
 
     def end(self, c: m.Construct | None, start: int, env: dict[str, m.Term], path: Path) -> Walked:
-        """Earliest end of construct `c` started at `start`, and the work it surely needs."""
+        """Earliest end of construct `c` started at `start` for its successors, and of all the Split
+        branches it releases (which only the goal's end waits for), and the work it surely needs."""
         if c is None:
-            return start, Ways()
+            return start, start, Ways()
         return WALKERS[type(c)](self, c, start, env, path + (c.uri,))
 
     def sequence(self, items: tuple[m.Construct, ...], start: int, env, path: Path) -> Walked:
-        """Children one after another; what follows a Split starts with it."""
-        t, ways = start, Ways()
-        for i, child in enumerate(items):
-            if isinstance(child, m.Split):  # successors do not wait for a Split's children
-                (a, wa), (b, wb) = self.end(child, t, env, path), self.sequence(items[i + 1:], t, env, path)
-                return max(a, b), ordered(ways, wa.then(wb)) if self.detail else ways.then(wa).then(wb)
-            t, more = self.end(child, t, env, path)
-            ways = ordered(ways, more) if self.detail else ways.then(more)
-        return t, ways
+        """Children one after another (what follows a Split, wherever nested, does not wait for its
+        branches: their visits come before no later child's)."""
+        t, last, ways = start, start, Ways()
+        for child in items:
+            t, end, more = self.end(child, t, env, path)
+            last = max(last, end)
+            ways = ordered(ways, more, lambda v: self._in_line(v, path)) if self.detail else ways.then(more)
+        return t, max(last, t), ways
+
+    def _in_line(self, visit: tuple, path: Path) -> bool:
+        """Whether a visit below the Sequence at `path` ends before the Sequence's next child starts:
+        unless a Split between them released it."""
+        return not self.splits.intersection(visit[2][len(path):])
 
     def together(self, items: tuple[m.Construct, ...], start: int, env, path: Path) -> Walked:
-        """Children all from `start` (Split-Join, Split): the latest end, all their work."""
-        t, ways = start, Ways()
+        """Children all from `start` (Split-Join): the latest end, all their work."""
+        t, last, ways = start, start, Ways()
         for child in items:
-            end, more = self.end(child, start, env, path)
-            t, ways = max(t, end), ways.then(more)
-        return t, ways
+            end, released, more = self.end(child, start, env, path)
+            t, last, ways = max(t, end), max(last, released), ways.then(more)
+        return t, last, ways
+
+    def split(self, c: m.Split, start: int, env, path: Path) -> Walked:
+        """Children all from `start`; complete once they have started (runtime.program)."""
+        self.splits.add(c.uri)
+        _, last, ways = self.together(c.children, start, env, path)
+        return start, last, ways
 
     def alternatives(self, options: list[m.Construct | None], start: int, env, path: Path) -> Walked:
-        """The earliest end of the quickest option; the work of each option is one way."""
+        """The earliest ends of the quickest options; the work of each option is one way."""
         walked = [self.end(o, start, env, path) for o in options]
-        return min((e for e, _ in walked), default=start), Ways.of([w for _, w in walked])
+        return (min((e for e, _, _ in walked), default=start), min((e for _, e, _ in walked), default=start),
+                Ways.of([w for _, _, w in walked]))
 
     def perform(self, p: m.Perform, start: int, env: dict[str, m.Term], path: Path) -> Walked:
         """A composite's body, or one atomic step: its end and the work it surely occupies."""
@@ -157,13 +170,14 @@ class _Bounder:
         robots = agents(world, proc, args)
         places = self.places.of(proc, args) if proc.duration.travel_to else []
         work = self._step_work(proc, args, robots, places, start, path)
-        return max(start, self.places.reach(robots, places)) + proc.duration.ticks, Ways(work)
+        end = max(start, self.places.reach(robots, places)) + proc.duration.ticks
+        return end, end, Ways(work)
 
     def _composite(self, proc: m.CompositeProcess, start: int, args: dict[str, m.Term], path: Path) -> Walked:
         """Walk a composite's body as one run of it (a recursive perform is cut off)."""
         if proc.uri in self.stack:
             self.cut = min(self.cut, start)  # its steps may run from here on: no robot is idle for sure
-            return start, Ways()
+            return start, start, Ways()
         self.stack.append(proc.uri)
         self.scopes.append("/".join(path))
         try:
@@ -306,22 +320,22 @@ def _if(b: _Bounder, c: m.IfThenElse, start: int, env, path: Path) -> Walked:
 def _while(b: _Bounder, c: m.RepeatWhile, start: int, env, path: Path) -> Walked:
     """No run, unless leaving the loop at once needs what only its body makes true: then one."""
     run = b.end(c.body, start, env, path)  # walked even when skipped: its steps' releases count
-    return run if b.guards.impossible(m.Not(c.condition), path, env) else (start, Ways())
+    return run if b.guards.impossible(m.Not(c.condition), path, env) else (start, start, Ways())
 
 
 def _any_order(b: _Bounder, c: m.AnyOrder, start: int, env, path: Path) -> Walked:
     """Every child from `start`, and never overlapping: at least the sum of their own spans."""
     late = 10 ** 9  # started this late, no child waits for a robot's first drive
-    spans = sum(b.end(x, late, env, path)[0] - late for x in c.children)
-    t, ways = b.together(c.children, start, env, path)
-    return max(t, start + spans), ways
+    spans = sum(b.end(x, late, env, path)[0] - late for x in c.children)  # the lock: Split branches aside
+    t, last, ways = b.together(c.children, start, env, path)
+    return max(t, start + spans), max(last, start + spans), ways
 
 
 WALKERS: dict[type, Callable[..., Walked]] = {
     m.Perform: _Bounder.perform,
     m.Sequence: lambda b, c, s, e, p: b.sequence(c.children, s, e, p),
     m.SplitJoin: lambda b, c, s, e, p: b.together(c.children, s, e, p),
-    m.Split: lambda b, c, s, e, p: b.together(c.children, s, e, p),
+    m.Split: _Bounder.split,
     m.AnyOrder: _any_order,
     m.Choice: lambda b, c, s, e, p: b.alternatives(list(c.children), s, e, p),
     m.IfThenElse: _if,
@@ -343,7 +357,7 @@ def lower_bound(model: m.ProcessModel, goal: m.Goal) -> LowerBound:
     initial = frozenset(initial_atoms(model.world))
     bounder = _Bounder(model, Guards(model, found, initial), len(found) <= MAX_DETAIL_STEPS)
     bounder.stack.append(proc.uri)
-    chain, ways = bounder.end(body, 0, env, ())
+    _, chain, ways = bounder.end(body, 0, env, ())  # the goal is done once everything released is
     work, term = Judge(bounder).least(ways)
     bound = LowerBound(max(chain, work), chain, work, "chain" if chain >= work else term)
     log.debug("lower bound %d ticks: %s wins", bound.ticks, bound.term)

@@ -47,6 +47,26 @@ def test_choice_takes_the_cheaper_branch_and_split_successors_do_not_wait() -> N
     assert lower_bound(model, goal).chain == 300  # the Split child, not 300 + 10
 
 
+def test_what_follows_a_part_waits_for_no_split_branch_nested_in_it() -> None:
+    acts = [action("Long", 30), action("Short", 1), action("After", 1)]
+    body = lambda a: m.Sequence(EX + "outer", (m.Sequence(EX + "inner", (  # noqa: E731
+        m.Split(EX + "sp", (perform(a[0], "l"),)), perform(a[1], "s"))), perform(a[2], "t")))
+    model, goal = single_model(body, acts)
+    bound = lower_bound(model, goal)
+    # After follows the inner Sequence once Short ends (1 s + 1 s); the goal still waits for Long (30 s)
+    assert (bound.ticks, bound.chain) == (300, 300)
+
+
+def test_a_visit_a_nested_split_released_comes_before_no_later_visit() -> None:
+    go = action("Go", 2, requires=("Arm",), travel=True)  # only AMIGO has arms
+    body = lambda a: m.Sequence(EX + "outer", (m.Sequence(EX + "inner", (  # noqa: E731
+        m.Split(EX + "sp", (perform(a[0], "p1", to=m.Const(EX + "far")),)),)),
+        perform(a[0], "p2", to=m.Const(EX + "near"))))
+    model, goal = single_model(body, [go])
+    # AMIGO may go near (3 m) before far (5 m on): 2 x 2 s and 8 m; far first would take 4 m + 5 m
+    assert lower_bound(model, goal).ticks == 40 + 80
+
+
 def test_a_robot_that_must_drive_to_two_places_pays_the_travel_between_them() -> None:
     go = action("Go", 2, requires=("Arm",), travel=True)  # only AMIGO has arms
     both = lambda a: m.SplitJoin(EX + "sj", (perform(a[0], "p1", to=m.Const(EX + "near")),  # noqa: E731
