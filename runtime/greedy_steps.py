@@ -49,6 +49,7 @@ class QuickScheduler(Scheduler):
 
     known: dict[tuple, list[Demand]] = field(default_factory=dict)
     memo: dict[tuple, Placed | None] = field(default_factory=dict)  # (time, process, args) -> placed
+    busy: dict[tuple[int, int], frozenset[str]] = field(default_factory=dict)  # see `held_over`
 
     def at(self, t: int, proc: m.AtomicProcess, args: dict[str, m.Const], robot: str | None,
            perform: str) -> Placed | None:
@@ -71,15 +72,23 @@ class QuickScheduler(Scheduler):
         key = (proc.uri, args)
         if key not in self.known:
             self.known[key] = demands(PlanStep(t, 0, proc.uri, args, robot, ()), self.model)
-        busy = {r for r, s, e in self.held if s < t < e}
+        busy = self.held_over(t, t)
         return bool(busy) and any(all(r in busy for r in need.options) for need in self.known[key])
+
+    def held_over(self, start: int, end: int) -> frozenset[str]:
+        """The items held by steps (s, e) with s < end and start < e: overlapping a step from `start`
+        to `end`, or running across `start` when the two are equal (once per span: steps ask alike)."""
+        key = (start, end)
+        if key not in self.busy:
+            self.busy[key] = frozenset(r for r, s, e in self.held if s < end and start < e)
+        return self.busy[key]
 
     def assign(self, step: PlanStep) -> tuple[str, ...] | None:
         """Free resources for each of the step's demands (as Scheduler.assign)."""
         key = (step.process, step.args)
         if key not in self.known:
             self.known[key] = demands(step, self.model)
-        busy = {r for r, s, e in self.held if s < step.end and step.start < e}
+        busy = self.held_over(step.start, step.end)
         chosen: list[str] = []
         for need in self.known[key]:
             pick = next((r for r in need.options if r in chosen or r not in busy), None)
@@ -111,7 +120,7 @@ class Grounder:
     robot_needs: dict[str, frozenset[str]] = field(init=False)  # composite parameter -> hardware
     needs: dict[str, m.Condition] = field(default_factory=dict)  # process URI -> positive conjuncts
     demands: dict[tuple, list[Demand]] = field(default_factory=dict)  # (process, args) -> demands
-    found: dict[tuple, tuple[frozenset, list]] = field(default_factory=dict)  # see `candidates`
+    found: dict[tuple, tuple[frozenset, list, frozenset | None]] = field(default_factory=dict)  # `candidates`
 
     def __post_init__(self) -> None:
         self.types = {i.uri: i.types for i in self.model.world.individuals()}
@@ -250,9 +259,9 @@ class Grounder:
         the types (and pools) of its open ones, so the PickUps of a dozen guests'
         instances share one answer.
         """
-        key = (id(state.facts), self.alike(w, env))
+        key = (id(state.facts), id(state.positions), self.alike(w, env))
         hit = self.found.get(key)
-        if hit is not None and hit[0] is state.facts:
+        if hit is not None and hit[0] is state.facts and hit[2] is state.positions:
             return hit[1]
         out = []
         for values in solutions(self.need(proc), state, _param_env(proc, w, env)):
@@ -261,7 +270,7 @@ class Grounder:
                         for args in self.complete(proc, w, values)]
         if len(self.found) > MAX_FOUND:
             self.found.clear()
-        self.found[key] = (state.facts, out)
+        self.found[key] = (state.facts, out, state.positions)
         return out
 
 

@@ -65,6 +65,18 @@ def class_atoms(world: m.World) -> dict[str, tuple[m.Atom, ...]]:
 
 
 MAX_INDEXES = 256  # fact sets indexed per search before the index cache starts afresh
+MAX_INTERNED = 4096  # fact and position sets kept unique per search before that table starts afresh
+
+
+def _intern(table: dict[frozenset, frozenset], atoms: frozenset) -> frozenset:
+    """The one object of `table` equal to `atoms` (added if new).
+
+    An extension replays every state from the new step's start on, and most
+    of them equal states of the timeline it extends (a drive changes no facts
+    until it ends): one object per content lets the caches keyed on a state's
+    identity (Grounder.candidates, Twins, the dead-end tests) hit across nodes.
+    """
+    return table.setdefault(atoms, atoms)
 
 
 class GrowingTimeline(Timeline):
@@ -75,6 +87,7 @@ class GrowingTimeline(Timeline):
         self.model = model
         self.classes = class_atoms(model.world)
         self.indexes: dict[frozenset[m.Atom], dict[tuple, list[m.Atom]]] = {}  # shared by extensions
+        self.interned: dict[frozenset, frozenset] = {}  # shared by extensions (see _intern)
         self._seen_states: dict[float, State] = {}
         self._seen_where: dict[tuple[str, float], str | None] = {}
 
@@ -83,7 +96,8 @@ class GrowingTimeline(Timeline):
             plain = super().state_at(t)
             if plain.facts not in self.indexes:
                 self.indexes[plain.facts] = fact_index(plain.facts)
-            self._seen_states[t] = IndexedState(plain.facts, plain.world, plain.positions, self.classes,
+            positions = _intern(self.interned, plain.positions) if plain.positions is not None else None
+            self._seen_states[t] = IndexedState(plain.facts, plain.world, positions, self.classes,
                                                 self.indexes[plain.facts])
         return self._seen_states[t]
 
@@ -99,6 +113,7 @@ class GrowingTimeline(Timeline):
         new.model, new.world, new._initial, new.classes = self.model, self.world, self._initial, self.classes
         new._model = self.model
         new.indexes = self.indexes if len(self.indexes) < MAX_INDEXES else {}
+        new.interned = self.interned if len(self.interned) < MAX_INTERNED else {}
         new.steps = sorted([*self.steps, step], key=lambda s: (s.end, s.start, s.process))
         new._travel = {**self._travel, step: self.model.processes.get(step.process)}
         new._seen_states, new._seen_where = {}, {}
@@ -107,6 +122,7 @@ class GrowingTimeline(Timeline):
         new._times, new._states = self._times[:keep], self._states[:keep]
         facts = set(self._states[keep - 1] if keep else self._initial)
         new._replay(facts, [e for e in new._events() if e[:2] >= split])
+        new._states[keep:] = [_intern(new.interned, s) for s in new._states[keep:]]
         return new
 
 
