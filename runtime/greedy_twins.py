@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterable, Iterator
 from compiler import model as m
 
 MAX_STATES = 256  # states whose signatures are kept before the cache starts afresh
+PATCH_SHARE = 4  # patch the last signatures when under 1/PATCH_SHARE of the facts changed
 Signature = tuple  # an individual's types and its facts with its own name blanked
 Classer = Callable[[m.Const], object]  # a value -> its twin class (itself when it has none)
 
@@ -50,23 +51,53 @@ class Twins:
         self.types = {i.uri: i.types for i in model.world.individuals()}
         self.named = named(model)
         self.memo: dict[int, tuple[frozenset[m.Atom], dict[str, Signature]]] = {}
+        self.last: tuple[frozenset[m.Atom], dict[str, Signature]] | None = None  # a patch's base
 
     def signatures(self, facts: frozenset[m.Atom]) -> dict[str, Signature]:
-        """Individual URI -> its types and its facts with its own name blanked (one pass over `facts`)."""
+        """Individual URI -> its types and its facts with its own name blanked.
+
+        Worked out from the last fact set asked about when the two differ by a
+        few facts (neighbouring states of a search differ by one step's
+        effects), else in one pass over `facts`.
+        """
         hit = self.memo.get(id(facts))
         if hit is not None and hit[0] is facts:
             return hit[1]
         if len(self.memo) > MAX_STATES:
             self.memo.clear()
+        last = self.last
+        if last is not None and len(last[0] ^ facts) * PATCH_SHARE < len(facts):
+            sigs = self._patched(last[0], last[1], facts)
+        else:
+            sigs = self._fresh(facts)
+        self.memo[id(facts)] = self.last = (facts, sigs)
+        return sigs
+
+    def _fresh(self, facts: frozenset[m.Atom]) -> dict[str, Signature]:
         found: dict[str, list] = {}
         for fact in facts:
-            for i, a in enumerate(fact.args):
-                if isinstance(a, m.Const) and a.is_individual:
-                    rest = tuple(None if j == i else x for j, x in enumerate(fact.args))
-                    found.setdefault(str(a.value), []).append((fact.predicate, rest))
-        sigs = {uri: (self.types.get(uri), frozenset(entries)) for uri, entries in found.items()}
-        self.memo[id(facts)] = (facts, sigs)
-        return sigs
+            for uri, entry in _entries(fact):
+                found.setdefault(uri, []).append(entry)
+        return {uri: (self.types.get(uri), frozenset(entries)) for uri, entries in found.items()}
+
+    def _patched(self, old: frozenset[m.Atom], sigs: dict[str, Signature],
+                 facts: frozenset[m.Atom]) -> dict[str, Signature]:
+        """`sigs` of `old` changed into those of `facts` (only the individuals of changed facts)."""
+        gone: dict[str, set] = {}
+        came: dict[str, set] = {}
+        for changes, fs in ((gone, old - facts), (came, facts - old)):
+            for fact in fs:
+                for uri, entry in _entries(fact):
+                    changes.setdefault(uri, set()).add(entry)
+        out = dict(sigs)
+        for uri in gone.keys() | came.keys():
+            before = sigs[uri][1] if uri in sigs else frozenset()
+            entries = (before - gone.get(uri, set())) | came.get(uri, set())
+            if entries:
+                out[uri] = (self.types.get(uri), frozenset(entries))
+            else:
+                out.pop(uri, None)
+        return out
 
     def classer(self, facts: frozenset[m.Atom], pinned: frozenset[str]) -> Classer:
         """A function giving a value's twin class in `facts` (the value itself when it has none)."""
@@ -79,6 +110,14 @@ class Twins:
             return sigs.get(uri, (self.types.get(uri), frozenset()))
 
         return cls
+
+
+def _entries(fact: m.Atom) -> Iterator[tuple[str, tuple]]:
+    """(individual URI, the fact with that place blanked) for each individual argument of the fact."""
+    args = fact.args
+    for i, a in enumerate(args):
+        if isinstance(a, m.Const) and a.is_individual:
+            yield str(a.value), (fact.predicate, tuple(None if j == i else x for j, x in enumerate(args)))
 
 
 def goal_named(goal: m.Goal) -> frozenset[str]:
