@@ -25,7 +25,7 @@ from compiler.world import AT
 from runtime import program as pg
 from runtime.baseline_prune import Pruner
 from runtime.deadends import positive_conjuncts
-from runtime.greedy_musts import Musts
+from runtime.greedy_musts import Musts, perform_atoms
 from runtime.greedy_steps import THING, Grounder
 from runtime.timeline import State
 
@@ -45,16 +45,6 @@ def _effect_patterns(model: m.ProcessModel) -> Iterator[tuple[str, tuple[m.Term,
         if proc.duration.travel_to is not None:
             robot = m.Var("urn:owlsplan:greedy:robot", m.ROBOT_CLASS)
             yield AT, (robot, proc.parameter(proc.duration.travel_to).var)
-
-
-def perform_atoms(proc: m.AtomicProcess, p: m.Perform, env: Env) -> list[m.Atom]:
-    """The positive preconditions of a Perform, its terms (and their known values) substituted."""
-    sub: dict[m.Var, m.Term] = {}
-    for uri, term in p.args:
-        value = env.get(term) if isinstance(term, m.Var) else term
-        sub[proc.parameter(uri).var] = value if value is not None else term
-    return [m.Atom(a.predicate, tuple(sub.get(t, t) if isinstance(t, m.Var) else t for t in a.args))
-            for a in positive_conjuncts(proc.preconditions)]
 
 
 @dataclass
@@ -112,6 +102,8 @@ class DeadEnds:
 
     def available(self, atom: m.Atom, states: list[State]) -> bool:
         """Whether an instance of `atom` (its variables typed) holds in one of `states` (remembered)."""
+        if _plain(atom):
+            return any(atom in s.facts for s in states)
         key = (atom, tuple(id(s.facts) for s in states))
         if key not in self.seen:
             if len(self.seen) > MAX_REMEMBERED:
@@ -156,7 +148,7 @@ class DeadEnds:
             proc = self.model.processes[p.process]
             if not isinstance(proc, m.AtomicProcess):
                 continue
-            atoms = perform_atoms(proc, p, env)  # the real variables: the matching below shares them
+            atoms = self.musts.atoms(proc, p, env)  # the real variables: the matching below shares them
             if any(not self.producible(a) and not self.available(a, states) for a in atoms):
                 return True
             needs.append((proc, atoms))
@@ -273,6 +265,24 @@ def _canonical_args(p: m.Perform, env: Env) -> tuple[tuple[str, m.Term], ...]:
     return tuple(out)
 
 
+def _plain(atom: m.Atom) -> bool:
+    """Whether the atom holds in a state exactly when it is one of its facts.
+
+    So for a ground atom on individuals (their values match by equality), of two
+    arguments or more (no class membership) and not a robot's position (kept
+    beside the facts) nor a finished atom (it matches longer facts): the
+    membership test that replaces solving it, which the dead-end tests ask for
+    every drink in every future state.
+    """
+    return len(atom.args) > 1 and atom.predicate not in (AT, m.FINISHED) and \
+        all(isinstance(a, m.Const) and a.datatype is None for a in atom.args)
+
+
+def _holds(atom: m.Atom, state: State) -> bool:
+    """Whether a ground atom holds in `state` (State.holds, by membership when `_plain`)."""
+    return atom in state.facts if _plain(atom) else state.holds(atom, {})
+
+
 def _key(atom: m.Atom) -> tuple[str, int]:
     return atom.predicate, len(atom.args)
 
@@ -319,8 +329,8 @@ def needed_now(musts: Musts, node: pg.Node, env: Env, now: State) -> list[tuple[
     for p in musts.of(node, env):
         proc = model.processes[p.process]
         if isinstance(proc, m.AtomicProcess):
-            out += [(p, a) for a in perform_atoms(proc, p, env)
-                    if not any(isinstance(x, m.Var) for x in a.args) and now.holds(a, {})]
+            out += [(p, a) for a in musts.atoms(proc, p, env)
+                    if not any(isinstance(x, m.Var) for x in a.args) and _holds(a, now)]
     return out
 
 

@@ -17,11 +17,23 @@ from dataclasses import dataclass, field
 from compiler import model as m
 from compiler.world import AT
 from runtime import program as pg
+from runtime.deadends import positive_conjuncts
 from runtime.timeline import State
 
 Env = dict[m.Var, m.Const]
 LISTS = (m.Sequence, m.SplitJoin, m.Split, m.AnyOrder)
 MAX_DEPTH = 8  # composites expanded inside one another (recursive processes stop here)
+MAX_ATOMS = 100_000  # Performs' needs remembered (`Musts.atoms`) before that table starts afresh
+
+
+def perform_atoms(proc: m.AtomicProcess, p: m.Perform, env: Env) -> list[m.Atom]:
+    """The positive preconditions of a Perform, its terms (and their known values) substituted."""
+    sub: dict[m.Var, m.Term] = {}
+    for uri, term in p.args:
+        value = env.get(term) if isinstance(term, m.Var) else term
+        sub[proc.parameter(uri).var] = value if value is not None else term
+    return [m.Atom(a.predicate, tuple(sub.get(t, t) if isinstance(t, m.Var) else t for t in a.args))
+            for a in positive_conjuncts(proc.preconditions)]
 
 
 @dataclass
@@ -32,6 +44,7 @@ class Musts:
     changed: frozenset[str] = field(init=False)  # predicates some step's effect changes
     start: State = field(init=False)
     bodies: dict[m.Perform, m.Construct | None] = field(default_factory=dict)
+    needs: dict[tuple, list[m.Atom]] = field(default_factory=dict)  # see `atoms`
 
     def __post_init__(self) -> None:
         self.changed = frozenset({e.atom.predicate for p in self.model.atomic for r in p.results
@@ -59,6 +72,17 @@ class Musts:
                 yield from self.static(construct, env)
         elif isinstance(node, pg.Guard):
             yield from self.of(node.body, env)
+
+    def atoms(self, proc: m.AtomicProcess, p: m.Perform, env: Env) -> list[m.Atom]:
+        """perform_atoms, remembered per Perform and the values `env` gives its terms (the dead-end
+        tests ask for every must-run Perform at every node; the list is shared: do not change it)."""
+        key = (p, tuple(env.get(t) if isinstance(t, m.Var) else None for _, t in p.args))
+        hit = self.needs.get(key)
+        if hit is None:
+            if len(self.needs) > MAX_ATOMS:
+                self.needs.clear()
+            hit = self.needs[key] = perform_atoms(proc, p, env)
+        return hit
 
     def static(self, c: m.Construct | None, env: Env, depth: int = 0) -> Iterator[m.Perform]:
         """Atomic Performs a construct not entered yet runs whatever it chooses (a safe subset)."""
