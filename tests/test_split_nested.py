@@ -8,6 +8,8 @@ ticks; AMIGO and PICO may each run one action at a time.
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 from builders import EX, action, composite, perform, single_model
 from val_builders import A1, A2, A3, plan, step
@@ -216,3 +218,65 @@ def test_aries_plans_c_beside_b_and_the_validator_accepts_it(encoding):
     b, c = steps[A2.uri], steps[A3.uri]
     assert b.start < c.end and c.start < b.end, result.plan.steps  # they overlap
     assert validate(result.plan, model, goal).ok
+
+
+# ------------------------------------------------------ exhaustive grid ----
+def starts(s: dict, name: str) -> int:
+    return s[name][0]
+
+
+def after(s: dict, later_: str, *earlier: str) -> bool:
+    """Step `later_` starts once every step in `earlier` has ended (each lasts 100 ticks)."""
+    return all(starts(s, later_) >= starts(s, e) + 100 for e in earlier)
+
+
+def apart(s: dict, x: str, y: str) -> bool:
+    """Steps `x` and `y` do not overlap (an Any-Order's children)."""
+    return after(s, x, y) or after(s, y, x)
+
+
+def one_at_a_time(s: dict) -> bool:
+    """No robot runs two steps at once."""
+    return all(s[x][1] != s[y][1] or apart(s, x, y) for x, y in itertools.combinations(s, 2))
+
+
+def any_order_then_d():
+    return model_of(m.Sequence(EX + "outer", (m.AnyOrder(EX + "any", (a_then_split_b(), PC)), PD)))
+
+
+# shape -> (model, its steps, the order the flat encoding imposes on them)
+GRID = {
+    "Sequence(Sequence(a, Split(b)), c)": (SHAPES["Sequence(Sequence(a, Split(b)), c)"], "abc",
+                                           lambda s: after(s, "b", "a") and after(s, "c", "a")),
+    "Sequence(Perform part, c)": (via_composite, "abc", lambda s: after(s, "b", "a") and after(s, "c", "a")),
+    "Sequence(Split(Sequence(a, Split(b))), c)": (
+        lambda: model_of(sequence_then_c(m.Split(EX + "out", (a_then_split_b(),)))), "abc",
+        lambda s: after(s, "b", "a")),
+    "Any-Order(Sequence(a, Split(b)), c)": (lambda: any_order(a_then_split_b(), PC), "abc",
+                                            lambda s: after(s, "b", "a") and apart(s, "a", "c")),
+    "Any-Order(a, Split(b), c)": (lambda: any_order(PA, split_b(), PC), "abc", lambda s: apart(s, "a", "c")),
+    "Sequence(Any-Order(a, Split(b)), c)": (
+        lambda: model_of(sequence_then_c(m.AnyOrder(EX + "any", (PA, split_b())))), "abc",
+        lambda s: after(s, "c", "a")),
+    "Sequence(Split-Join(Sequence(a, Split(b)), d), c)": (
+        split_join_then_c, "abcd", lambda s: after(s, "b", "a") and after(s, "c", "a", "d")),
+    "Sequence(Any-Order(Sequence(a, Split(b)), c), d)": (
+        any_order_then_d, "abcd",
+        lambda s: after(s, "b", "a") and apart(s, "a", "c") and after(s, "d", "a", "c")),
+}
+
+
+@pytest.mark.parametrize("shape", GRID)
+def test_every_plan_on_a_small_grid_gets_the_flat_encodings_verdict(shape):
+    """All start times (0, 50, 100, 200; 4 steps: 0, 100, 200) and robots: valid just when the order holds."""
+    make, names, order = GRID[shape]
+    model, goal = make()
+    times = (0, 50, 100, 200) if len(names) == 3 else (0, 100, 200)
+    wrong = []
+    for when in itertools.product(times, repeat=len(names)):
+        for robots in itertools.product(("AMIGO", "PICO"), repeat=len(names) - 1):
+            s = dict(zip(names, zip(when, ("AMIGO", *robots), strict=True), strict=True))
+            result = validate(plan(*(step(NAMES[x], t, r) for x, (t, r) in s.items())), model, goal)
+            if result.ok != (order(s) and one_at_a_time(s)):
+                wrong.append((s, result.reason))
+    assert not wrong, wrong[:3]
