@@ -10,7 +10,10 @@ set lies within U. Every such step, its drive included, then runs within
 share of their ticks (per item class, as in runtime.bound_classes) and moves
 at least along a path through the places of its drives (shortcuts never
 lengthen a walk; where it stands at h is unknown, so each path starts
-anywhere: runtime.bound_fleet.free_paths_ticks). Over U's |U| robots:
+anywhere: runtime.bound_fleet.free_paths_ticks). Those drives are the
+steps' own, and the drives of the makers of facts they use up (a PickUp
+before a HandOver) where every maker is a robot of U too (so it starts no
+sooner than h either). Over U's |U| robots:
 
     T >= h + (ticks of U's steps + least |U| free paths through their drives) / |U|.
 
@@ -24,9 +27,14 @@ import math
 from collections.abc import Callable
 
 from runtime.bound_classes import busy_ticks
-from runtime.bound_fleet import SPREAD, VISIT, Visit, places_needed
+from runtime.bound_fleet import Visit, places_needed
 from runtime.bound_options import Work
 
+# Work keys (runtime.bounds): (DRIVE, places, robots) 1: a drive to one of the places by one of the robots,
+# in a step whose capable robots, and for the drive of a maker of a used-up fact the makers' too, are
+# among them (so it starts no sooner than any step of theirs); (DRIVES_AT, places, capacity, robots)
+# count: such drives that each take away an object standing at one of the places (runtime.bound_fleet).
+DRIVE, DRIVES_AT = "release drive", "release drives at"
 Paths = Callable[[frozenset[str], frozenset[Visit], frozenset[tuple[Visit, int]]], int]  # U, drives, spread
 
 
@@ -38,10 +46,10 @@ def earliest(released: dict[frozenset[str], int], group: frozenset[str], cut: fl
 
 def drives_within(work: Work, group: frozenset[str]) -> tuple[frozenset[Visit], frozenset[tuple[Visit, int]]]:
     """A way's drives that only robots of `group` can make, and how many places each spread one needs."""
-    drives = frozenset((k[1], k[2]) for k in work if k[0] == VISIT and k[2] <= group)
+    drives = frozenset((k[1], k[2]) for k in work if k[0] == DRIVE and k[2] <= group)
     spread: dict[Visit, int] = {}
     for k, n in work.items():
-        if k[0] == SPREAD and k[3] <= group and (needed := places_needed(k[2], n)) > 1:
+        if k[0] == DRIVES_AT and k[3] <= group and (needed := places_needed(k[2], n)) > 1:
             spread[k[1], k[3]] = max(spread.get((k[1], k[3]), 0), needed)
     return drives, frozenset(spread.items())
 

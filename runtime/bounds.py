@@ -71,6 +71,7 @@ from runtime.bound_judge import KINDS, Judge, Who
 from runtime.bound_options import Ways, Work
 from runtime.bound_order import ordered
 from runtime.bound_places import Capacity, Places, initial_atoms
+from runtime.bound_release import DRIVE, DRIVES_AT
 from runtime.bound_sources import SOURCE, source_places
 from runtime.bound_supply import adds, agents, consumes, supplies
 
@@ -201,6 +202,7 @@ class _Bounder:
             agent = args.get(proc.agent)  # in detail, who may fill the variable narrows the robots
             who = agent if self.detail and isinstance(agent, m.Var) else None
             work[VISIT, frozenset(places), frozenset(r.uri for r in robots), who] = 1
+            work[DRIVE, frozenset(places), frozenset(r.uri for r in robots)] = 1
             for place in places:
                 self.able_at.setdefault(place, set()).update(r.uri for r in robots)
         if len(places) == 1:  # one location serves one step at a time
@@ -275,8 +277,11 @@ class _Bounder:
         able = frozenset(r.uri for r in robots)
         work[VISIT, group, able, who if self.detail and isinstance(who, m.Var) else None] = 1
         used = consumes(proc) & set(self.supplies)
+        makers = able.union(*(self.supplies[p].robots for p in used))  # no maker starts before these can
+        work[DRIVE, group, makers] = 1
         if capacity and used and all(self.supplies[p].per_step == 1 for p in used):
             work[SPREAD, group, capacity, able] += 1
+            work[DRIVES_AT, group, capacity, makers] += 1
 
     def _charge(self, work: Work, proc: m.AtomicProcess, who: Who, step: Step, start: int,
                 counted: bool = True) -> None:

@@ -893,6 +893,45 @@ def test_producers_counted_at_their_uses_stay_when_choices_are_merged(monkeypatc
     assert lower_bound(model, goal).ticks == 400
 
 
+def _grab_then_use(kinds: str) -> tuple[m.ProcessModel, m.Goal]:
+    """Per kind k: GrabK (1 s, any robot) drives its robot to a place of class SpotK (spotA 3 m east of the
+    start, spotB 4 m north) and makes heldK(robot) true; UseK (1 s, one arm) uses it up after a 10 s Look
+    by anyone. Split-Join(Grabs, Sequence(Look, Uses))."""
+    from builders import location
+
+    def fact(proc: m.AtomicProcess, kind: str) -> m.Atom:
+        return m.Atom(EX + f"held{kind}", (proc.parameter(proc.agent).var,))
+
+    acts = [action("Look", 10, requires=("Camera",))]
+    for kind in kinds:
+        grab, use = action(f"Grab{kind}", 1, travel=True), action(f"Use{kind}", 1, requires=("Arm",))
+        to = m.Parameter(EX + f"Grab{kind}_to", "to", EX + f"Spot{kind}", m.Role.INPUT)
+        made = (m.Result(effects=(m.Effect(fact(grab, kind)),)),)
+        acts.append(m.AtomicProcess(grab.uri, grab.name, (grab.parameters[0], to), agent=grab.agent,
+                                    duration=grab.duration, results=made))
+        acts.append(m.AtomicProcess(use.uri, use.name, use.parameters, fact(use, kind),
+                                    (m.Result(effects=(m.Effect(fact(use, kind), False),)),), agent=use.agent,
+                                    requires=use.requires, duration=use.duration))
+
+    def body(a):
+        grabs = [perform(a[1 + 2 * i], f"g{k}") for i, k in enumerate(kinds)]
+        uses = m.SplitJoin(EX + "uses", tuple(perform(a[2 + 2 * i], f"u{k}") for i, k in enumerate(kinds)))
+        return m.SplitJoin(EX + "all", (*grabs, m.Sequence(EX + "s", (perform(a[0], "look"), uses))))
+    model, goal = single_model(body, acts)
+    for kind, (x, y) in zip(kinds, ((3, 0), (0, 4)), strict=False):
+        spot = location(f"spot{kind}", x, y, EX + f"Spot{kind}")
+        model.world.locations[spot.uri] = spot
+    return model, goal
+
+
+def test_a_makers_drive_counts_after_the_release_only_if_no_maker_may_start_sooner() -> None:
+    model, goal = _grab_then_use("AB")
+    # AMIGO grabs at spotA (3 s + 1 s) and spotB (5 s + 1 s) while PICO looks, then uses both on its two
+    # arms: 11 s. Any robot may grab, so those drives may come before the look's end: the chain is the bound
+    # (counted from the look's end, AMIGO's walk spotA-spotB made it 16 s)
+    assert lower_bound(model, goal).ticks == 110
+
+
 def _best_free_walks(places: list, leg, paths: int) -> int:
     """Least total of at most `paths` walks, each starting at any place, through every place."""
     return _best_walks(dict.fromkeys(places, 0), leg, paths)
