@@ -22,11 +22,12 @@ from runtime.greedy_needs import robot_needs
 from runtime.greedy_twins import Classer, Twins, pins
 from runtime.plan import PlanStep
 from runtime.program import INSTANCE, Config, Program, Waiting
-from runtime.timeline import State, Timeline, solutions
-from runtime.validate import Demand, demands
+from runtime.timeline import State, Timeline, solutions, step_env
+from runtime.validate import Demand, StepCheck, demands, expected_duration
 
 Env = dict[m.Var, m.Const]
 MAX_FOUND = 4096  # answers `Grounder.candidates` keeps (one state's facts each)
+MAX_DRAFTS = 200_000  # steps `QuickScheduler.draft` keeps
 Classes = Callable[[int], Classer]  # time -> twin class of a value then
 THING = "http://www.w3.org/2002/07/owl#Thing"
 
@@ -50,6 +51,7 @@ class QuickScheduler(Scheduler):
     known: dict[tuple, list[Demand]] = field(default_factory=dict)
     memo: dict[tuple, Placed | None] = field(default_factory=dict)  # (time, process, args) -> placed
     busy: dict[tuple[int, int], frozenset[str]] = field(default_factory=dict)  # see `held_over`
+    drafts: dict[tuple, tuple] = field(default_factory=dict)  # see `draft`: pass one dict to all nodes
 
     def at(self, t: int, proc: m.AtomicProcess, args: dict[str, m.Const], robot: str | None,
            perform: str) -> Placed | None:
@@ -58,8 +60,9 @@ class QuickScheduler(Scheduler):
             return None
         key = (t, proc.uri, tuple(args.items()))
         if key not in self.memo:
-            blocked = self.blocked(t, proc, key[2], robot)
-            self.memo[key] = None if blocked else self._at(t, proc, args, robot, ())
+            draft = None if self.blocked(t, proc, key[2], robot) else self.draft(t, proc, key[2], robot)
+            items = self.assign(draft) if draft is not None else None
+            self.memo[key] = (draft, items) if items is not None else None
         hit = self.memo[key]
         return (replace(hit[0], path=(perform,)), hit[1]) if hit is not None else None
 
@@ -74,6 +77,32 @@ class QuickScheduler(Scheduler):
             self.known[key] = demands(PlanStep(t, 0, proc.uri, args, robot, ()), self.model)
         busy = self.held_over(t, t)
         return bool(busy) and any(all(r in busy for r in need.options) for need in self.known[key])
+
+    def draft(self, t: int, proc: m.AtomicProcess, args: tuple, robot: str | None) -> PlanStep | None:
+        """The step at `t` with its duration if its preconditions hold then (Scheduler._at before it
+        takes resources), remembered across search nodes.
+
+        It depends only on the state at `t` (its facts and positions, one object per content in
+        a search: runtime.greedy_timeline) and, for a drive, on where the robot starts; the search
+        asks again at every node for the Performs that wait, in states the last step left alone.
+        """
+        state = self.state(t)
+        drives = robot is not None and proc.duration.travel_to is not None
+        origin = self.timeline.location_at(robot, t) if drives else None  # type: ignore[arg-type]
+        key = (t, proc.uri, args, id(state.facts), id(state.positions), origin)
+        hit = self.drafts.get(key)
+        if hit is not None and hit[0] is state.facts and hit[1] is state.positions:
+            return hit[2]
+        step = PlanStep(t, 0, proc.uri, args, robot, ())
+        if state.holds(proc.preconditions, step_env(proc, step)):
+            ticks = expected_duration(StepCheck(step, proc, self.model, self.timeline))
+            step = None if isinstance(ticks, str) else replace(step, duration=ticks)
+        else:
+            step = None
+        if len(self.drafts) > MAX_DRAFTS:
+            self.drafts.clear()
+        self.drafts[key] = (state.facts, state.positions, step)
+        return step
 
     def held_over(self, start: int, end: int) -> frozenset[str]:
         """The items held by steps (s, e) with s < end and start < e: overlapping a step from `start`
@@ -121,6 +150,7 @@ class Grounder:
     needs: dict[str, m.Condition] = field(default_factory=dict)  # process URI -> positive conjuncts
     demands: dict[tuple, list[Demand]] = field(default_factory=dict)  # (process, args) -> demands
     found: dict[tuple, tuple[frozenset, list, frozenset | None]] = field(default_factory=dict)  # `candidates`
+    drafts: dict[tuple, tuple] = field(default_factory=dict)  # QuickScheduler.draft's, for all nodes
 
     def __post_init__(self) -> None:
         self.types = {i.uri: i.types for i in self.model.world.individuals()}
@@ -291,7 +321,8 @@ def options(program: Program, held: Held, timeline: Timeline, grounder: Grounder
     """
     floor = max((s.start for s in program.steps), default=0)
     live = tuple(h for h in held if h[2] > floor)  # nothing ending by the floor can block a step
-    sched = QuickScheduler(program.model, timeline, live, floor, known=grounder.demands)
+    sched = QuickScheduler(program.model, timeline, live, floor, known=grounder.demands,
+                           drafts=grounder.drafts)
     classes = _classes(twins, sched, program, timeline, floor, named) if twins else None
     ends = sorted({e for _, _, e in live})
     out: dict[tuple, Option] = {}

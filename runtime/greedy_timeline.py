@@ -44,15 +44,61 @@ class IndexedState(State):
             yield from self.classes.get(atom.predicate, ())
 
 
+def _keys(fact: m.Atom) -> Iterator[tuple]:
+    """The keys of `fact_index` under which the fact is listed."""
+    yield (fact.predicate,)
+    first = fact.args[0] if fact.args else None
+    if isinstance(first, m.Const) and first.is_individual:
+        yield (fact.predicate, first)
+
+
 def fact_index(facts: frozenset[m.Atom]) -> dict[tuple, list[m.Atom]]:
     """Facts by predicate, and by predicate and first argument when that is an individual."""
     index: dict[tuple, list[m.Atom]] = {}
     for fact in facts:
-        index.setdefault((fact.predicate,), []).append(fact)
-        first = fact.args[0] if fact.args else None
-        if isinstance(first, m.Const) and first.is_individual:
-            index.setdefault((fact.predicate, first), []).append(fact)
+        for key in _keys(fact):
+            index.setdefault(key, []).append(fact)
     return index
+
+
+class FactIndexes:
+    """`fact_index` per fact set of a search, each patched from the last one made when few facts differ
+    (a state's neighbours differ by one step's effects; indexing every fact anew was a twentieth of a
+    step at 8x30). The lists are shared between indexes: never change one."""
+
+    def __init__(self) -> None:
+        self.made: dict[frozenset[m.Atom], dict[tuple, list[m.Atom]]] = {}
+        self.last: tuple[frozenset[m.Atom], dict[tuple, list[m.Atom]]] | None = None
+
+    def of(self, facts: frozenset[m.Atom]) -> dict[tuple, list[m.Atom]]:
+        """The index of `facts`."""
+        index = self.made.get(facts)
+        if index is None:
+            if len(self.made) >= MAX_INDEXES:
+                self.made.clear()
+            last = self.last
+            patch = last is not None and len(last[0] ^ facts) * PATCH_SHARE < len(facts)
+            index = self.made[facts] = _patched(*last, facts) if patch else fact_index(facts)  # type: ignore
+            self.last = (facts, index)
+        return index
+
+
+def _patched(old: frozenset[m.Atom], index: dict[tuple, list[m.Atom]],
+             facts: frozenset[m.Atom]) -> dict[tuple, list[m.Atom]]:
+    """`index` of `old` changed into that of `facts` (the lists of changed keys made anew)."""
+    gone, came = old - facts, facts - old
+    added: dict[tuple, list[m.Atom]] = {}
+    for fact in came:
+        for key in _keys(fact):
+            added.setdefault(key, []).append(fact)
+    out = dict(index)
+    for key in {k for fact in gone for k in _keys(fact)} | added.keys():
+        kept = [f for f in index.get(key, ()) if f not in gone] + added.get(key, [])
+        if kept:
+            out[key] = kept
+        else:
+            del out[key]
+    return out
 
 
 def class_atoms(world: m.World) -> dict[str, tuple[m.Atom, ...]]:
@@ -65,6 +111,7 @@ def class_atoms(world: m.World) -> dict[str, tuple[m.Atom, ...]]:
 
 
 MAX_INDEXES = 256  # fact sets indexed per search before the index cache starts afresh
+PATCH_SHARE = 4  # an index is patched from the last one when under 1/PATCH_SHARE of the facts differ
 MAX_INTERNED = 4096  # fact and position sets kept unique per search before that table starts afresh
 
 
@@ -86,7 +133,7 @@ class GrowingTimeline(Timeline):
         super().__init__(model, steps)
         self.model = model
         self.classes = class_atoms(model.world)
-        self.indexes: dict[frozenset[m.Atom], dict[tuple, list[m.Atom]]] = {}  # shared by extensions
+        self.indexes = FactIndexes()  # shared by extensions
         self.interned: dict[frozenset, frozenset] = {}  # shared by extensions (see _intern)
         self._seen_states: dict[float, State] = {}
         self._seen_where: dict[tuple[str, float], str | None] = {}
@@ -94,11 +141,9 @@ class GrowingTimeline(Timeline):
     def state_at(self, t: float) -> State:
         if t not in self._seen_states:
             plain = super().state_at(t)
-            if plain.facts not in self.indexes:
-                self.indexes[plain.facts] = fact_index(plain.facts)
             positions = _intern(self.interned, plain.positions) if plain.positions is not None else None
             self._seen_states[t] = IndexedState(plain.facts, plain.world, positions, self.classes,
-                                                self.indexes[plain.facts])
+                                                self.indexes.of(plain.facts))
         return self._seen_states[t]
 
     def location_at(self, robot: str, t: float) -> str | None:
@@ -112,7 +157,7 @@ class GrowingTimeline(Timeline):
         new = object.__new__(GrowingTimeline)
         new.model, new.world, new._initial, new.classes = self.model, self.world, self._initial, self.classes
         new._model = self.model
-        new.indexes = self.indexes if len(self.indexes) < MAX_INDEXES else {}
+        new.indexes = self.indexes
         new.interned = self.interned if len(self.interned) < MAX_INTERNED else {}
         new.steps = sorted([*self.steps, step], key=lambda s: (s.end, s.start, s.process))
         new._travel = {**self._travel, step: self.model.processes.get(step.process)}

@@ -11,7 +11,9 @@ from party_model import party
 
 from compiler import model as m
 from runtime.greedy import construct
-from runtime.greedy_timeline import IndexedState, fact_index
+from runtime.greedy_deadends import _holds
+from runtime.greedy_timeline import FactIndexes, GrowingTimeline, IndexedState, fact_index
+from runtime.greedy_twins import Twins
 from runtime.plan import PlanStep
 from runtime.program import initial_program, progress, step_order
 from runtime.timeline import State, Timeline, by_predicate, same_value, solutions
@@ -65,6 +67,53 @@ def test_progress_keeps_the_timeline_of_its_steps() -> None:
     copy = replace(program, configs=program.configs[:1])  # as pruning and capping make them
     assert copy.timeline() is program.timeline()
     assert replace(program, steps=program.steps[:3]).timeline() is not program.timeline()
+
+
+@functools.cache
+def grown_states() -> tuple[State, ...]:
+    """The states of a timeline grown step by step, at every moment of every extension."""
+    model, _ = party()
+    timeline, out = GrowingTimeline(model, ()), []
+    for step in sorted(party_steps(), key=lambda s: s.start):
+        timeline = timeline.extend(step)
+        out += [timeline.state_at(t) for t in timeline.changes(-1, float("inf"))]
+    return tuple(out)
+
+
+def test_a_grown_timeline_gives_equal_fact_and_position_sets_one_object() -> None:
+    """What the caches keyed on a state's identity (candidates, twins, dead-end tests) count on."""
+    seen: dict[frozenset, frozenset] = {}
+    states = grown_states()
+    for state in states:
+        for atoms in (state.facts, state.positions):
+            assert seen.setdefault(atoms, atoms) is atoms
+    assert len(seen) < len(states)  # extensions replay states equal to their base's
+
+
+def test_patched_fact_indexes_list_the_facts_a_fresh_index_does() -> None:
+    indexes = FactIndexes()
+    for state in grown_states():
+        got, want = indexes.of(state.facts), fact_index(state.facts)
+        assert got.keys() == want.keys()
+        assert all(len(got[k]) == len(want[k]) and set(got[k]) == set(want[k]) for k in want)
+
+
+def test_patched_twin_signatures_are_the_fresh_ones() -> None:
+    model, _ = party()
+    patched = Twins(model)
+    for state in grown_states():
+        assert patched.signatures(state.facts) == Twins(model).signatures(state.facts)
+    assert patched.last is not None
+
+
+def test_a_ground_atom_holds_by_membership_as_by_solving() -> None:
+    """runtime.greedy_deadends' lookup: facts on individuals, data values, positions and classes alike."""
+    state = grown_states()[40]
+    atoms = [*list(state.facts)[:60], *(state.positions or ()), m.Atom(P, (A, B)),
+             m.Atom(P, (A, m.Const("1", "int")))]
+    atoms += [m.Atom(a.predicate, tuple(reversed(a.args))) for a in atoms if len(a.args) == 2]
+    assert any(_holds(a, state) for a in atoms) and not all(_holds(a, state) for a in atoms)
+    assert all(_holds(a, state) == state.holds(a, {}) for a in atoms)
 
 
 # ------------------------------------------------------------ matching ----
