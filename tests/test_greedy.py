@@ -141,7 +141,9 @@ def test_a_construction_cut_by_its_deadline_goes_on_to_the_same_plan() -> None:
         job.run(time.monotonic() + 0.02)
         runs += 1
     assert runs > 3 and job.next == 1  # cut many times, all in the first pass
-    assert _step_names(job.best(check=False)) == _step_names(party_plan())
+    uncut = Construction(model, goal, budget=0.0)  # the first pass alone (party_plan's budget runs more)
+    uncut.run(time.monotonic() + TIMEOUT)
+    assert _step_names(job.best(check=False)) == _step_names(uncut.best(check=False))
 
 
 def test_stop_cuts_the_pass_under_way() -> None:
