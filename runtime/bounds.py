@@ -4,7 +4,9 @@ Two bounds, the larger wins:
 - chain: the earliest the program can end if every atomic step takes its
   fixed time, no step waits for a resource, and a step that drives to a
   location cannot end before the closest capable robot could have got there
-  from its start (triangle inequality: earlier detours only add time);
+  from its start, nor before its robot could have got there from where its
+  last drive surely before it (earlier in a Sequence, on the same robot or
+  robot variable) left it (triangle inequality: detours only add time);
 - work: for each way the program may run (the branches of Choice and
   If-Then-Else, runtime.bound_options) the unavoidable work of that way,
   then the least over the ways. Of one way, the largest of:
@@ -95,6 +97,7 @@ class LowerBound:
 
 
 Walked = tuple[int, int, Ways]  # earliest end for successors, earliest end of all it releases, work
+Stop = tuple[int, frozenset[str], frozenset[str]]  # a drive's earliest end, its places, its robots
 
 
 class _Bounder:
@@ -115,6 +118,7 @@ class _Bounder:
         self.stack: list[str] = []
         self.scopes = [""]  # the composite run being walked: its own variables are named apart
         self.splits: set[str] = set()  # Split constructs walked: their branches come before nothing
+        self.trail: dict[m.Term, Stop] = {}  # robot term -> where its last sure drive left it, and when
         self.shared: dict[m.Var, set[str]] = {}  # robot variable -> robots that may fill it
         self.classes = part_classes(model)  # item classes some step holds without its whole robot
         self.sets = capable_sets(model)  # robot sets judged by runtime.bound_classes
@@ -124,6 +128,12 @@ class _Bounder:
         branches it releases (which only the goal's end waits for), and the work it surely needs."""
         if c is None:
             return start, start, Ways()
+        if not isinstance(c, FLOWING):  # its drives may not run, or not before what follows it
+            trail = dict(self.trail)
+            try:
+                return WALKERS[type(c)](self, c, start, env, path + (c.uri,))
+            finally:
+                self.trail = trail
         return WALKERS[type(c)](self, c, start, env, path + (c.uri,))
 
     def sequence(self, items: tuple[m.Construct, ...], start: int, env, path: Path) -> Walked:
@@ -142,11 +152,16 @@ class _Bounder:
         return not self.splits.intersection(visit[2][len(path):])
 
     def together(self, items: tuple[m.Construct, ...], start: int, env, path: Path) -> Walked:
-        """Children all from `start` (Split-Join): the latest end, all their work."""
+        """Children all from `start` (Split-Join): the latest end, all their work; after the join every
+        robot stands where its last drive in any child left it (each child's drives end before it)."""
         t, last, ways = start, start, Ways()
+        entry, after = self.trail, dict(self.trail)
         for child in items:
+            self.trail = dict(entry)
             end, released, more = self.end(child, start, env, path)
             t, last, ways = max(t, end), max(last, released), ways.then(more)
+            after.update((who, stop) for who, stop in self.trail.items() if entry.get(who) is not stop)
+        self.trail = after
         return t, last, ways
 
     def split(self, c: m.Split, start: int, env, path: Path) -> Walked:
@@ -171,8 +186,22 @@ class _Bounder:
         robots = agents(world, proc, args)
         places = self.places.of(proc, args) if proc.duration.travel_to else []
         work = self._step_work(proc, args, robots, places, start, path)
-        end = max(start, self.places.reach(robots, places)) + proc.duration.ticks
+        end = max(start, self.places.reach(robots, places), self._from_last(args.get(proc.agent), robots,
+                                                                             places)) + proc.duration.ticks
+        if proc.agent and places and robots:
+            self.trail[args[proc.agent]] = (end, frozenset(places), frozenset(r.uri for r in robots))
         return end, end, Ways(work)
+
+    def _from_last(self, who: m.Term | None, robots: list[m.Robot], places: list[str]) -> int:
+        """Earliest arrival at the step's places of its robot, driving from where its last sure drive
+        (earlier in a Sequence) left it: by then that robot stood at one of those places."""
+        stop = self.trail.get(who) if who is not None and places else None
+        if stop is None:
+            return 0
+        ended, there, able = stop
+        legs = [self.model.world.travel_ticks(r.uri, p, q) for r in robots if r.uri in able
+                for p in there for q in places]
+        return ended + min(legs, default=0)
 
     def _composite(self, proc: m.CompositeProcess, start: int, args: dict[str, m.Term], path: Path) -> Walked:
         """Walk a composite's body as one run of it (a recursive perform is cut off)."""
@@ -336,6 +365,7 @@ def _any_order(b: _Bounder, c: m.AnyOrder, start: int, env, path: Path) -> Walke
     return max(t, start + spans), max(last, start + spans), ways
 
 
+FLOWING = (m.Perform, m.Sequence, m.SplitJoin)  # constructs whose drives all end before their successors
 WALKERS: dict[type, Callable[..., Walked]] = {
     m.Perform: _Bounder.perform,
     m.Sequence: lambda b, c, s, e, p: b.sequence(c.children, s, e, p),

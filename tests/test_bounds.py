@@ -104,6 +104,27 @@ def test_a_robot_walks_through_its_visits_in_the_order_of_a_sequence() -> None:
     assert lower_bound(model, goal).ticks == 40 + 20 + 50 + 20
 
 
+def _drives_of_one_robot(first) -> tuple[m.ProcessModel, m.Goal]:
+    """Sequence(first(go far, wait), go near): every Go on one robot variable (any robot, 1 m/s)."""
+    go, wait = action("Go", 2, travel=True), action("Wait", 1)
+    who = m.Var(EX + "who", OP + "Robot")
+    far = perform(go, "p1", to=m.Const(EX + "far"), robot=who)
+    body = lambda a: m.Sequence(EX + "s", (first(far, perform(wait, "w", robot=who)),  # noqa: E731
+                                           perform(go, "p2", to=m.Const(EX + "near"), robot=who)))
+    return single_model(body, [go, wait])
+
+
+@pytest.mark.parametrize("first, chain", [
+    (lambda far, wait: far, 40 + 20 + 50 + 20),  # far (4 m), then the 5 m from far to near
+    (lambda far, wait: m.SplitJoin(EX + "sj", (far, wait)), 40 + 20 + 50 + 20),  # the join waits for far
+    (lambda far, wait: m.Choice(EX + "c", (far, wait)), 30 + 20),  # it may only wait: near from the start
+    (lambda far, wait: m.Split(EX + "sp", (far,)), 40 + 20),  # near may come first; the goal waits for far
+])
+def test_a_step_waits_for_its_robots_drive_from_where_its_last_sure_drive_left_it(first, chain: int) -> None:
+    model, goal = _drives_of_one_robot(first)
+    assert lower_bound(model, goal).chain == chain
+
+
 def test_too_many_fillings_are_shared_by_water_filling_among_the_robots_that_can() -> None:
     from builders import AMIGO_KIT, location, robot
 
