@@ -359,8 +359,12 @@ def _while(b: _Bounder, c: m.RepeatWhile, start: int, env, path: Path) -> Walked
 
 def _any_order(b: _Bounder, c: m.AnyOrder, start: int, env, path: Path) -> Walked:
     """Every child from `start`, and never overlapping: at least the sum of their own spans."""
-    late = 10 ** 9  # started this late, no child waits for a robot's first drive
-    spans = sum(b.end(x, late, env, path)[0] - late for x in c.children)  # the lock: Split branches aside
+    late, trail = 10 ** 9, b.trail  # started this late, no child waits for a robot's first drive
+    spans = 0
+    for x in c.children:
+        b.trail = {}  # nothing else drove before a child timed alone
+        spans += b.end(x, late, env, path)[0] - late  # the lock: Split branches aside
+    b.trail = trail
     t, last, ways = b.together(c.children, start, env, path)
     return max(t, start + spans), max(last, start + spans), ways
 

@@ -119,6 +119,8 @@ def _drives_of_one_robot(first) -> tuple[m.ProcessModel, m.Goal]:
     (lambda far, wait: m.SplitJoin(EX + "sj", (far, wait)), 40 + 20 + 50 + 20),  # the join waits for far
     (lambda far, wait: m.Choice(EX + "c", (far, wait)), 30 + 20),  # it may only wait: near from the start
     (lambda far, wait: m.Split(EX + "sp", (far,)), 40 + 20),  # near may come first; the goal waits for far
+    (lambda far, wait: m.AnyOrder(EX + "ao", (m.Sequence(EX + "fw", (far, wait)), wait)), 40 + 20 + 10
+     + 20),  # far and its wait, then near from anywhere: an Any-Order keeps its drives to itself
 ])
 def test_a_step_waits_for_its_robots_drive_from_where_its_last_sure_drive_left_it(first, chain: int) -> None:
     model, goal = _drives_of_one_robot(first)
