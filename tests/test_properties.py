@@ -6,11 +6,9 @@
 Example counts keep the file near a minute on a loaded 2-core machine. The
 default run draws the same examples every time (a CI run is red only for a
 change, not for a lucky draw); OWLSPLAN_PROPERTY_SCALE=N runs N times as many,
-drawn at random (a long search for bugs). Known open case: the interpreter
-makes a construct wait for Split children nested inside it (only a Split
-directly in a Sequence or an Any-Order releases what follows), while the
-encodings let them run past it, so a random search may find a planner's
-plan for Sequence(Sequence(a, Split(b)), c) with c beside b rejected.
+drawn at random (a long search for bugs). Nested Splits (a plan with c
+beside b for Sequence(Sequence(a, Split(b)), c)) are checked shape by shape in
+tests/test_split_nested.py.
 """
 
 from __future__ import annotations
