@@ -103,7 +103,7 @@ class DeadEnds:
     def available(self, atom: m.Atom, states: list[State]) -> bool:
         """Whether an instance of `atom` (its variables typed) holds in one of `states` (remembered)."""
         if _plain(atom):
-            return any(atom in s.facts for s in states)
+            return any(_member(atom, s) for s in states)
         key = (atom, tuple(id(s.facts) for s in states))
         if key not in self.seen:
             if len(self.seen) > MAX_REMEMBERED:
@@ -266,21 +266,28 @@ def _canonical_args(p: m.Perform, env: Env) -> tuple[tuple[str, m.Term], ...]:
 
 
 def _plain(atom: m.Atom) -> bool:
-    """Whether the atom holds in a state exactly when it is one of its facts.
+    """Whether the atom's truth in a state is a membership test (`_member`).
 
     So for a ground atom on individuals (their values match by equality), of two
-    arguments or more (no class membership) and not a robot's position (kept
-    beside the facts) nor a finished atom (it matches longer facts): the
-    membership test that replaces solving it, which the dead-end tests ask for
-    every drink in every future state.
+    arguments or more (no class membership) and not a finished atom (it matches
+    longer facts): the test that replaces solving it, which the dead-end tests
+    ask for every drink in every future state.
     """
-    return len(atom.args) > 1 and atom.predicate not in (AT, m.FINISHED) and \
+    return len(atom.args) > 1 and atom.predicate != m.FINISHED and \
         all(isinstance(a, m.Const) and a.datatype is None for a in atom.args)
 
 
+def _member(atom: m.Atom, state: State) -> bool:
+    """Whether a `_plain` atom holds in `state`: a robot's place is among the positions when the state
+    has them (State.candidates drops the world's), anything else among the facts."""
+    if atom.predicate == AT and state.positions is not None and str(atom.args[0].value) in state.world.robots:
+        return atom in state.positions
+    return atom in state.facts
+
+
 def _holds(atom: m.Atom, state: State) -> bool:
-    """Whether a ground atom holds in `state` (State.holds, by membership when `_plain`)."""
-    return atom in state.facts if _plain(atom) else state.holds(atom, {})
+    """Whether a ground atom holds in `state` (State.holds; by membership when `_plain`)."""
+    return _member(atom, state) if _plain(atom) else state.holds(atom, {})
 
 
 def _key(atom: m.Atom) -> tuple[str, int]:

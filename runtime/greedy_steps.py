@@ -15,6 +15,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 
 from compiler import model as m
+from compiler.world import AT
 from runtime.baseline_steps import Held, Placed, Scheduler, assignments
 from runtime.deadends import positive_conjuncts
 from runtime.greedy_frontier import Entered, frontier
@@ -52,6 +53,7 @@ class QuickScheduler(Scheduler):
     memo: dict[tuple, Placed | None] = field(default_factory=dict)  # (time, process, args) -> placed
     busy: dict[tuple[int, int], frozenset[str]] = field(default_factory=dict)  # see `held_over`
     drafts: dict[tuple, tuple] = field(default_factory=dict)  # see `draft`: pass one dict to all nodes
+    placing: dict[str, bool] = field(default_factory=dict)  # see `place_key`: one for all nodes too
 
     def at(self, t: int, proc: m.AtomicProcess, args: dict[str, m.Const], robot: str | None,
            perform: str) -> Placed | None:
@@ -82,16 +84,18 @@ class QuickScheduler(Scheduler):
         """The step at `t` with its duration if its preconditions hold then (Scheduler._at before it
         takes resources), remembered across search nodes.
 
-        It depends only on the state at `t` (its facts and positions, one object per content in
-        a search: runtime.greedy_timeline) and, for a drive, on where the robot starts; the search
+        It depends only on the state at `t` (its facts, and its positions if the preconditions name
+        places: `place_key`; one object per content in a search, runtime.greedy_timeline) and, for a
+        drive, on where the robot starts; the search
         asks again at every node for the Performs that wait, in states the last step left alone.
         """
         state = self.state(t)
+        where = place_key(proc, state, self.placing)
         drives = robot is not None and proc.duration.travel_to is not None
         origin = self.timeline.location_at(robot, t) if drives else None  # type: ignore[arg-type]
-        key = (t, proc.uri, args, id(state.facts), id(state.positions), origin)
+        key = (t, proc.uri, args, id(state.facts), id(where), origin)
         hit = self.drafts.get(key)
-        if hit is not None and hit[0] is state.facts and hit[1] is state.positions:
+        if hit is not None and hit[0] is state.facts and hit[1] is where:
             return hit[2]
         step = PlanStep(t, 0, proc.uri, args, robot, ())
         if state.holds(proc.preconditions, step_env(proc, step)):
@@ -101,7 +105,7 @@ class QuickScheduler(Scheduler):
             step = None
         if len(self.drafts) > MAX_DRAFTS:
             self.drafts.clear()
-        self.drafts[key] = (state.facts, state.positions, step)
+        self.drafts[key] = (state.facts, where, step)
         return step
 
     def held_over(self, start: int, end: int) -> frozenset[str]:
@@ -129,6 +133,18 @@ class QuickScheduler(Scheduler):
 
 
 
+def place_key(proc: m.AtomicProcess, state: State, table: dict[str, bool]) -> frozenset[m.Atom] | None:
+    """What of a state's robot positions the process's preconditions can read: all of them if they
+    name a place (op:at), else nothing (a PickUp's answers then hold however the others drive).
+
+    `table` remembers per process whether they do.
+    """
+    names = table.get(proc.uri)
+    if names is None:
+        names = table[proc.uri] = any(a.predicate == AT for a in m.atoms(proc.preconditions))
+    return state.positions if names else None
+
+
 def _param_env(proc: m.AtomicProcess, w: Waiting, env: Env) -> Env:
     """The process's parameter variables bound to what the Perform and its configuration fix."""
     out: Env = {}
@@ -151,6 +167,7 @@ class Grounder:
     demands: dict[tuple, list[Demand]] = field(default_factory=dict)  # (process, args) -> demands
     found: dict[tuple, tuple[frozenset, list, frozenset | None]] = field(default_factory=dict)  # `candidates`
     drafts: dict[tuple, tuple] = field(default_factory=dict)  # QuickScheduler.draft's, for all nodes
+    placing: dict[str, bool] = field(default_factory=dict)  # see `place_key`
 
     def __post_init__(self) -> None:
         self.types = {i.uri: i.types for i in self.model.world.individuals()}
@@ -289,9 +306,10 @@ class Grounder:
         the types (and pools) of its open ones, so the PickUps of a dozen guests'
         instances share one answer.
         """
-        key = (id(state.facts), id(state.positions), self.alike(w, env))
+        where = place_key(proc, state, self.placing)
+        key = (id(state.facts), id(where), self.alike(w, env))
         hit = self.found.get(key)
-        if hit is not None and hit[0] is state.facts and hit[2] is state.positions:
+        if hit is not None and hit[0] is state.facts and hit[2] is where:
             return hit[1]
         out = []
         for values in solutions(self.need(proc), state, _param_env(proc, w, env)):
@@ -300,7 +318,7 @@ class Grounder:
                         for args in self.complete(proc, w, values)]
         if len(self.found) > MAX_FOUND:
             self.found.clear()
-        self.found[key] = (state.facts, out, state.positions)
+        self.found[key] = (state.facts, out, where)
         return out
 
 
@@ -322,7 +340,7 @@ def options(program: Program, held: Held, timeline: Timeline, grounder: Grounder
     floor = max((s.start for s in program.steps), default=0)
     live = tuple(h for h in held if h[2] > floor)  # nothing ending by the floor can block a step
     sched = QuickScheduler(program.model, timeline, live, floor, known=grounder.demands,
-                           drafts=grounder.drafts)
+                           drafts=grounder.drafts, placing=grounder.placing)
     classes = _classes(twins, sched, program, timeline, floor, named) if twins else None
     ends = sorted({e for _, _, e in live})
     out: dict[tuple, Option] = {}

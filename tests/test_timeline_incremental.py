@@ -10,6 +10,7 @@ import pytest
 from party_model import party
 
 from compiler import model as m
+from compiler.world import AT
 from runtime.greedy import construct
 from runtime.greedy_deadends import _holds
 from runtime.greedy_timeline import FactIndexes, GrowingTimeline, IndexedState, fact_index
@@ -109,7 +110,9 @@ def test_patched_twin_signatures_are_the_fresh_ones() -> None:
 def test_a_ground_atom_holds_by_membership_as_by_solving() -> None:
     """runtime.greedy_deadends' lookup: facts on individuals, data values, positions and classes alike."""
     state = grown_states()[40]
-    atoms = [*list(state.facts)[:60], *(state.positions or ()), m.Atom(P, (A, B)),
+    placed = [f for f in state.facts if f.predicate == AT]  # robots' among them: moved to the positions
+    assert any(str(f.args[0].value) in state.world.robots for f in placed)
+    atoms = [*placed, *list(state.facts)[:60], *(state.positions or ()), m.Atom(P, (A, B)),
              m.Atom(P, (A, m.Const("1", "int")))]
     atoms += [m.Atom(a.predicate, tuple(reversed(a.args))) for a in atoms if len(a.args) == 2]
     assert any(_holds(a, state) for a in atoms) and not all(_holds(a, state) for a in atoms)
