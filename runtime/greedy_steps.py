@@ -66,7 +66,10 @@ class QuickScheduler(Scheduler):
             items = self.assign(draft) if draft is not None else None
             self.memo[key] = (draft, items) if items is not None else None
         hit = self.memo[key]
-        return (replace(hit[0], path=(perform,)), hit[1]) if hit is not None else None
+        if hit is None:
+            return None
+        step = hit[0]  # a copy with the Perform's path (dataclasses.replace is slow, this runs a lot)
+        return PlanStep(step.start, step.duration, step.process, step.args, step.robot, (perform,)), hit[1]
 
     def blocked(self, t: int, proc: m.AtomicProcess, args: tuple, robot: str | None) -> bool:
         """Whether every item some demand of the step could take is held across `t` (so `assign` fails).
@@ -235,7 +238,11 @@ class Grounder:
             value = values.get(param.var)
             return [value] if value is not None else self.pool(proc, param, term)
 
-        yield from assignments((uri, options(uri, term)) for uri, term in w.perform.args)
+        pools = [(uri, options(uri, term)) for uri, term in w.perform.args]
+        if all(pool is None or len(pool) == 1 for _, pool in pools):  # the usual case: one assignment
+            yield {uri: pool[0] for uri, pool in pools if pool is not None}
+            return
+        yield from assignments(pools)
 
     def actor(self, proc: m.AtomicProcess, args: dict[str, m.Const]) -> str | None:
         """The acting robot's URI; None for agent-less steps, "" when it is not a capable robot."""
