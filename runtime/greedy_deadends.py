@@ -193,13 +193,12 @@ class DeadEnds:
         fresh = {v: c for v, c in new.items() if v not in env}
         if not fresh:
             return False
-        both = {**env, **fresh}
         touched = {id(p): p for v in fresh for p in outlook.get(v, ())}
         for node in entered:
             index = self.inside(node, env)
             touched.update({id(p): p for v in fresh for p in index.get(v, ())})
         for p in touched.values():
-            dead, rigid = self.reading(p, both)
+            dead, rigid = self.reading(p, _own_values(p, env, fresh))
             if dead or any(not self.available(a, states) for a in rigid):
                 return True
         return False
@@ -249,6 +248,20 @@ class DeadEnds:
         """Individuals of a variable's type."""
         return [m.Const(uri) for uri, types in self.grounder.types.items()
                 if v.type == THING or v.type in types]
+
+
+def _own_values(p: m.Perform, env: Env, fresh: Env) -> Env:
+    """The values `env` and then `fresh` give the Perform's variables (what `reading` reads of
+    both; a configuration binds hundreds of variables on a big party, too many to copy per option)."""
+    out: Env = {}
+    for _, t in p.args:
+        if isinstance(t, m.Var):
+            value = fresh.get(t)
+            if value is None:
+                value = env.get(t)
+            if value is not None:
+                out[t] = value
+    return out
 
 
 def _canonical_args(p: m.Perform, env: Env) -> tuple[tuple[str, m.Term], ...]:
@@ -346,8 +359,9 @@ def clobbers(step_proc: m.AtomicProcess, step_env: Env, robot: str | None, own: 
     """Whether the step destroys a fact (from `needed_now`) that another must-run step needs."""
     gone = _deletes(step_proc, step_env)
     target = _target(step_proc, step_env) if robot is not None else None
-    for p, atom in needed:
-        if p != own and (atom in gone or (target is not None and atom.predicate == AT and
-                                          atom.args[0] == m.Const(robot) and atom.args[1] != target)):
+    mover = m.Const(robot) if target is not None else None
+    for p, atom in needed:  # the Performs compared last: equal ones compare every argument
+        if (atom in gone or (mover is not None and atom.predicate == AT and atom.args[0] == mover and
+                             atom.args[1] != target)) and p != own:
             return True
     return False
