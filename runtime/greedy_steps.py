@@ -171,6 +171,7 @@ class Grounder:
     found: dict[tuple, tuple[frozenset, list, frozenset | None]] = field(default_factory=dict)  # `candidates`
     drafts: dict[tuple, tuple] = field(default_factory=dict)  # QuickScheduler.draft's, for all nodes
     placing: dict[str, bool] = field(default_factory=dict)  # see `place_key`
+    actors: dict[tuple[str, str], str] = field(default_factory=dict)  # see `actor`
 
     def __post_init__(self) -> None:
         self.types = {i.uri: i.types for i in self.model.world.individuals()}
@@ -249,10 +250,12 @@ class Grounder:
         agent = args.get(proc.agent) if proc.agent else None
         if agent is None:
             return None
-        robot = self.model.world.robots.get(str(agent.value))
-        if robot is None or not all(robot.has_capability(c) for c in proc.requires):
-            return ""
-        return robot.uri
+        key = (proc.uri, str(agent.value))
+        if key not in self.actors:  # the capability test, once per process and robot
+            robot = self.model.world.robots.get(key[1])
+            capable = robot is not None and all(robot.has_capability(c) for c in proc.requires)
+            self.actors[key] = robot.uri if capable else ""  # type: ignore[union-attr]
+        return self.actors[key]
 
     def placed(self, w: Waiting, env: Env, sched: QuickScheduler, times: list[int],
                classes: Classes | None = None) -> list[Placed]:
