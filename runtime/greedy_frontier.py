@@ -28,8 +28,8 @@ from runtime.program import (
     Seen,
     Seq,
     Waiting,
-    _advance,
-    _final,
+    _advances,
+    _complete,
     end,
     enter,
 )
@@ -59,14 +59,10 @@ def _parts(node: Node, env: frozenset, ctx: Ctx, seen: Seen) -> list[Node]:
     if isinstance(node, Par):
         return list(node.branches)
     if isinstance(node, Seq):
-        parts = [node.current, *node.detached]
-        nxt = _advance(node, ctx)
-        if nxt is not None and _final(node.current, env, ctx, seen):
-            parts.append(nxt)
-        return parts
+        return [node.current, *node.detached, *_advances(node, env, ctx, seen)]
     if isinstance(node, AnyOrd):
         parts = [node.current] if node.current is not None else []
-        if node.current is None or _final(node.current, env, ctx, seen):
+        if node.current is None or _complete(node.current, env, ctx, seen):
             parts += [Pending(c, node.tag, end(node)) for c in node.pending]
         return parts
     return []
