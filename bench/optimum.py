@@ -10,7 +10,11 @@ process of its own, batch.cell): aries-opt on the htn encoding under
 (runtime.planning.plan_compiled, planner "auto", under --timeout, default 60
 s as in `plan`). A row per problem shows aries-opt's proven optimum and how
 long the proof took, the default's makespan and planning time, the lower
-bound (runtime.bounds) and the ratio default / optimum - 1; a catalogue row
+bound (runtime.bounds) and the ratio default / optimum - 1. Where aries-opt
+proves nothing (a timeout, a crash), a proof by the default itself counts
+and says so: an engine inside it proved its plan optimal (`auto`), or its
+makespan meets the lower bound (`bound`); these give a ratio of 0 by
+construction, so the summing-up line counts them apart. A catalogue row
 also shows expected.json's makespan (the optimum where it is marked
 `optimal_only`, the makespan of every plan otherwise). The "no plan"
 catalogue cases (C1.2, C2.2, D1.3) run too: their row says what each cell
@@ -150,16 +154,49 @@ def _ratio(span: float | None, optimum: float | None) -> float | None:
     return round(span / optimum - 1, 4) if span is not None and optimum else None
 
 
+def _by_prover(opt: dict[str, Any], dflt: dict[str, Any], span: float | None) -> float | None:
+    """aries-opt's makespan where it proved it optimal."""
+    return opt.get("makespan_s") if opt.get("status") == "optimal" else None
+
+
+def _by_pipeline(opt: dict[str, Any], dflt: dict[str, Any], span: float | None) -> float | None:
+    """The default's makespan where an engine inside it (aries) proved it optimal."""
+    return span if dflt.get("status") == "optimal" else None
+
+
+def _by_bound(opt: dict[str, Any], dflt: dict[str, Any], span: float | None) -> float | None:
+    """The default's makespan where it meets the lower bound: no plan can be shorter."""
+    bound = dflt.get("bound_s")
+    return span if span is not None and bound is not None and abs(span - bound) < 1e-6 else None
+
+
+# who proves a problem's optimum, first come first served: aries-opt's proof is the measurement asked
+# for; where it has none (a timeout on a loop, a crash), a proof inside the default pipeline or a
+# plan at the lower bound is a proof too, though one that gives the default a ratio of 0 by construction
+PROOFS = (("aries-opt", _by_prover), ("auto", _by_pipeline), ("bound", _by_bound))
+
+
+def proven_optimum(opt: dict[str, Any], dflt: dict[str, Any], span: float | None) -> tuple[float | None,
+                                                                                            str | None]:
+    """The problem's proven optimal makespan (s) and which entry of PROOFS proved it; (None, None)."""
+    for name, proof in PROOFS:
+        optimum = proof(opt, dflt, span)
+        if optimum is not None:
+            return optimum, name
+    return None, None
+
+
 def problem_row(problem: Problem, opt: dict[str, Any] | None, dflt: dict[str, Any] | None) -> dict[str, Any]:
     """One problem's row from its two results lines (None: the backend could not run that cell)."""
     opt_line, dflt_line = opt or {}, dflt or {}
-    optimum = opt_line.get("makespan_s") if opt_line.get("status") == "optimal" else None
     span = dflt_line.get("makespan_s") if dflt_line.get("status") in SOLVED else None
+    optimum, proved_by = proven_optimum(opt_line, dflt_line, span)
     ratio = _ratio(span, optimum)
     return {"problem": problem.name, "kind": "party" if problem.folder is None else "catalogue",
             "instance": problem.instance.id, "expected_s": problem.expected_s,
             "solvable": problem.expected.get("solvable"),
             "optimum_status": opt_line.get("status", "not-run"), "optimum_s": optimum,
+            "optimum_by": proved_by,
             "optimum_plan_s": opt_line.get("plan_s"), "optimum_message": opt_line.get("message") or "",
             "default_status": dflt_line.get("status", "not-run"), "makespan_s": span,
             "plan_s": dflt_line.get("plan_s"), "first_plan_s": dflt_line.get("first_plan_s"),
@@ -167,14 +204,16 @@ def problem_row(problem: Problem, opt: dict[str, Any] | None, dflt: dict[str, An
             "bound_s": opt_line.get("bound_s", dflt_line.get("bound_s")),
             "gap": dflt_line.get("gap") if span is not None else None,
             "to_optimum": ratio, "within": None if ratio is None else ratio <= TARGET,
-            "shown": _verdict(problem, opt, dflt, ratio)}
+            "shown": _verdict(problem, opt, dflt, ratio, proved_by)}
 
 
 def _verdict(problem: Problem, opt: dict[str, Any] | None, dflt: dict[str, Any] | None,
-             ratio: float | None) -> str:
+             ratio: float | None, proved_by: str | None) -> str:
     """The row's last column: within or over the target, or why there is no ratio."""
     if ratio is not None:
-        return f"within {TARGET:.0%}" if ratio <= TARGET else f"OVER {TARGET:.0%}"
+        judged = f"within {TARGET:.0%}" if ratio <= TARGET else f"OVER {TARGET:.0%}"
+        return judged if proved_by == OPTIMUM[0] else f"{judged} (optimum by {proved_by}; aries-opt " \
+                                                      f"{_failure(opt)[:40]})"
     both = [line.get("status") if line else None for line in (opt, dflt)]
     if both == ["no-plan", "no-plan"]:
         said = "as expected" if problem.expected.get("solvable") is False else "expected a plan"
@@ -196,7 +235,9 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """The run in figures: problems, proven optima, how many defaults are within the target, the worst."""
     proven = [r for r in rows if r["to_optimum"] is not None]
     worst = max(proven, key=lambda r: r["to_optimum"], default=None)
-    return {"problems": len(rows), "proven": len(proven), "within": sum(r["within"] for r in proven),
+    return {"problems": len(rows), "proven": len(proven),
+            "proven_by": {name: sum(r["optimum_by"] == name for r in proven) for name, _ in PROOFS},
+            "within": sum(r["within"] for r in proven),
             "target": TARGET, "worst_problem": worst["problem"] if worst else None,
             "worst_to_optimum": worst["to_optimum"] if worst else None,
             "no_plan": sum(r["optimum_status"] == "no-plan" and r["default_status"] == "no-plan"
@@ -205,7 +246,7 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def _mismatch(row: dict[str, Any]) -> bool:
-    """Whether aries-opt's proven optimum differs from expected.json's makespan (both known)."""
+    """Whether the proven optimum differs from expected.json's makespan (both known)."""
     return row["optimum_s"] is not None and row["expected_s"] is not None and \
         abs(row["optimum_s"] - row["expected_s"]) > 1e-6
 
@@ -216,7 +257,9 @@ def summary_line(total: dict[str, Any]) -> str:
         f", worst {total['worst_to_optimum']:+.1%} ({total['worst_problem']})"
     mismatch = "" if not total["optimum_mismatches"] else \
         f"; optimum differs from expected.json on {', '.join(total['optimum_mismatches'])}"
-    return (f"{total['problems']} problems, {total['proven']} with a proven optimum: the default within "
+    by = ", ".join(f"{n} by {name}" for name, n in total["proven_by"].items() if n)
+    return (f"{total['problems']} problems, {total['proven']} with a proven optimum ({by or 'none'}): "
+            f"the default within "
             f"{total['target']:.0%} of it on {total['within']}{worst}; {total['no_plan']} without a plan"
             f"{mismatch}\n")
 

@@ -40,10 +40,12 @@ def test_a_small_run_puts_the_proven_optimum_next_to_the_default_and_resumes(tmp
     for name, optimum in (("A1.4", 10.0), ("C3", 14.0)):  # expected.json's optimal makespans
         row = rows[name]
         assert row["optimum_status"] == "optimal" and row["optimum_s"] == row["expected_s"] == optimum, row
+        assert row["optimum_by"] == "aries-opt"
         assert row["to_optimum"] == pytest.approx(row["makespan_s"] / optimum - 1, abs=1e-4)
         assert row["within"] == (row["to_optimum"] <= 0.10) and row["bound_s"] <= optimum
     party = rows["party 2x1"]  # aries-opt proves no party in 2 s; the default still plans it
     assert party["optimum_s"] is None and party["to_optimum"] is None and party["within"] is None
+    assert party["optimum_by"] is None and party["gap"] > 0  # above its bound: no proof by the bound
     assert party["default_status"] == "solved" and party["makespan_s"] >= party["bound_s"] > 0
     total = doc["summary"]
     assert (total["problems"], total["proven"], total["optimum_mismatches"]) == (3, 2, [])
@@ -55,7 +57,7 @@ def test_a_small_run_puts_the_proven_optimum_next_to_the_default_and_resumes(tmp
     assert "0 cells to run" in again.err and len(read_results(tmp_path)) == 6
     lines = again.out.splitlines()
     assert lines[2].split()[:2] == ["C3", "14.0"] and "no proven optimum: aries-opt timeout" in lines[3]
-    assert lines[-1].startswith("3 problems, 2 with a proven optimum")
+    assert lines[-1].startswith("3 problems, 2 with a proven optimum (2 by aries-opt)")
 
 
 def _line(status: str, makespan_s: float | None = None, message: str = "") -> dict:
@@ -71,12 +73,22 @@ def test_rows_judge_the_ratio_against_ten_percent_and_flag_an_optimum_off_expect
     none = bench_optimum.problem_row(c12, _line("no-plan", message="no plan: no object of class X"),
                                      _line("no-plan", message="no plan: no object of class X"))
     assert none["shown"] == "no plan (as expected): no object of class X" and none["to_optimum"] is None
-    unrun = bench_optimum.problem_row(a14, None, _line("solved", 10.0))
+    unrun = bench_optimum.problem_row(a14, None, _line("solved", 10.0))  # above the bound: no proof
     assert unrun["optimum_status"] == "not-run" and "could not run" in unrun["shown"]
-    total = bench_optimum.summary([over, edge, none, unrun])
-    assert (total["proven"], total["within"], total["no_plan"]) == (2, 1, 1)
+    assert unrun["optimum_s"] is None and unrun["optimum_by"] is None
+    tight = bench_optimum.problem_row(a14, _line("timeout"), _line("solved", 9.0))  # at the bound 9.0
+    assert (tight["optimum_s"], tight["optimum_by"], tight["to_optimum"]) == (9.0, "bound", 0.0)
+    assert tight["shown"] == "within 10% (optimum by bound; aries-opt timeout)"
+    inside = bench_optimum.problem_row(a14, _line("crash", message="boom"), _line("optimal", 10.0))
+    assert (inside["optimum_s"], inside["optimum_by"]) == (10.0, "auto")
+    total = bench_optimum.summary([over, edge, none, unrun, tight, inside])
+    assert (total["proven"], total["within"], total["no_plan"]) == (4, 3, 1)
+    assert total["proven_by"] == {"aries-opt": 2, "auto": 1, "bound": 1}
     assert (total["worst_problem"], total["worst_to_optimum"]) == ("A1.4", 0.15)
-    assert total["optimum_mismatches"] == ["A1.4"]  # edge: 12.0 proven, expected.json says 10.0
+    assert total["optimum_mismatches"] == ["A1.4", "A1.4"]  # edge's 12.0 and tight's 9.0, expected 10.0
+    assert bench_optimum.summary_line(total).startswith(
+        "6 problems, 4 with a proven optimum (2 by aries-opt, 1 by auto, 1 by bound): the default within "
+        "10% of it on 3, worst +15.0% (A1.4); 1 without a plan; optimum differs")
 
 
 def test_problems_are_the_catalogue_folders_and_bench_plans_parties() -> None:
