@@ -99,7 +99,7 @@ def _pipeline(cell: Cell, comp: Compilation, record: dict[str, Any]) -> Plan | N
                       plan_s=round(time.perf_counter() - t0, 3))
         return None
     first = result.first_plan_seconds
-    record.update(status="optimal" if result.optimal else "solved",
+    record.update(status="optimal" if result.optimal else "solved", optimal_by=result.proof or None,
                   message=_summary(result),
                   plan_s=round(result.planning_seconds, 3),
                   first_plan_s=None if first is None else round(first, 3),

@@ -61,6 +61,7 @@ from batch.matrix import Cell, Instance, grid_instances, place_cell  # noqa: E40
 from batch.pseudo import AUTO  # noqa: E402
 from batch.results import read_results  # noqa: E402
 from compiler.errors import OwlsError, UsageError  # noqa: E402
+from runtime.planning import BOUND_PROOF  # noqa: E402
 
 FORMAT = "owlsplan-bench-optimum/1"
 CATALOGUE = ROOT / "domains" / "catalogue"
@@ -161,7 +162,7 @@ def _by_prover(opt: dict[str, Any], dflt: dict[str, Any], span: float | None) ->
 
 def _by_pipeline(opt: dict[str, Any], dflt: dict[str, Any], span: float | None) -> float | None:
     """The default's makespan where an engine inside it (aries) proved it optimal."""
-    return span if dflt.get("status") == "optimal" else None
+    return span if dflt.get("status") == "optimal" and dflt.get("optimal_by") != BOUND_PROOF else None
 
 
 def _by_bound(opt: dict[str, Any], dflt: dict[str, Any], span: float | None) -> float | None:

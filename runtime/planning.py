@@ -41,6 +41,9 @@ log = logging.getLogger(__name__)
 SEED_PLANNER = "greedy"  # runtime.greedy: the constructive planner behind `auto`'s first plan
 SEED_SHARE = 0.5  # of the timeout: the constructive planner's first plan and other rules when it runs alone
 FIRST_SHARE = 0.2  # of the timeout: a first plan in the foreground before an engine starts; later, beside it
+BOUND_PROOF = "lower bound"  # the plan's makespan equals the lower bound: optimal, whatever the engines said
+RETRY_SHARE, RETRIES = 0.1, 2  # an engine failing within this share of its timeout is run again, at most
+# RETRIES times: aries's server panics at random (11 of 20 aries-opt runs on catalogue B3, up-aries 0.5.0)
 POLISH_SHARE, MIN_POLISH_SECONDS, MAX_POLISH_SECONDS = 0.3, 1.5, 10.0  # one party replay: ~0.5 s CPU
 
 
@@ -57,12 +60,16 @@ class PlanResult:
     plan: Plan
     compilation: Compilation
     bound: LowerBound
-    optimal: bool  # proven optimal (makespan) by the planner
+    proof: str  # who proved the makespan optimal: an engine's name, BOUND_PROOF, or "" (no proof)
     planning_seconds: float
     attempts: list[PlanningOutcome] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     first_plan_seconds: float | None = None  # wall time until the first valid plan
     polished_from: int | None = None  # makespan (ticks) before local search shortened it
+
+    @property
+    def optimal(self) -> bool:
+        return bool(self.proof)
 
     @property
     def gap(self) -> float:
@@ -115,8 +122,8 @@ def _failure(attempts: list[PlanningOutcome], timeout: float, goal: str, notes: 
         return NoPlan(f"{prover} proved that {goal} has no plan", NoPlan.PROVEN)
     if any(a.status is PlanStatus.TIMEOUT for a in attempts) and not notes:
         return NoPlan(f"no plan found within {timeout:g} s (a longer --timeout may find one)", NoPlan.TIMEOUT)
-    said = "; ".join(notes) if notes else "; ".join(
-        f"{a.planner}: {a.message or a.status.value}" for a in attempts)
+    said = "; ".join(notes) if notes else "; ".join(dict.fromkeys(  # a retried engine's crash once
+        f"{a.planner}: {a.message or a.status.value}" for a in attempts))
     return NoPlan(f"every planner failed ({said})", NoPlan.FAILED)
 
 
@@ -133,19 +140,15 @@ def _outcome(job, comp: Compilation, t0: float) -> PlanningOutcome:
 
 def _engine_plan(comp: Compilation, specs: list[PlannerSpec], timeout: float, improve: float,
                  attempts: list[PlanningOutcome], notes: list[str], strict: bool,
-                 optimal: bool, alongside=None) -> PlanningOutcome | None:
+                 alongside=None) -> PlanningOutcome | None:
     """The first validated plan of the planners in turn; failures go to `attempts` and `notes`.
 
     `alongside` runs beside the first planner only (runtime.planners.solve).
     """
     for spec in specs:
-        outcome = solve(comp.compiled, spec.name, timeout, improve, alongside=alongside)
+        outcome = _solve_retried(comp, spec, timeout, improve, attempts, alongside)
         alongside = None
-        attempts.append(outcome)
-        log.info("%s: %s in %.2f s %s", spec.name, outcome.status.value, outcome.seconds, outcome.message)
         if not outcome.status.solved:
-            if optimal and spec.proves == "makespan":
-                notes.append(f"{spec.name} could not prove an optimum within {timeout:g} s")
             continue
         violation = _check(outcome, comp)
         if not violation:
@@ -156,6 +159,40 @@ def _engine_plan(comp: Compilation, specs: list[PlannerSpec], timeout: float, im
         notes.append(msg)
         log.warning(msg)
     return None
+
+
+def _solve_retried(comp: Compilation, spec: PlannerSpec, timeout: float, improve: float,
+                   attempts: list[PlanningOutcome], alongside=None) -> PlanningOutcome:
+    """One engine's outcome; an early failure (a crash) is run again, up to RETRIES times, each
+    attempt recorded."""
+    for _ in range(RETRIES + 1):
+        outcome = solve(comp.compiled, spec.name, timeout, improve, alongside=alongside)
+        alongside = None  # it ran beside the first attempt
+        attempts.append(outcome)
+        log.info("%s: %s in %.2f s %s", spec.name, outcome.status.value, outcome.seconds, outcome.message)
+        if outcome.status is not PlanStatus.ERROR or outcome.seconds >= RETRY_SHARE * timeout:
+            break
+    return outcome
+
+
+def _no_proof(attempts: list[PlanningOutcome], timeout: float) -> str:
+    """Why `--optimal` got no proof: what each engine that proves makespans did."""
+    provers = [a for a in attempts
+               if a.planner != SEED_PLANNER and create_planner(a.planner).proves == "makespan"]
+    if not provers:
+        return "no proven optimum: no installed engine proves makespans"
+    return "no proven optimum (" + "; ".join(dict.fromkeys(_why_unproven(a, timeout) for a in provers)) + ")"
+
+
+def _why_unproven(attempt: PlanningOutcome, timeout: float) -> str:
+    if attempt.status is PlanStatus.TIMEOUT:
+        return f"{attempt.planner}: none within {timeout:g} s"
+    if attempt.status is PlanStatus.ERROR:
+        lines = attempt.message.strip().splitlines() or ["no message"]
+        return f"{attempt.planner} failed: {lines[0][:100]}"
+    if attempt.status is PlanStatus.SOLVED_OPTIMALLY:
+        return f"{attempt.planner}: a proof for a longer plan"  # its plan was invalid
+    return f"{attempt.planner}: a plan, not proven"
 
 
 def polish_seconds(elapsed: float) -> float:
@@ -206,7 +243,7 @@ def plan_compiled(
         side.first(FIRST_SHARE * timeout if engines else timeout)
         if not engines:
             side.run(lambda: True, beside=False)  # nothing to run beside
-    found = _engine_plan(comp, engines, timeout, improve, attempts, notes, planner != "auto", optimal,
+    found = _engine_plan(comp, engines, timeout, improve, attempts, notes, planner != "auto",
                          side.run if side else None)
     seed = side.outcome if side is not None else None
     if seed is not None:
@@ -217,17 +254,27 @@ def plan_compiled(
     if planner == "auto" and not engines:
         notes.append(f"no installed engine takes the {_encoding(comp)} encoding: list scheduling alone")
     best = min(solved, key=lambda o: objective(o.plan))
-    proven = found is best and best.status is PlanStatus.SOLVED_OPTIMALLY and \
-        create_planner(best.planner).proves == "makespan"
-    result = PlanResult(best.plan, comp, bound(), proven, 0.0, attempts, notes, _first_seconds(attempts))
+    proof = found.planner if _proven(found, best.plan) else ""
+    result = PlanResult(best.plan, comp, bound(), proof, 0.0, attempts, notes, _first_seconds(attempts))
     if best is seed and side.before is not None and side.before > best.plan.makespan:
         result.polished_from = side.before  # the first plan's makespan, before local search
     polished = best is seed and side.before is not None
-    if polish and not proven and not polished and result.plan.makespan > result.bound.ticks:
+    if polish and not proof and not polished and result.plan.makespan > result.bound.ticks:
         _polish(result, polish_seconds(time.perf_counter() - t0))  # at the bound it is optimal already
     result.plan = consolidate_robots(result.plan, comp.model, comp.goal)
+    if not result.proof and result.plan.makespan <= result.bound.ticks:
+        result.proof = BOUND_PROOF
+    if optimal and not result.proof:
+        notes.append(_no_proof(attempts, timeout))
     result.planning_seconds = time.perf_counter() - t0
     return result
+
+
+def _proven(found: PlanningOutcome | None, plan: Plan) -> bool:
+    """Whether an engine proved `plan`'s makespan optimal (its own plan, or one as short: ties on
+    makespan are broken by robots and busy time, which the proof does not cover)."""
+    return found is not None and found.status is PlanStatus.SOLVED_OPTIMALLY and \
+        create_planner(found.planner).proves == "makespan" and found.plan.makespan == plan.makespan
 
 
 class _Beside:

@@ -10,7 +10,7 @@ from compiler import __version__
 from compiler import model as m
 from compiler.pipeline import local_name
 from runtime.plan import PlanStep
-from runtime.planning import PlanResult
+from runtime.planning import BOUND_PROOF, PlanResult
 
 
 def _value(c: m.Const) -> Any:
@@ -58,6 +58,7 @@ def plan_json(result: PlanResult) -> dict[str, Any]:
         "goal": comp.goal.process,
         "goal_inputs": {local_name(u): _value(v) for u, v in comp.goal.inputs if isinstance(v, m.Const)},
         "encoding": plan.encoding, "planner": plan.planner, "optimal": result.optimal,
+        "optimal_by": result.proof or None,
         "validated": True, "tick_seconds": tick,
         "makespan": {"ticks": plan.makespan, "seconds": round(plan.makespan * tick, 3)},
         "lower_bound": {"ticks": result.bound.ticks, "seconds": round(result.bound.ticks * tick, 3),
@@ -103,7 +104,8 @@ def render_plan(doc: dict[str, Any], console) -> None:
                           args, s["composite"])
         console.print(table)
     ms, lb = doc["makespan"], doc["lower_bound"]
-    proof = "proven optimal" if doc["optimal"] else "not proven optimal"
+    proof = "not proven optimal" if not doc["optimal"] else \
+        "proven optimal" + (" (it equals the lower bound)" if doc.get("optimal_by") == BOUND_PROOF else "")
     gap = "n/a" if doc["gap"] is None else f"{doc['gap'] * 100:.0f}%"
     console.print(f"makespan {ms['seconds']:.1f} s; lower bound {lb['seconds']:.1f} s (gap {gap}); {proof}")
     polished = doc.get("polished_from")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -12,7 +13,7 @@ from compiler.errors import NoPlan
 from compiler.pipeline import compile_files
 from runtime import planners
 from runtime.planners import PLANNERS, PlannerSpec, PlanStatus, solve
-from runtime.planning import plan_compiled
+from runtime.planning import BOUND_PROOF, RETRIES, plan_compiled
 from runtime.validate import validate
 
 A1_1 = Path(__file__).resolve().parent.parent / "domains" / "catalogue" / "A1.1"
@@ -74,14 +75,15 @@ def test_auto_keeps_the_first_plan_when_every_engine_fails(fakes, compiled, monk
     monkeypatch.setitem(planners.AUTO_ORDER, "htn", ("fake-crash",))
     result = plan_compiled(compiled, planner="auto", timeout=5.0)
     assert result.plan.planner == "greedy" and result.first_plan_seconds is not None
-    assert [(a.planner, a.status.value) for a in result.attempts] == [
-        ("greedy", "solved"), ("fake-crash", "error")]
+    crashes = [("fake-crash", "error")] * (1 + RETRIES)  # an early crash is run again
+    assert [(a.planner, a.status.value) for a in result.attempts] == [("greedy", "solved"), *crashes]
     names = [s.process.rsplit("#", 1)[-1] for s in result.plan.steps]
     assert names == ["Arbitrary_Action_1", "Arbitrary_Action_2"]
 
 
-def test_a_slow_first_plan_is_finished_beside_the_engine(fakes, compiled, monkeypatch) -> None:
+def test_a_slow_first_plan_is_finished_beside_the_engine(fakes, compiled, monkeypatch, tmp_path) -> None:
     """The foreground try gets no time here, so the first plan can only come from beside the engine."""
+    monkeypatch.setenv(PID_FILE_ENV, str(tmp_path / "pid"))  # else the hang fails at once (and is retried)
     monkeypatch.setitem(planners.AUTO_ORDER, "htn", ("fake-hang",))
     monkeypatch.setattr("runtime.planning.FIRST_SHARE", 0.0)
     result = plan_compiled(compiled, planner="auto", timeout=3.0)
@@ -104,6 +106,41 @@ def test_without_a_plan_the_reason_names_the_engines(fakes, compiled, monkeypatc
     monkeypatch.setattr("runtime.greedy.Construction.best", lambda self, check=True: None)
     with pytest.raises(NoPlan, match=r"every planner failed \(fake-crash: fake-crash crashed"):
         plan_compiled(compiled, planner="auto", timeout=5.0)
+
+
+def test_an_engine_that_times_out_is_not_run_again(fakes, compiled, tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv(PID_FILE_ENV, str(tmp_path / "pid"))
+    monkeypatch.setitem(planners.AUTO_ORDER, "htn", ("fake-hang",))
+    result = plan_compiled(compiled, planner="auto", timeout=1.0)
+    assert [(a.planner, a.status.value) for a in result.attempts] == [("greedy", "solved"),
+                                                                        ("fake-hang", "timeout")]
+
+
+def test_a_plan_at_the_lower_bound_is_proven_optimal_by_it(compiled) -> None:
+    result = plan_compiled(compiled, planner="greedy", timeout=5.0)
+    assert result.plan.makespan == result.bound.ticks == 200  # A1.1: two 10 s actions in sequence
+    assert result.optimal and result.proof == BOUND_PROOF
+
+
+def test_optimal_without_a_proof_says_what_each_prover_did(fakes, monkeypatch) -> None:
+    c3 = compile_files([A1_1.parent / "C3"], encoding="htn")  # its optimum (14 s) is above its bound (13 s)
+    monkeypatch.setitem(planners.OPTIMAL_ORDER, "htn", ("fake-crash",))
+    monkeypatch.setitem(planners.AUTO_ORDER, "htn", ())
+    monkeypatch.setitem(planners.PLANNERS, "fake-crash", replace(FAKES["fake-crash"], proves="makespan"))
+    result = plan_compiled(c3, planner="auto", timeout=5.0, optimal=True)
+    assert not result.optimal and result.plan.makespan == 140
+    assert result.notes == ["no proven optimum (fake-crash failed: fake-crash crashed (exit code 3))"]
+    assert [a.planner for a in result.attempts] == ["greedy", *["fake-crash"] * (1 + RETRIES)]
+
+
+def test_a_proof_covers_an_equally_short_plan_of_another_planner(compiled) -> None:
+    from runtime.planning import _proven
+
+    mine = plan_compiled(compiled, planner="greedy", timeout=5.0).plan
+    proof = planners.PlanningOutcome(PlanStatus.SOLVED_OPTIMALLY, "aries-opt", mine)
+    longer = replace(mine, steps=[replace(s, start=s.start + 1) for s in mine.steps])
+    assert _proven(proof, mine) and not _proven(replace(proof, plan=longer), mine)
+    assert not _proven(replace(proof, status=PlanStatus.SOLVED_SATISFICING), mine)
 
 
 def test_garbage_plan_from_a_chosen_planner_is_an_error(fakes, compiled) -> None:
