@@ -110,7 +110,7 @@ class Scheduler:
         proc = self.model.processes[w.perform.process]
         if not isinstance(proc, m.AtomicProcess):
             return None
-        robot = _robot(proc, args, self.model.world)
+        robot = acting_robot(proc, args, self.model.world)
         if robot == "":
             return None
         t0 = max(self.floor, w.ready.t)
@@ -123,15 +123,21 @@ class Scheduler:
     def _at(self, t: int, proc: m.AtomicProcess, args: dict[str, m.Const], robot: str | None,
             path: tuple[str, ...]) -> Placed | None:
         """The step starting at `t` if its preconditions, duration and resources allow it."""
-        draft = PlanStep(t, 0, proc.uri, tuple(args.items()), robot, path)  # path: the Perform only
+        step = self.timed(t, proc, tuple(args.items()), robot, path)  # path: the Perform only
+        if step is None:
+            return None
+        items = self.assign(step)
+        return (step, items) if items is not None else None
+
+    def timed(self, t: int, proc: m.AtomicProcess, args: tuple[tuple[str, m.Const], ...], robot: str | None,
+              path: tuple[str, ...]) -> PlanStep | None:
+        """The step starting at `t` with its duration if its preconditions and duration allow it
+        (resources aside)."""
+        draft = PlanStep(t, 0, proc.uri, args, robot, path)
         if not self.state(t).holds(proc.preconditions, step_env(proc, draft)):
             return None
         ticks = expected_duration(StepCheck(draft, proc, self.model, self.timeline))
-        if isinstance(ticks, str):
-            return None
-        step = replace(draft, duration=ticks)
-        items = self.assign(step)
-        return (step, items) if items is not None else None
+        return None if isinstance(ticks, str) else replace(draft, duration=ticks)
 
     def assign(self, step: PlanStep) -> tuple[str, ...] | None:
         """Free resources for each of the step's demands (greedy; one item may serve several)."""
@@ -145,7 +151,7 @@ class Scheduler:
         return tuple(chosen)
 
 
-def _robot(proc: m.AtomicProcess, args: dict[str, m.Const], world: m.World) -> str | None:
+def acting_robot(proc: m.AtomicProcess, args: dict[str, m.Const], world: m.World) -> str | None:
     """The acting robot's URI; None for agent-less steps, "" when it is no capable robot."""
     agent = args.get(proc.agent) if proc.agent else None
     if agent is None:

@@ -16,15 +16,15 @@ from dataclasses import dataclass, field, replace
 
 from compiler import model as m
 from compiler.world import AT
-from runtime.baseline_steps import Held, Placed, Scheduler, assignments
+from runtime.baseline_steps import Held, Placed, Scheduler, acting_robot, assignments
 from runtime.deadends import positive_conjuncts
 from runtime.greedy_frontier import Entered, frontier
 from runtime.greedy_needs import robot_needs
 from runtime.greedy_twins import Classer, Twins, pins
 from runtime.plan import PlanStep
 from runtime.program import INSTANCE, Config, Program, Waiting
-from runtime.timeline import State, Timeline, solutions, step_env
-from runtime.validate import Demand, StepCheck, demands, expected_duration
+from runtime.timeline import State, Timeline, solutions
+from runtime.validate import Demand, demands
 
 Env = dict[m.Var, m.Const]
 MAX_FOUND = 4096  # answers `Grounder.candidates` keeps (one state's facts each)
@@ -84,13 +84,12 @@ class QuickScheduler(Scheduler):
         return bool(busy) and any(all(r in busy for r in need.options) for need in self.known[key])
 
     def draft(self, t: int, proc: m.AtomicProcess, args: tuple, robot: str | None) -> PlanStep | None:
-        """The step at `t` with its duration if its preconditions hold then (Scheduler._at before it
-        takes resources), remembered across search nodes.
+        """`Scheduler.timed`, remembered across search nodes.
 
         It depends only on the state at `t` (its facts, and its positions if the preconditions name
         places: `place_key`; one object per content in a search, runtime.greedy_timeline) and, for a
-        drive, on where the robot starts; the search
-        asks again at every node for the Performs that wait, in states the last step left alone.
+        drive, on where the robot starts; the search asks again at every node for the Performs that
+        wait, in states the last step left alone.
         """
         state = self.state(t)
         where = place_key(proc, state, self.placing)
@@ -100,12 +99,7 @@ class QuickScheduler(Scheduler):
         hit = self.drafts.get(key)
         if hit is not None and hit[0] is state.facts and hit[1] is where:
             return hit[2]
-        step = PlanStep(t, 0, proc.uri, args, robot, ())
-        if state.holds(proc.preconditions, step_env(proc, step)):
-            ticks = expected_duration(StepCheck(step, proc, self.model, self.timeline))
-            step = None if isinstance(ticks, str) else replace(step, duration=ticks)
-        else:
-            step = None
+        step = self.timed(t, proc, args, robot, ())
         if len(self.drafts) > MAX_DRAFTS:
             self.drafts.clear()
         self.drafts[key] = (state.facts, where, step)
@@ -171,7 +165,7 @@ class Grounder:
     found: dict[tuple, tuple[frozenset, list, frozenset | None]] = field(default_factory=dict)  # `candidates`
     drafts: dict[tuple, tuple] = field(default_factory=dict)  # QuickScheduler.draft's, for all nodes
     placing: dict[str, bool] = field(default_factory=dict)  # see `place_key`
-    actors: dict[tuple[str, str], str] = field(default_factory=dict)  # see `actor`
+    actors: dict[tuple[str, str], str | None] = field(default_factory=dict)  # see `actor`
 
     def __post_init__(self) -> None:
         self.types = {i.uri: i.types for i in self.model.world.individuals()}
@@ -252,9 +246,7 @@ class Grounder:
             return None
         key = (proc.uri, str(agent.value))
         if key not in self.actors:  # the capability test, once per process and robot
-            robot = self.model.world.robots.get(key[1])
-            capable = robot is not None and all(robot.has_capability(c) for c in proc.requires)
-            self.actors[key] = robot.uri if capable else ""  # type: ignore[union-attr]
+            self.actors[key] = acting_robot(proc, args, self.model.world)
         return self.actors[key]
 
     def placed(self, w: Waiting, env: Env, sched: QuickScheduler, times: list[int],
