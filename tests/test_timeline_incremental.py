@@ -91,20 +91,36 @@ def test_a_grown_timeline_gives_equal_fact_and_position_sets_one_object() -> Non
     assert len(seen) < len(states)  # extensions replay states equal to their base's
 
 
-def test_patched_fact_indexes_list_the_facts_a_fresh_index_does() -> None:
-    indexes = FactIndexes()
-    for state in grown_states():
+def _counted(monkeypatch, owner, name: str) -> list[int]:
+    """Count the calls of `owner.name` (a one-item list, read after the calls)."""
+    calls, original = [0], getattr(owner, name)
+
+    def counting(*args, **kwargs):
+        calls[0] += 1
+        return original(*args, **kwargs)
+    monkeypatch.setattr(owner, name, counting)
+    return calls
+
+
+def test_patched_fact_indexes_list_the_facts_a_fresh_index_does(monkeypatch) -> None:
+    import runtime.greedy_timeline as gt
+
+    states, indexes = grown_states(), FactIndexes()
+    patches = _counted(monkeypatch, gt, "_patched")
+    for state in states:
         got, want = indexes.of(state.facts), fact_index(state.facts)
         assert got.keys() == want.keys()
         assert all(len(got[k]) == len(want[k]) and set(got[k]) == set(want[k]) for k in want)
+    assert patches[0] > 0  # the patch path was taken, not only fresh indexes
 
 
-def test_patched_twin_signatures_are_the_fresh_ones() -> None:
+def test_patched_twin_signatures_are_the_fresh_ones(monkeypatch) -> None:
     model, _ = party()
-    patched = Twins(model)
-    for state in grown_states():
+    states, patched = grown_states(), Twins(model)
+    patches = _counted(monkeypatch, Twins, "_patched")
+    for state in states:
         assert patched.signatures(state.facts) == Twins(model).signatures(state.facts)
-    assert patched.last is not None
+    assert patches[0] > 0  # the patch path was taken, not only fresh signatures
 
 
 def test_a_ground_atom_holds_by_membership_as_by_solving() -> None:
