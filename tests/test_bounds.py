@@ -799,8 +799,9 @@ def test_drives_need_the_fewest_places_that_hold_enough(drives: int, places: int
     assert places_needed((("a", 2), ("b", 3), ("c", 1)), drives) == places
 
 
-def _best_fleet_walks(world: m.World, drives: list) -> int:
-    """Least total travel over every assignment of drives to able robots, order and place (brute force)."""
+def _best_fleet_walks(world: m.World, drives: list, from_starts: bool = True) -> int:
+    """Least total travel over every assignment of drives to able robots, order and place (brute force),
+    each robot from its start, or (not `from_starts`) from wherever it stands."""
     import itertools
 
     best = math.inf
@@ -808,9 +809,10 @@ def _best_fleet_walks(world: m.World, drives: list) -> int:
         total = 0
         for uri in set(owners):
             mine = [places for (places, _), who in zip(drives, owners, strict=True) if who == uri]
-            total += min(sum(world.travel_ticks(uri, a, b) for a, b in itertools.pairwise(
-                [world.robots[uri].location, *spots])) for order in itertools.permutations(mine)
-                for spots in itertools.product(*(sorted(p) for p in order)))
+            start = [world.robots[uri].location] if from_starts else []
+            total += min(sum(world.travel_ticks(uri, a, b) for a, b in itertools.pairwise([*start, *spots]))
+                         for order in itertools.permutations(mine)
+                         for spots in itertools.product(*(sorted(p) for p in order)))
         best = min(best, total)
     return best
 
@@ -994,23 +996,6 @@ def test_walks_from_anywhere_keep_at_most_two_neighbours_per_place(points: list,
     assert least <= loose_paths_ticks(cost, paths, NEVER) <= most
 
 
-def _best_free_fleet_walks(world: m.World, drives: list) -> int:
-    """Least total travel over every assignment of drives to able robots, order and place, each robot
-    from wherever it stands (brute force)."""
-    import itertools
-
-    best = math.inf
-    for owners in itertools.product(*(sorted(robots) for _, robots in drives)):
-        total = 0
-        for uri in set(owners):
-            mine = [places for (places, _), who in zip(drives, owners, strict=True) if who == uri]
-            total += min(sum(world.travel_ticks(uri, a, b) for a, b in itertools.pairwise(spots))
-                         for order in itertools.permutations(mine)
-                         for spots in itertools.product(*(sorted(p) for p in order)))
-        best = min(best, total)
-    return best
-
-
 def test_fleet_drives_from_anywhere_never_exceed_the_best_walks() -> None:
     from hypothesis import given, settings
     from hypothesis import strategies as st
@@ -1028,5 +1013,5 @@ def test_fleet_drives_from_anywhere_never_exceed_the_best_walks() -> None:
     def check(speeds, spots, picks) -> None:
         world = _two_speed_world(speeds, spots)
         drives = [(frozenset(EX + f"p{i}" for i in places), who) for places, who in picks]
-        assert free_paths_ticks(world, drives, 2) <= _best_free_fleet_walks(world, drives)
+        assert free_paths_ticks(world, drives, 2) <= _best_fleet_walks(world, drives, from_starts=False)
     check()
