@@ -6,7 +6,8 @@ next, then forgets them. The constructive planner also wants those entered
 parts: their must-run steps, with the instance's own variables (the HandOver
 that must match the order the PickUp is picking for), are what the cheap
 dead-end test (runtime.greedy_deadends) checks before committing a step.
-The walk mirrors runtime.program._frontier exactly.
+The walk mirrors runtime.program._frontier exactly (it takes the same
+parts of each node: runtime.program.frontier_parts).
 """
 
 from __future__ import annotations
@@ -15,23 +16,18 @@ from collections.abc import Iterator
 
 from compiler import model as m
 
-# the interpreter's entering and final test are private there; this walk must mirror _frontier
+# this walk mirrors runtime.program._frontier: the same entering and the same parts (frontier_parts)
 from runtime.program import (
     NOTHING_SEEN,
-    AnyOrd,
     Ctx,
     Guard,
     Node,
-    Par,
     Pending,
     Program,
     Seen,
-    Seq,
     Waiting,
-    _advances,
-    _complete,
-    end,
     enter,
+    frontier_parts,
 )
 from runtime.timeline import Timeline
 
@@ -50,22 +46,8 @@ def _walk(node: Node, env: frozenset, ctx: Ctx, now: int, seen: Seen,
         if ctx.holds(node.condition, max(now, node.ready.t), env) == node.expect:
             yield from _walk(node.body, env, ctx, now, seen, entered)
     else:
-        for part in _parts(node, env, ctx, seen):
+        for part in frontier_parts(node, env, ctx, seen):
             yield from _walk(part, env, ctx, now, seen, entered)
-
-
-def _parts(node: Node, env: frozenset, ctx: Ctx, seen: Seen) -> list[Node]:
-    """The parts of a Seq, Par or Any-Order that may hold next steps (as runtime.program does)."""
-    if isinstance(node, Par):
-        return list(node.branches)
-    if isinstance(node, Seq):
-        return [node.current, *node.detached, *_advances(node, env, ctx, seen)]
-    if isinstance(node, AnyOrd):
-        parts = [node.current] if node.current is not None else []
-        if node.current is None or _complete(node.current, env, ctx, seen):
-            parts += [Pending(c, node.tag, end(node)) for c in node.pending]
-        return parts
-    return []
 
 
 def frontier(program: Program, timeline: Timeline) -> list[tuple[Waiting, dict[m.Var, m.Const], Entered]]:

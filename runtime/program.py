@@ -1207,21 +1207,26 @@ def _frontier(node: Node, env: Bindings, ctx: Ctx, now: int, seen: Seen) -> Iter
     elif isinstance(node, Guard):
         if ctx.holds(node.condition, max(now, node.ready.t), env) == node.expect:
             yield from _frontier(node.body, env, ctx, now, seen)
-    elif isinstance(node, (Seq, Par, AnyOrd)):
-        yield from _frontier_parts(node, env, ctx, now, seen)
-
-
-def _frontier_parts(node: Node, env: Bindings, ctx: Ctx, now: int, seen: Seen) -> Iterator[Waiting]:
-    if isinstance(node, Par):
-        parts: list[Node] = list(node.branches)
-    elif isinstance(node, Seq):
-        parts = [node.current, *node.detached, *_advances(node, env, ctx, seen)]
     else:
-        parts = [node.current] if node.current is not None else []  # type: ignore[attr-defined]
-        if node.current is None or _complete(node.current, env, ctx, seen):  # type: ignore
-            parts += [Pending(c, node.tag, end(node)) for c in node.pending]  # type: ignore
-    for part in parts:
-        yield from _frontier(part, env, ctx, now, seen)
+        for part in frontier_parts(node, env, ctx, seen):
+            yield from _frontier(part, env, ctx, now, seen)
+
+
+def frontier_parts(node: Node, env: Bindings, ctx: Ctx, seen: Seen) -> list[Node]:
+    """The parts of a Seq, Par or Any-Order that may hold its next steps (none for other nodes).
+
+    Shared with runtime.greedy_frontier, whose walk must find the same steps.
+    """
+    if isinstance(node, Par):
+        return list(node.branches)
+    if isinstance(node, Seq):
+        return [node.current, *node.detached, *_advances(node, env, ctx, seen)]
+    if isinstance(node, AnyOrd):
+        parts = [node.current] if node.current is not None else []
+        if node.current is None or _complete(node.current, env, ctx, seen):
+            parts += [Pending(c, node.tag, end(node)) for c in node.pending]
+        return parts
+    return []
 
 
 # ------------------------------------------------------------- program ----
