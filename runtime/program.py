@@ -1134,8 +1134,9 @@ MAX_WAYS = 64  # ways of being complete kept per part (each is a reading of its 
 def _complete(node: Node, env: Bindings, ctx: Ctx, seen: Seen = NOTHING_SEEN) -> list[Held]:
     """Every way the node may be complete for its successors now, each with the Split branches it leaves.
 
-    None: it is not complete. A part that can release no Split is complete
-    just when it is final, and leaves nothing (the fast common case).
+    No way (an empty list): it is not complete. A part that can release no
+    Split is complete just when it is final, and leaves nothing (the fast
+    common case).
     """
     if not _releases(node, ctx.static):
         return [()] if _final(node, env, ctx, seen) else []
