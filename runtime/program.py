@@ -176,7 +176,7 @@ class Static:
     verdicts: dict[tuple, bool] = field(default_factory=dict)
     # steps consumed -> what enter() made of each node then: shared by every context of that count
     entries: dict[int, dict] = field(default_factory=dict)
-    advanced: dict = field(default_factory=dict)  # Seq id (, what it hands on) -> (Seq, it moved on)
+    advanced: dict = field(default_factory=dict)  # (Seq id, what it hands on) -> (Seq, it moved on)
     reach: dict[str, frozenset[str]] = field(default_factory=dict)  # process -> atomics it may run
     performs: dict[int, tuple] = field(default_factory=dict)  # construct id -> (it, its atomics)
     output_uris: dict[str, frozenset[str]] = field(default_factory=dict)  # process -> its outputs
@@ -829,31 +829,21 @@ def _trans_pending(p: Pending, env: Bindings, step: PlanStep, ctx: Ctx, seen: Se
     return [c for n in nodes for c in _trans(n, env, step, ctx, seen)]
 
 
-def _advance(node: Seq, ctx: Ctx) -> Seq | None:
-    """The Sequence moved on past a final current child (a Split is released at once), made once per node.
-
-    A final child has nothing left running, so nothing of it is kept.
-    """
-    if not node.rest:
-        return None
-    return _memo(ctx.static.advanced, id(node), node, lambda: _advanced(node, ctx), MAX_ADVANCED)
-
-
 def _advances(node: Seq, env: Bindings, ctx: Ctx, seen: Seen) -> list[Seq]:
-    """The Sequence moved on past its current child, once per way that child is complete now.
+    """The Sequence moved on past its current child, once per way that child is complete now (a child
+    that can release no Split: once if it is final), each made once per node and way.
 
-    The child's unfinished Split branches join the Sequence's detached parts;
-    a child that can release none is complete just when it is final.
+    The child's unfinished Split branches join the Sequence's detached parts.
     """
     if not node.rest:
         return []
-    if not _releases(node.current, ctx.static):
-        return [_advance(node, ctx)] if _final(node.current, env, ctx, seen) else []  # type: ignore[list-item]
     return [_memo(ctx.static.advanced, (id(node), held), node, lambda h=held: _advanced(node, ctx, h),
                   MAX_ADVANCED) for held in _complete(node.current, env, ctx, seen)]
 
 
-def _advanced(node: Seq, ctx: Ctx, held: Held = ()) -> Seq:
+def _advanced(node: Seq, ctx: Ctx, held: Held) -> Seq:
+    """The Sequence's next child started where its current one ends (a Split is released at once),
+    with the branches `held` that the current one leaves running."""
     (child, tag), rest = node.rest[0], node.rest[1:]
     ready = relabel(end(node.current), ctx.static.label(node.uri))
     detached = node.detached + held
