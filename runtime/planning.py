@@ -69,6 +69,7 @@ class PlanResult:
 
     @property
     def optimal(self) -> bool:
+        """Whether the makespan is proven optimal (by anyone: see `proof`)."""
         return bool(self.proof)
 
     @property
@@ -185,6 +186,7 @@ def _no_proof(attempts: list[PlanningOutcome], timeout: float) -> str:
 
 
 def _why_unproven(attempt: PlanningOutcome, timeout: float) -> str:
+    """What one attempt of a makespan prover came to, in a clause of `_no_proof`'s note."""
     if attempt.status is PlanStatus.TIMEOUT:
         return f"{attempt.planner}: none within {timeout:g} s"
     if attempt.status is PlanStatus.ERROR:
