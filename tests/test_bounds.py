@@ -817,25 +817,31 @@ def _best_fleet_walks(world: m.World, drives: list, from_starts: bool = True) ->
     return best
 
 
-def test_fleet_drives_never_exceed_the_best_walks() -> None:
+def _never_above_the_best_walks(travel, places: int, from_starts: bool) -> None:
+    """`travel(world, drives)` never exceeds `_best_fleet_walks` (hypothesis): AMIGO and PICO at two
+    speeds, `places` spots, up to four drives to one of one or two spots each, by able robots."""
     from hypothesis import given, settings
     from hypothesis import strategies as st
-
-    from runtime.bound_fleet import visits_travel_ticks
 
     spot = st.tuples(st.integers(-6, 6), st.integers(-6, 6))
     robots = st.sets(st.sampled_from([EX + "AMIGO", EX + "PICO"]), min_size=1).map(frozenset)
 
     @settings(max_examples=60, deadline=None)
     @given(st.tuples(st.sampled_from([1.0, 2.0]), st.sampled_from([1.0, 0.5])),
-           st.lists(spot, min_size=3, max_size=3),
-           st.lists(st.tuples(st.sets(st.integers(0, 2), min_size=1, max_size=2), robots),
+           st.lists(spot, min_size=places, max_size=places),
+           st.lists(st.tuples(st.sets(st.integers(0, places - 1), min_size=1, max_size=2), robots),
                     min_size=1, max_size=4))
     def check(speeds, spots, picks) -> None:
         world = _two_speed_world(speeds, spots)
-        drives = [(frozenset(EX + f"p{i}" for i in places), who) for places, who in picks]
-        assert visits_travel_ticks(world, drives) <= _best_fleet_walks(world, drives)
+        drives = [(frozenset(EX + f"p{i}" for i in chosen), who) for chosen, who in picks]
+        assert travel(world, drives) <= _best_fleet_walks(world, drives, from_starts)
     check()
+
+
+def test_fleet_drives_never_exceed_the_best_walks() -> None:
+    from runtime.bound_fleet import visits_travel_ticks
+
+    _never_above_the_best_walks(visits_travel_ticks, 3, from_starts=True)
 
 
 def test_big_party_bound_counts_each_drive_by_a_robot_able_to_make_it(generated) -> None:
@@ -997,21 +1003,7 @@ def test_walks_from_anywhere_keep_at_most_two_neighbours_per_place(points: list,
 
 
 def test_fleet_drives_from_anywhere_never_exceed_the_best_walks() -> None:
-    from hypothesis import given, settings
-    from hypothesis import strategies as st
-
     from runtime.bound_fleet import free_paths_ticks
 
-    spot = st.tuples(st.integers(-6, 6), st.integers(-6, 6))
-    robots = st.sets(st.sampled_from([EX + "AMIGO", EX + "PICO"]), min_size=1).map(frozenset)
-
-    @settings(max_examples=60, deadline=None)
-    @given(st.tuples(st.sampled_from([1.0, 2.0]), st.sampled_from([1.0, 0.5])),
-           st.lists(spot, min_size=4, max_size=4),
-           st.lists(st.tuples(st.sets(st.integers(0, 3), min_size=1, max_size=2), robots),
-                    min_size=1, max_size=4))
-    def check(speeds, spots, picks) -> None:
-        world = _two_speed_world(speeds, spots)
-        drives = [(frozenset(EX + f"p{i}" for i in places), who) for places, who in picks]
-        assert free_paths_ticks(world, drives, 2) <= _best_fleet_walks(world, drives, from_starts=False)
-    check()
+    two_paths = lambda world, drives: free_paths_ticks(world, drives, 2)  # noqa: E731
+    _never_above_the_best_walks(two_paths, 4, from_starts=False)
