@@ -312,11 +312,12 @@ class _Beside:
             plan = self.outcome.plan
             if plan is None or not self.polish or plan.makespan <= self.bound().ticks:
                 return  # at the bound it is optimal already
+            left = max(0.0, SEED_SHARE * self.timeout - self.outcome.seconds)  # the other rules' share
             if not beside:
-                left = max(0.0, SEED_SHARE * self.timeout - self.outcome.seconds)
                 self.outcome.plan = _other_passes(plan, self.comp, left)
                 return
-            plan = self.outcome.plan = _other_passes(plan, self.comp, until - time.monotonic(), done)
+            left = min(left, until - time.monotonic())  # the rest is local search's
+            plan = self.outcome.plan = _other_passes(plan, self.comp, left, done)
             self.before = plan.makespan
             self.outcome.plan = improve_plan(plan, self.comp.model, self.comp.goal, until - time.monotonic(),
                                              stop=done)
