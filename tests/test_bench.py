@@ -24,6 +24,7 @@ from batch.suites import SUITES, create_suite
 from cli import main
 from compiler.errors import UsageError
 from runtime.planners import PLANNERS, PlannerSpec
+from runtime.planning import BOUND_PROOF
 
 TESTS = Path(__file__).resolve().parent
 TINY = Instance("nested", (("depth", 1), ("branching", 2), ("robots", 2)))
@@ -247,7 +248,8 @@ def test_auto_cells_run_where_plan_compiled_does_engine_or_not(encoding, fake_au
         runs = "no installed planner" not in str(err)
     assert cell.applicable == runs, cell.refusal
     record = measure(cell)
-    assert record["status"] == "solved" and record["found_by"] == GREEDY, record
+    assert record["found_by"] == GREEDY, record
+    assert (record["status"], record["optimal_by"]) == ("optimal", BOUND_PROOF), record  # at TINY's bound
     alone = f"no installed engine takes the {encoding} encoding: list scheduling alone"
     assert (alone in record["message"]) == (encoding != "htn")
 
