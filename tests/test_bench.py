@@ -12,6 +12,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 import pytest
+from bench_scripts import load_bench
 from fake_engines import PID_FILE_ENV, alive
 
 from batch.backends import create_backend
@@ -451,19 +452,7 @@ def test_pipeline_failures_carry_cell_statuses(status: str, expected: str) -> No
     assert _failure(attempts, 5.0, "ServeDrinks", []).status == expected
 
 
-def _load_bench_plan():
-    """Import bench/plan.py by path (bench/ on sys.path would shadow the sim package with bench/sim.py)."""
-    import importlib.util
-    import sys
-
-    spec = importlib.util.spec_from_file_location("owlsplan_bench_plan", TESTS.parent / "bench" / "plan.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-bench_plan = _load_bench_plan()
+bench_plan = load_bench("plan")
 
 
 def test_bench_plan_runs_issue_3s_parties_with_the_optimum_under_its_own_timeout() -> None:

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import pytest
+from bench_scripts import load_bench
 
 from batch.results import read_results
 from batch.suites import create_suite
@@ -16,16 +15,7 @@ from compiler.errors import UsageError
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _load_bench_optimum():
-    """Import bench/optimum.py by path (bench/ on sys.path would shadow the sim package with bench/sim.py)."""
-    spec = importlib.util.spec_from_file_location("owlsplan_bench_optimum", ROOT / "bench" / "optimum.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-bench_optimum = _load_bench_optimum()
+bench_optimum = load_bench("optimum")
 
 
 def test_a_small_run_puts_the_proven_optimum_next_to_the_default_and_resumes(tmp_path, capsys) -> None:

@@ -7,26 +7,16 @@ are kept under tests/data/fuzz/ as regression cases.
 
 from __future__ import annotations
 
-import importlib.util
 import random
-import sys
 from pathlib import Path
 
 import pytest
+from bench_scripts import load_bench
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _load_fuzz():
-    """Import bench/fuzz.py by path: bench/ on sys.path would shadow the sim package with bench/sim.py."""
-    spec = importlib.util.spec_from_file_location("owlsplan_bench_fuzz", ROOT / "bench" / "fuzz.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up while the class is built
-    spec.loader.exec_module(module)
-    return module
-
-
-fuzz = _load_fuzz()
+fuzz = load_bench("fuzz")
 
 SEED = 7
 MUTANTS = 60
