@@ -43,7 +43,7 @@ def first_plan(paths: list[Path]) -> str:
     plan = job.best(check=True)
     t2 = time.process_time()
     if plan is None:
-        return f"{t1 - t0:>16.2f} {'no valid plan':>17}"
+        return f"{t1 - t0:>7.2f} {'no valid plan':>17}"
     return (f"{t1 - t0:>7.2f} {t2 - t1:>7.2f} {t2 - t0:>7.2f} {plan.makespan * plan.tick:>8.1f} "
             f"{len(plan.steps):>5}")
 

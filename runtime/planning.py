@@ -165,9 +165,11 @@ def _engine_plan(comp: Compilation, specs: list[PlannerSpec], timeout: float, im
 def _solve_retried(comp: Compilation, spec: PlannerSpec, timeout: float, improve: float,
                    attempts: list[PlanningOutcome], alongside=None) -> PlanningOutcome:
     """One engine's outcome; an early failure (a crash) is run again, up to RETRIES times, each
-    attempt recorded."""
+    attempt recorded; all of them within the one timeout."""
+    left = timeout
     for _ in range(RETRIES + 1):
-        outcome = solve(comp.compiled, spec.name, timeout, improve, alongside=alongside)
+        outcome = solve(comp.compiled, spec.name, left, improve, alongside=alongside)
+        left -= outcome.seconds
         alongside = None  # it ran beside the first attempt
         attempts.append(outcome)
         log.info("%s: %s in %.2f s %s", spec.name, outcome.status.value, outcome.seconds, outcome.message)
