@@ -11,9 +11,10 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
+from batch.results import SOLVED
+
 log = logging.getLogger(__name__)
 
-SOLVED = ("solved", "optimal")
 METRICS = {  # file stem -> (row field, axis label, log scale)
     "plan-time": ("plan_s", "planning time (s)", True),
     "first-plan": ("first_plan_s", "time to the first plan (s)", True),

@@ -17,12 +17,11 @@ from pathlib import Path
 from typing import Any
 
 from batch.pseudo import BASELINE
-from batch.results import read_results
+from batch.results import SOLVED, read_results
 from compiler.errors import InputError
 
 log = logging.getLogger(__name__)
 
-SOLVED = ("solved", "optimal")
 REPORT = "report.md"
 COLUMNS = ("instance", "size", "planner", "encoding", "status", "compile s", "first plan s", "plan s",
            "polished from s", "makespan s", "gap", "valid", "peak MB", "baseline time x",

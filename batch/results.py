@@ -26,6 +26,7 @@ log = logging.getLogger(__name__)
 FORMAT = "owlsplan-bench/1"
 RESULTS = "results.jsonl"
 MATRIX = "matrix.json"
+SOLVED = ("solved", "optimal")  # the statuses of a line with a plan
 
 
 def provenance() -> dict[str, Any]:

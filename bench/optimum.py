@@ -47,8 +47,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import tempfile
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -59,8 +57,9 @@ sys.path.insert(0, str(ROOT))
 from batch.bench import run_bench  # noqa: E402
 from batch.matrix import Cell, Instance, grid_instances, place_cell  # noqa: E402
 from batch.pseudo import AUTO  # noqa: E402
-from batch.results import read_results  # noqa: E402
-from compiler.errors import OwlsError, UsageError  # noqa: E402
+from batch.results import SOLVED, read_results  # noqa: E402
+from batch.script import Progress, failure, run_in  # noqa: E402
+from compiler.errors import UsageError  # noqa: E402
 from runtime.planning import BOUND_PROOF  # noqa: E402
 
 FORMAT = "owlsplan-bench-optimum/1"
@@ -69,7 +68,6 @@ OPTIMUM, DEFAULT = ("aries-opt", "htn"), (AUTO, "htn")  # (planner, encoding) of
 TARGET = 0.10  # issue 3: the default within 10 % of the proven optimum
 DEFAULT_SIZES = "2x1,2x2,2x3,3x2"
 NONE = "none"  # --domains / --sizes: no problems of that kind
-SOLVED = ("solved", "optimal")
 HEADER = (f"{'problem':<10} {'optimum':>8} {'opt s':>7} {'default':>8} {'plan s':>7} {'bound':>7} "
           f"{'gap':>6} {'to opt':>7} {'expected':>8}  verdict")
 
@@ -143,14 +141,6 @@ def place_catalogue(problems: list[Problem], out: Path) -> None:
         manifest.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
 
 
-def _failure(line: dict[str, Any] | None) -> str:
-    """What a cell without a plan says: its status and why, in one short clause."""
-    if line is None:
-        return "could not run (rerun with the same --out)"
-    message = " ".join(str(line.get("message") or "").split())
-    return f"{line['status']}: {message[:70]}" if message else line["status"]
-
-
 def _ratio(span: float | None, optimum: float | None) -> float | None:
     return round(span / optimum - 1, 4) if span is not None and optimum else None
 
@@ -214,15 +204,15 @@ def _verdict(problem: Problem, opt: dict[str, Any] | None, dflt: dict[str, Any] 
     if ratio is not None:
         judged = f"within {TARGET:.0%}" if ratio <= TARGET else f"OVER {TARGET:.0%}"
         return judged if proved_by == OPTIMUM[0] else f"{judged} (optimum by {proved_by}; aries-opt " \
-                                                      f"{_failure(opt)[:40]})"
+                                                      f"{failure(opt, 40)})"
     both = [line.get("status") if line else None for line in (opt, dflt)]
     if both == ["no-plan", "no-plan"]:
         said = "as expected" if problem.expected.get("solvable") is False else "expected a plan"
         why = str((dflt or {}).get("message", "")).removeprefix("no plan: ")
         return f"no plan ({said}): {why[:70]}"
     if both[0] != "optimal":
-        return f"no proven optimum: aries-opt {_failure(opt)}"
-    return f"no default plan: auto {_failure(dflt)}"
+        return f"no proven optimum: aries-opt {failure(opt, 70)}"
+    return f"no default plan: auto {failure(dflt, 70)}"
 
 
 def table_rows(problems: list[Problem], cells: list[Cell], lines: dict[str, dict[str, Any]]) -> list[dict]:
@@ -286,27 +276,6 @@ def table(rows: list[dict[str, Any]]) -> str:
     return "\n".join([HEADER, *map(format_row, rows)]) + "\n" + summary_line(summary(rows))
 
 
-class Progress:
-    """One stderr line per finished cell: count, elapsed time, the problem, the planner, the outcome."""
-
-    def __init__(self, names: dict[str, str], stream=None) -> None:
-        self.names, self.stream = names, stream or sys.stderr
-        self.total, self.done, self.t0 = 0, 0, time.monotonic()
-
-    def started(self, total: int) -> None:
-        self.total = total
-        plural = "" if total == 1 else "s"
-        self.stream.write(f"bench/optimum.py: {total} cell{plural} to run, one at a time\n")
-
-    def finished(self, cell: Cell, line: dict[str, Any] | None) -> None:
-        self.done += 1
-        what = _failure(line) if line is None or line["status"] not in SOLVED else \
-            f"{line['status']}, makespan {line['makespan_s']:.1f} s in {line['plan_s']:.2f} s"
-        self.stream.write(f"[{self.done}/{self.total} {time.monotonic() - self.t0:6.0f} s] "
-                          f"{self.names[cell.instance.id]} {cell.planner}/{cell.encoding}: {what}\n")
-        self.stream.flush()
-
-
 def _arguments(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--domains", default="all", help="catalogue folders: all, A1.1,C3,..., or none")
@@ -333,7 +302,8 @@ def run(args: argparse.Namespace, out: Path) -> int:
     problems = catalogue_problems(args.domains) + party_problems(args.sizes, args.seed)
     cells = problem_cells(problems, args.timeout, args.opt_timeout, args.memory_mb)
     place_catalogue(problems, out)
-    progress = Progress({p.instance.id: p.name for p in problems})
+    names = {p.instance.id: p.name for p in problems}
+    progress = Progress("bench/optimum.py", lambda cell: names[cell.instance.id])
     ran = run_bench(cells, out, listener=progress.finished, started=progress.started)
     rows = table_rows(problems, cells, {line["key"]: line for line in read_results(out)})
     sys.stdout.write(json.dumps(_document(args, out, rows), indent=1) + "\n" if args.json else table(rows))
@@ -343,14 +313,7 @@ def run(args: argparse.Namespace, out: Path) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point: exit 0 with every row, 1 when the backend could not run a cell, 2 on bad usage."""
     args = _arguments(argv)
-    try:
-        if args.out is not None:
-            return run(args, args.out.resolve())
-        with tempfile.TemporaryDirectory(prefix="owlsplan-bench-optimum-") as tmp:
-            return run(args, Path(tmp))
-    except OwlsError as err:
-        sys.stderr.write(f"bench/optimum.py: {err}\n")
-        return 2
+    return run_in("bench/optimum.py", args.out, lambda out: run(args, out))
 
 
 if __name__ == "__main__":

@@ -30,8 +30,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import tempfile
-import time
 from pathlib import Path
 from typing import Any
 
@@ -41,8 +39,9 @@ sys.path.insert(0, str(ROOT))
 from batch.bench import run_bench  # noqa: E402
 from batch.matrix import NO_ENCODING, Cell, grid_instances, place_cell  # noqa: E402
 from batch.pseudo import AUTO, GREEDY  # noqa: E402
-from batch.results import read_results  # noqa: E402
-from compiler.errors import OwlsError, UsageError  # noqa: E402
+from batch.results import SOLVED, read_results  # noqa: E402
+from batch.script import Progress, failure, run_in  # noqa: E402
+from compiler.errors import UsageError  # noqa: E402
 
 FORMAT = "owlsplan-bench-plan/1"
 OPTIMUM = "aries-opt"  # its row gives the proven optimum the others are compared with
@@ -50,7 +49,6 @@ OPTIMUM = "aries-opt"  # its row gives the proven optimum the others are compare
 ROWS = ((OPTIMUM, "htn"), ("aries", "htn"), ("aries", "flat"), ("tamer", "flat"),
         ("fast-downward", "classical"), (GREEDY, NO_ENCODING), (AUTO, "htn"))
 PLANNERS = tuple(dict.fromkeys(p for p, _ in ROWS))  # the rows' planners, each once, in order
-SOLVED = ("solved", "optimal")
 HEADER = (f"{'party':<6} {'encoding':<9} {'planner':<13} {'compile s':>9} {'first s':>7} {'plan s':>7} "
           f"{'makespan':>8} {'bound':>7} {'gap':>5} {'to opt':>6}  status")
 
@@ -99,14 +97,6 @@ def _optima(cells: list[Cell], lines: dict[str, dict[str, Any]]) -> dict[str, fl
     return proven
 
 
-def _failure(cell: Cell, line: dict[str, Any] | None) -> str:
-    """What a row without a plan says: its status and why."""
-    if line is None:
-        return "could not run (the backend failed; rerun with the same --out)"
-    message = " ".join(str(line.get("message") or "").split())
-    return f"{line['status']}: {message[:90]}" if message else line["status"]
-
-
 def _row(cell: Cell, line: dict[str, Any] | None, optimum: float | None) -> dict[str, Any]:
     """One cell's row: its figures where it has a plan (None elsewhere), the optimum and the gap to it."""
     ran = line or {}
@@ -120,7 +110,7 @@ def _row(cell: Cell, line: dict[str, Any] | None, optimum: float | None) -> dict
             "wall_s": ran.get("wall_s"), "makespan_s": span, "bound_s": ran.get("bound_s"),
             "gap": plan.get("gap"), "found_by": plan.get("found_by"), "optimum_s": optimum,
             "to_optimum": round(span / optimum - 1, 4) if span is not None and optimum else None,
-            "shown": None if solved else _failure(cell, line)}
+            "shown": None if solved else failure(line)}
 
 
 def table_rows(cells: list[Cell], lines: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
@@ -157,26 +147,6 @@ def table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(out) + "\n"
 
 
-class Progress:
-    """One stderr line per finished cell: count, elapsed time, the cell and its outcome."""
-
-    def __init__(self, stream=None) -> None:
-        self.stream, self.total, self.done, self.t0 = stream or sys.stderr, 0, 0, time.monotonic()
-
-    def started(self, total: int) -> None:
-        self.total = total
-        self.stream.write(f"bench/plan.py: {total} cell{'' if total == 1 else 's'} to run, one at a time\n")
-
-    def finished(self, cell: Cell, line: dict[str, Any] | None) -> None:
-        self.done += 1
-        elapsed = time.monotonic() - self.t0
-        what = _failure(cell, line) if line is None or line["status"] not in SOLVED else \
-            f"{line['status']}, makespan {line['makespan_s']:.1f} s in {line['plan_s']:.2f} s"
-        self.stream.write(f"[{self.done}/{self.total} {elapsed:6.0f} s] {size_of(cell)} "
-                          f"{cell.planner}/{cell.encoding}: {what}\n")
-        self.stream.flush()
-
-
 def _arguments(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="2x4,4x12,8x30", help="ROBOTSxGUESTS,... (default: issue 3's)")
@@ -202,7 +172,7 @@ def run(args: argparse.Namespace, out: Path) -> int:
     """Run the unfinished cells into `out`, then print the table (or the JSON document); 1 if some failed."""
     cells = party_cells(parse_sizes(args.sizes), [p for p in args.planners.split(",") if p], args.seed,
                         args.timeout, args.opt_timeout, args.memory_mb)
-    progress = Progress()
+    progress = Progress("bench/plan.py", size_of)
     summary = run_bench(cells, out, listener=progress.finished, started=progress.started)
     rows = table_rows(cells, {line["key"]: line for line in read_results(out)})
     sys.stdout.write(json.dumps(_document(args, out, rows), indent=1) + "\n" if args.json else table(rows))
@@ -212,14 +182,7 @@ def run(args: argparse.Namespace, out: Path) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point: exit 0 with every row, 1 when the backend could not run a cell, 2 on bad usage."""
     args = _arguments(argv)
-    try:
-        if args.out is not None:
-            return run(args, args.out.resolve())
-        with tempfile.TemporaryDirectory(prefix="owlsplan-bench-plan-") as tmp:
-            return run(args, Path(tmp))
-    except OwlsError as err:
-        sys.stderr.write(f"bench/plan.py: {err}\n")
-        return 2
+    return run_in("bench/plan.py", args.out, lambda out: run(args, out))
 
 
 if __name__ == "__main__":
