@@ -14,8 +14,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from batch.bench import run_bench
 from batch.matrix import Cell
-from batch.results import SOLVED
+from batch.results import SOLVED, read_results
 from compiler.errors import OwlsError
 
 
@@ -45,6 +46,14 @@ class Progress:
         self.stream.write(f"[{self.done}/{self.total} {time.monotonic() - self.t0:6.0f} s] "
                           f"{self.label(cell)} {cell.planner}/{cell.encoding}: {what}\n")
         self.stream.flush()
+
+
+def run_cells(script: str, cells: list[Cell], out: Path, label: Callable[[Cell], str]) -> tuple[bool, dict]:
+    """Run the cells without a line in `out`, a progress line each; whether every cell ran, and every
+    line of `out` by cell key."""
+    progress = Progress(script, label)
+    ran = run_bench(cells, out, listener=progress.finished, started=progress.started)
+    return ran.complete, {line["key"]: line for line in read_results(out)}
 
 
 def run_in(script: str, out: Path | None, run: Callable[[Path], int]) -> int:

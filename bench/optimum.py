@@ -54,11 +54,10 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from batch.bench import run_bench  # noqa: E402
 from batch.matrix import Cell, Instance, grid_instances, place_cell  # noqa: E402
 from batch.pseudo import AUTO  # noqa: E402
-from batch.results import SOLVED, read_results  # noqa: E402
-from batch.script import Progress, failure, run_in  # noqa: E402
+from batch.results import SOLVED  # noqa: E402
+from batch.script import failure, run_cells, run_in  # noqa: E402
 from compiler.errors import UsageError  # noqa: E402
 from runtime.planning import BOUND_PROOF  # noqa: E402
 
@@ -303,11 +302,10 @@ def run(args: argparse.Namespace, out: Path) -> int:
     cells = problem_cells(problems, args.timeout, args.opt_timeout, args.memory_mb)
     place_catalogue(problems, out)
     names = {p.instance.id: p.name for p in problems}
-    progress = Progress("bench/optimum.py", lambda cell: names[cell.instance.id])
-    ran = run_bench(cells, out, listener=progress.finished, started=progress.started)
-    rows = table_rows(problems, cells, {line["key"]: line for line in read_results(out)})
+    complete, lines = run_cells("bench/optimum.py", cells, out, lambda cell: names[cell.instance.id])
+    rows = table_rows(problems, cells, lines)
     sys.stdout.write(json.dumps(_document(args, out, rows), indent=1) + "\n" if args.json else table(rows))
-    return 0 if ran.complete else 1
+    return 0 if complete else 1
 
 
 def main(argv: list[str] | None = None) -> int:

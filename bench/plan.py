@@ -36,11 +36,10 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from batch.bench import run_bench  # noqa: E402
 from batch.matrix import NO_ENCODING, Cell, grid_instances, place_cell  # noqa: E402
 from batch.pseudo import AUTO, GREEDY  # noqa: E402
-from batch.results import SOLVED, read_results  # noqa: E402
-from batch.script import Progress, failure, run_in  # noqa: E402
+from batch.results import SOLVED  # noqa: E402
+from batch.script import failure, run_cells, run_in  # noqa: E402
 from compiler.errors import UsageError  # noqa: E402
 
 FORMAT = "owlsplan-bench-plan/1"
@@ -172,11 +171,10 @@ def run(args: argparse.Namespace, out: Path) -> int:
     """Run the unfinished cells into `out`, then print the table (or the JSON document); 1 if some failed."""
     cells = party_cells(parse_sizes(args.sizes), [p for p in args.planners.split(",") if p], args.seed,
                         args.timeout, args.opt_timeout, args.memory_mb)
-    progress = Progress("bench/plan.py", size_of)
-    summary = run_bench(cells, out, listener=progress.finished, started=progress.started)
-    rows = table_rows(cells, {line["key"]: line for line in read_results(out)})
+    complete, lines = run_cells("bench/plan.py", cells, out, size_of)
+    rows = table_rows(cells, lines)
     sys.stdout.write(json.dumps(_document(args, out, rows), indent=1) + "\n" if args.json else table(rows))
-    return 0 if summary.complete else 1
+    return 0 if complete else 1
 
 
 def main(argv: list[str] | None = None) -> int:
