@@ -1,6 +1,6 @@
-"""What the bench scripts that run cells share (bench/plan.py, bench/optimum.py).
+"""What the bench scripts that run cells share (bench/plan.py, bench/optimum.py, bench/greedy_speed.py).
 
-A progress line on stderr per finished cell, the one-clause account of a
+Party sizes read from --sizes, a progress line on stderr per finished cell, the one-clause account of a
 cell without a plan, and running in the --out folder (or a temporary one)
 with a usage or input error as one line and exit code 2.
 """
@@ -17,7 +17,20 @@ from typing import Any
 from batch.bench import run_bench
 from batch.matrix import Cell
 from batch.results import SOLVED, read_results
-from compiler.errors import OwlsError
+from compiler.errors import OwlsError, UsageError
+
+
+def parse_sizes(text: str) -> list[tuple[int, int]]:
+    """(robots, guests) per `RxG` item of a comma-separated list; UsageError naming a bad item."""
+    sizes = []
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        robots, sep, guests = item.partition("x")
+        if not (sep and robots.isdigit() and guests.isdigit()):
+            raise UsageError(f"--sizes {item!r}: expected ROBOTSxGUESTS, e.g. 4x12")
+        sizes.append((int(robots), int(guests)))
+    if not sizes:
+        raise UsageError("--sizes: give at least one ROBOTSxGUESTS, e.g. 2x4")
+    return sizes
 
 
 def failure(line: dict[str, Any] | None, width: int = 90) -> str:

@@ -23,6 +23,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from batch.script import parse_sizes  # noqa: E402
+from compiler.errors import UsageError  # noqa: E402
 from compiler.generate import write_party  # noqa: E402
 from compiler.load import load  # noqa: E402
 from compiler.pipeline import resolve_goal  # noqa: E402
@@ -63,14 +65,19 @@ def main() -> None:
     ap.add_argument("--worlds", type=Path, help="a folder with pRxG world folders to read instead")
     ap.add_argument("--no-default", action="store_true", help="skip the default party")
     args = ap.parse_args()
+    sizes = [f"{r}x{g}" for r, g in parse_sizes(args.sizes)]  # a bad item stops the run before it starts
     print(HEADER, flush=True)
     if not args.no_default:
         print(f"{'default':<8} {first_plan([DOMAIN])}", flush=True)
     with tempfile.TemporaryDirectory() as tmp:
-        for size in filter(None, (s.strip() for s in args.sizes.split(","))):
+        for size in sizes:
             print(f"{size:<8} {first_plan([world_of(size, args.seed, args.worlds, Path(tmp)), DOMAIN])}",
                   flush=True)
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except UsageError as err:
+        sys.stderr.write(f"bench/greedy_speed.py: {err}\n")
+        sys.exit(2)

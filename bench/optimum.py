@@ -57,7 +57,7 @@ sys.path.insert(0, str(ROOT))
 from batch.matrix import Cell, Instance, grid_instances, place_cell  # noqa: E402
 from batch.pseudo import AUTO  # noqa: E402
 from batch.results import SOLVED  # noqa: E402
-from batch.script import failure, run_cells, run_in  # noqa: E402
+from batch.script import failure, parse_sizes, run_cells, run_in  # noqa: E402
 from compiler.errors import UsageError  # noqa: E402
 from runtime.planning import BOUND_PROOF  # noqa: E402
 
@@ -104,14 +104,9 @@ def catalogue_problems(text: str) -> list[Problem]:
 def party_problems(text: str, seed: int) -> list[Problem]:
     """The generated parties of `text` (ROBOTSxGUESTS comma list, or `none`), bench/plan.py's instances."""
     problems = []
-    for item in filter(None, (part.strip() for part in text.split(","))):
-        robots, sep, guests = item.partition("x")
-        if item == NONE:
-            continue
-        if not (sep and robots.isdigit() and guests.isdigit()):
-            raise UsageError(f"--sizes {item!r}: expected ROBOTSxGUESTS, e.g. 2x2, or none")
-        (party,) = grid_instances("party", {"robots": [int(robots)], "guests": [int(guests)]}, [seed])
-        problems.append(Problem(f"party {item}", party))
+    for robots, guests in parse_sizes(text) if text.strip() != NONE else ():
+        (party,) = grid_instances("party", {"robots": [robots], "guests": [guests]}, [seed])
+        problems.append(Problem(f"party {robots}x{guests}", party))
     return problems
 
 

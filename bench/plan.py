@@ -39,7 +39,7 @@ sys.path.insert(0, str(ROOT))
 from batch.matrix import NO_ENCODING, Cell, grid_instances, place_cell  # noqa: E402
 from batch.pseudo import AUTO, GREEDY  # noqa: E402
 from batch.results import SOLVED  # noqa: E402
-from batch.script import failure, run_cells, run_in  # noqa: E402
+from batch.script import failure, parse_sizes, run_cells, run_in  # noqa: E402
 from compiler.errors import UsageError  # noqa: E402
 
 FORMAT = "owlsplan-bench-plan/1"
@@ -50,19 +50,6 @@ ROWS = ((OPTIMUM, "htn"), ("aries", "htn"), ("aries", "flat"), ("tamer", "flat")
 PLANNERS = tuple(dict.fromkeys(p for p, _ in ROWS))  # the rows' planners, each once, in order
 HEADER = (f"{'party':<6} {'encoding':<9} {'planner':<13} {'compile s':>9} {'first s':>7} {'plan s':>7} "
           f"{'makespan':>8} {'bound':>7} {'gap':>5} {'to opt':>6}  status")
-
-
-def parse_sizes(text: str) -> list[tuple[int, int]]:
-    """(robots, guests) per `RxG` item of a comma-separated list; UsageError naming a bad item."""
-    sizes = []
-    for item in filter(None, (part.strip() for part in text.split(","))):
-        robots, sep, guests = item.partition("x")
-        if not (sep and robots.isdigit() and guests.isdigit()):
-            raise UsageError(f"--sizes {item!r}: expected ROBOTSxGUESTS, e.g. 4x12")
-        sizes.append((int(robots), int(guests)))
-    if not sizes:
-        raise UsageError("--sizes: give at least one ROBOTSxGUESTS, e.g. 2x4")
-    return sizes
 
 
 def party_cells(sizes: list[tuple[int, int]], planners: list[str], seed: int, timeout: float,
