@@ -21,7 +21,7 @@ from runtime.plan import PlanStep
 
 # progress's own loop, for one step on a given timeline: the interpreter keeps these private
 from runtime.program import Ctx, Program, _trans
-from runtime.timeline import State, Timeline
+from runtime.timeline import State, Timeline, few_differ
 
 
 @dataclass(frozen=True)
@@ -77,7 +77,7 @@ class FactIndexes:
             if len(self.made) >= MAX_INDEXES:
                 self.made.clear()
             last = self.last
-            patch = last is not None and len(last[0] ^ facts) * PATCH_SHARE < len(facts)
+            patch = last is not None and few_differ(last[0], facts)
             index = self.made[facts] = _patched(*last, facts) if patch else fact_index(facts)  # type: ignore
             self.last = (facts, index)
         return index
@@ -111,7 +111,6 @@ def class_atoms(world: m.World) -> dict[str, tuple[m.Atom, ...]]:
 
 
 MAX_INDEXES = 256  # fact sets indexed per search before the index cache starts afresh
-PATCH_SHARE = 4  # an index is patched from the last one when under 1/PATCH_SHARE of the facts differ
 MAX_INTERNED = 4096  # fact and position sets kept unique per search before that table starts afresh
 
 

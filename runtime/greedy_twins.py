@@ -17,9 +17,9 @@ import dataclasses
 from collections.abc import Callable, Iterable, Iterator
 
 from compiler import model as m
+from runtime.timeline import few_differ
 
 MAX_STATES = 256  # states whose signatures are kept before the cache starts afresh
-PATCH_SHARE = 4  # patch the last signatures when under 1/PATCH_SHARE of the facts changed
 Signature = tuple  # an individual's types and its facts with its own name blanked
 Classer = Callable[[m.Const], object]  # a value -> its twin class (itself when it has none)
 
@@ -66,7 +66,7 @@ class Twins:
         if len(self.memo) > MAX_STATES:
             self.memo.clear()
         last = self.last
-        if last is not None and len(last[0] ^ facts) * PATCH_SHARE < len(facts):
+        if last is not None and few_differ(last[0], facts):
             sigs = self._patched(last[0], last[1], facts)
         else:
             sigs = self._fresh(facts)

@@ -69,6 +69,15 @@ def by_predicate(facts: frozenset[m.Atom]) -> dict[str, tuple[m.Atom, ...]]:
     return {p: tuple(fs) for p, fs in out.items()}
 
 
+PATCH_SHARE = 4  # what is derived from one fact set is patched for the next when under 1/4 of it differs
+
+
+def few_differ(old: frozenset[m.Atom], new: frozenset[m.Atom]) -> bool:
+    """Whether `new` differs from `old` in so few facts that patching what was derived from `old`
+    beats deriving it afresh (neighbouring states of a search differ by one step's effects)."""
+    return len(old ^ new) * PATCH_SHARE < len(new)
+
+
 def _solve_atom(atom: m.Atom, state: State, env: dict) -> Iterator[dict]:
     """`env` extended by each fact that matches the atom, in the state's order.
 

@@ -128,7 +128,8 @@ def test_a_ground_atom_holds_by_membership_as_by_solving() -> None:
     state = grown_states()[40]
     placed = [f for f in state.facts if f.predicate == AT]  # robots' among them: moved to the positions
     assert any(str(f.args[0].value) in state.world.robots for f in placed)
-    atoms = [*placed, *list(state.facts)[:60], *(state.positions or ()), m.Atom(P, (A, B)),
+    some = sorted(state.facts, key=str)[::7]  # every 7th in a fixed order (set order follows the hash seed)
+    atoms = [*placed, *some, *(state.positions or ()), m.Atom(P, (A, B)),
              m.Atom(P, (A, m.Const("1", "int")))]
     atoms += [m.Atom(a.predicate, tuple(reversed(a.args))) for a in atoms if len(a.args) == 2]
     assert any(_holds(a, state) for a in atoms) and not all(_holds(a, state) for a in atoms)
