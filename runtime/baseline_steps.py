@@ -21,7 +21,7 @@ from compiler import model as m
 from runtime.plan import PlanStep
 
 # the interpreter's frontier and final test are private there; the search needs them with bindings
-from runtime.program import NOTHING_SEEN, Ctx, Program, Waiting, _final, _frontier, type_ok
+from runtime.program import NOTHING_SEEN, Ctx, Program, Waiting, _final, _frontier, as_dict, type_ok
 from runtime.timeline import State, Timeline, step_env
 from runtime.validate import Demand, StepCheck, demands, expected_duration
 
@@ -35,14 +35,15 @@ def frontier(program: Program, timeline: Timeline) -> list[tuple[Waiting, dict[m
     """The atomic Performs that may run next, with the bindings of their configuration.
 
     Mirrors runtime.program.next_performs (which returns only the Perform URIs);
-    `timeline` is program.timeline(), built once per search node.
+    `timeline` is program.timeline(), built once per search node. The
+    bindings dicts are the configurations' own (shared: read only).
     """
     ctx = Ctx(program.static, timeline, consumed=len(program.steps))
     seen: dict[tuple, tuple[Waiting, dict[m.Var, m.Const]]] = {}
     for node, env in program.configs:
+        bound = as_dict(env)  # hundreds of pairs on big parties: a copy rehashed every variable
         for w in _frontier(node, env, ctx, program.now, NOTHING_SEEN):
-            if (w, env) not in seen:  # the bindings grow to hundreds: a dict only for new ones
-                seen[(w, env)] = (w, dict(env))
+            seen.setdefault((w, env), (w, bound))
     return list(seen.values())
 
 

@@ -26,6 +26,7 @@ from runtime.program import (
     Program,
     Seen,
     Waiting,
+    as_dict,
     enter,
     frontier_parts,
 )
@@ -55,7 +56,7 @@ def frontier(program: Program, timeline: Timeline) -> list[tuple[Waiting, dict[m
     ctx = Ctx(program.static, timeline, consumed=len(program.steps))
     seen: dict[tuple, tuple[Waiting, dict[m.Var, m.Const], Entered]] = {}
     for node, env in program.configs:
-        bound = dict(env)  # one per configuration, shared by its Performs (read only): big on big parties
+        bound = as_dict(env)  # the configuration's own, shared by its Performs (read only)
         for w, entered in _walk(node, env, ctx, program.now, NOTHING_SEEN, ()):
             seen.setdefault((w, env), (w, bound, entered))
     return list(seen.values())
