@@ -47,6 +47,9 @@ STALL, KICK = 3, 4  # after 3 rounds without gain, 4 random moves shake the draf
 BATCH = 4  # improving rounds between replays: the estimate is rarely wrong
 RUIN_EVERY = 3  # every third stall (from the first) is met by rebuilding a scope instance rather than a kick
 RUIN_COST = 1.0  # timed searches rebuild only where a replay takes under a second (big parties: kicks)
+# Candidates are checked within this many first-replay times (at least MIN_CHECK_SECONDS), all together:
+# readings can multiply past any budget in a list the replay, capping readings, took in its stride.
+CHECK_REPLAYS, MIN_CHECK_SECONDS = 2.0, 2.0
 RUIN_SLACK = 0.1  # a rebuilt list estimated more than 10 % longer than the current one is not walked on
 
 
@@ -216,8 +219,9 @@ class Search:
         t0 = time.monotonic()
         new = self.replayer.decode(list(draft.specs), self.current, keep, draft.spec_pins())
         self.replay_cost, self.walked = time.monotonic() - t0, 0.0
-        log.debug("improve: replayed %d of %d steps in %.1f s", len(draft.specs) - keep, len(draft.specs),
-                  self.replay_cost)
+        log.debug("improve: replayed %d of %d steps in %.1f s (%s dropped, %s appended)",
+                  len(draft.specs) - keep, len(draft.specs), self.replay_cost,
+                  new.dropped if new else "-", new.completed if new else "-")
         if new is not None and objective(new.plan) <= objective(self.current.plan):
             self.adopt(new, self._ids(draft, new))
             return
@@ -274,7 +278,7 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
     `stop()` turning true ends the search after the current round (e.g. once
     a planner searching alongside has answered).
     """
-    from runtime.validate import validate
+    from runtime.validate import VALID, Verdict, validate
 
     t0 = time.monotonic()
     replayer = Replayer(model, goal, plan, deadline=t0 + seconds)
@@ -292,8 +296,14 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
         search.round()
     replayer.deadline = max(replayer.deadline, time.monotonic() + replay)  # the last replay may finish
     search.confirm()
+    checks_end = time.monotonic() + max(MIN_CHECK_SECONDS, CHECK_REPLAYS * replay)
     for candidate in reversed(search.best):
-        if candidate is plan or validate(candidate, model, goal).ok:
+        verdict = VALID if candidate is plan else validate(candidate, model, goal, deadline=checks_end)
+        if verdict.verdict is Verdict.UNDECIDED:
+            log.info("improve: no verdict on the %d-tick plan in the time left (%s)", candidate.makespan,
+                     verdict.reason)
+            break  # the time for checks is up: the input plan stands
+        if verdict.ok:
             log.info("improve: makespan %d -> %d ticks (%d rounds, %d moves, %d rebuilds, %d replays, "
                      "%d worse than estimated, %.1f s)", plan.makespan, candidate.makespan, search.rounds,
                      search.moves, search.ruins, replayer.replays, search.disappointed, time.monotonic() - t0)

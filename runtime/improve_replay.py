@@ -50,6 +50,11 @@ REPAIR_LIMIT = 400  # binding combinations tried for one spec before it is dropp
 # still to come can finish are kept first; a later step that needed a dropped one is repaired or dropped.
 MAX_READINGS = 8
 COMPLETE_WIDTH, COMPLETE_NODES = 3, 40  # appended steps tried per point, and in all, before a replay is stuck
+# A replay that drops more specs than this is given up as stuck: drops cascade (a dropped step's effects
+# were the next ones' preconditions), each costs a full repair search (an 8x30 party replay stuck after
+# 73 drops took 61 s against 9 s for a clean one), and no replay that local search adopted on the 4x12
+# party dropped any.
+MIN_DROPS, DROP_SHARE = 5, 0.05
 
 
 @dataclass(frozen=True)
@@ -120,10 +125,12 @@ class Replayer:
     replays: int = field(default=0, init=False)
     stuck: Decoded | None = field(default=None, init=False)  # the last replay that got stuck, so far
     pruner: Pruner = field(init=False)
+    max_drops: int = field(init=False)  # dropped specs beyond which a replay is stuck
 
     def __post_init__(self) -> None:
         self.pruner = Pruner(self.model)
         self.limit = self.limit or max(step_limit(self.model, self.goal), 2 * len(self.template.steps) + 10)
+        self.max_drops = max(MIN_DROPS, int(DROP_SHARE * len(self.template.steps)))
 
     def decode(self, specs: list[PlanStep], base: Decoded | None = None, keep: int = 0,
                pins: Pins = NO_PINS, forbid: frozenset[str] = frozenset(),
@@ -147,6 +154,10 @@ class Replayer:
             hit = self._place(out.points[-1], specs[i], {u for j, u in pins if j == i}, taken, (look, i))
             if hit is not None:
                 out.append(hit, i)
+            elif i + 1 - len(out.steps) > self.max_drops:
+                log.debug("replay: stuck, %d of the first %d specs dropped", i + 1 - len(out.steps), i + 1)
+                self.stuck = out
+                return None
         placed = len(out.steps)
         if not self._complete(out, forbid):
             log.debug("replay: stuck after %d of %d specs (%d dropped)", len(out.steps), len(specs),

@@ -11,13 +11,20 @@ accepting run consists of readings that are not doomed.
 
 Only the verdict is safe this way: which violation is reported first depends
 on the readings kept, so runtime.validate replays without pruning when the
-pruned replay fails.
+pruned replay fails. Readings the steps settle late can still multiply past
+any budget (k PickUps in flight, each for any of several guests), so a
+caller may set a deadline: past it the hook raises OutOfTime. A `cap` keeps
+only the first readings that are not doomed: a capped replay that ends
+finished still proves the plan valid (a kept reading is an execution), one
+that fails proves nothing.
 """
 
 from __future__ import annotations
 
 import itertools
 import logging
+import math
+import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
@@ -32,6 +39,11 @@ log = logging.getLogger(__name__)
 MAX_MUSTS = 100_000  # nodes whose must-run Performs are remembered
 MAX_LASTS = 500_000  # must questions remembered (past it, the table starts afresh at the next step)
 
+
+class OutOfTime(Exception):
+    """The replay passed the Lookahead's deadline."""
+
+
 @dataclass
 class Lookahead:
     """The whole plan, to judge readings by the steps still to come (a `progress` keep hook)."""
@@ -39,6 +51,9 @@ class Lookahead:
     model: m.ProcessModel
     steps: Sequence[PlanStep]  # in the order progress consumes them
     pruned: int = 0  # readings dropped so far
+    deadline: float = math.inf  # time.monotonic() past which judging a reading raises OutOfTime
+    cap: int | None = None  # readings kept per step, at most
+    cut: int = 0  # readings dropped by the cap so far (not doomed, just beyond it)
     _later: dict[str, list[tuple[int, PlanStep]]] = field(default_factory=dict)
     # (process, ready, values) -> index of the last step that fits (-1: none); the same for every i
     _lasts: dict[tuple, int] = field(default_factory=dict)
@@ -57,6 +72,9 @@ class Lookahead:
         if not kept:
             return configs  # the replay fails anyway; let the plain one say where
         self.pruned += len(configs) - len(kept)
+        if self.cap is not None and len(kept) > self.cap:
+            self.cut += len(kept) - self.cap
+            kept = kept[:self.cap]
         return kept
 
     def viable(self, node: pg.Node, env: frozenset, i: int) -> bool:
@@ -72,6 +90,8 @@ class Lookahead:
 
     def doomed(self, config: pg.Config, i: int) -> bool:
         """Whether some Perform the reading must run matches no step after step `i`."""
+        if time.monotonic() > self.deadline:
+            raise OutOfTime
         node, env = config
         bound = pg.as_dict(env)
         return any(self._last(p, ready, bound) <= i for p, ready in self._musts(node))

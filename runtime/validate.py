@@ -12,12 +12,13 @@ later steps cannot finish are dropped on the way (runtime.lookahead).
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 
 from compiler import model as m
-from runtime.lookahead import Lookahead
+from runtime.lookahead import Lookahead, OutOfTime
 from runtime.plan import Plan, PlanStep
 from runtime.program import (
     Program,
@@ -34,9 +35,13 @@ from runtime.timeline import Timeline, consumed, step_env
 log = logging.getLogger(__name__)
 
 
+WITNESS_READINGS = 16  # readings the first, capped replay keeps per step
+
+
 class Verdict(Enum):
     VALID = "valid"
     INVALID = "invalid"
+    UNDECIDED = "undecided"  # the check ran out of the time it was given
 
 
 @dataclass(frozen=True)
@@ -48,8 +53,8 @@ class ValidationResult:
     step: PlanStep | None = None
 
     def __post_init__(self) -> None:
-        if self.verdict is Verdict.INVALID and not self.reason:
-            raise ValueError("an INVALID result needs a reason")
+        if self.verdict is not Verdict.VALID and not self.reason:
+            raise ValueError(f"an {self.verdict.name} result needs a reason")
 
     @property
     def ok(self) -> bool:
@@ -277,8 +282,15 @@ def resource_problem(steps: list[PlanStep], model: m.ProcessModel) -> tuple[str,
 
 
 # ------------------------------------------------------------ validate ----
-def validate(plan: Plan, model: m.ProcessModel, goal: m.Goal) -> ValidationResult:
-    """Whether `plan` is a legal, complete execution of `goal` in `model`."""
+def validate(plan: Plan, model: m.ProcessModel, goal: m.Goal, deadline: float = math.inf) -> ValidationResult:
+    """Whether `plan` is a legal, complete execution of `goal` in `model`.
+
+    With a `deadline` (time.monotonic()) only the verdict counts: the check
+    is UNDECIDED once past it, and an invalid plan's reason is the pruned
+    replay's (not necessarily the first violation). A caller choosing among
+    candidates (runtime.improve) sets one; a plan shown or run is checked
+    without.
+    """
     if abs(plan.tick - model.world.tick) > 1e-9:
         return _invalid(f"the plan counts ticks of {plan.tick} s, the world {model.world.tick} s")
     timeline = Timeline(model, plan.steps)
@@ -286,7 +298,10 @@ def validate(plan: Plan, model: m.ProcessModel, goal: m.Goal) -> ValidationResul
         problem = check_step(step, model, timeline)
         if problem:
             return _invalid(problem, step)
-    program = _replay(plan, model, goal)
+    try:
+        program = _replay(plan, model, goal, deadline)
+    except OutOfTime:
+        return ValidationResult(Verdict.UNDECIDED, "the readings of the steps outgrew the time allowed")
     if isinstance(program, ProgressError):
         return _invalid(program.reason, program.step)
     conflict = resource_problem(plan.steps, model)
@@ -299,23 +314,38 @@ def validate(plan: Plan, model: m.ProcessModel, goal: m.Goal) -> ValidationResul
     return VALID
 
 
-def _replay(plan: Plan, model: m.ProcessModel, goal: m.Goal) -> Program | ProgressError:
+def _replay(plan: Plan, model: m.ProcessModel, goal: m.Goal, deadline: float) -> Program | ProgressError:
     """The goal program after the plan's steps, or why they are not a legal execution.
 
-    First the replay drops readings later steps cannot finish (runtime.lookahead):
-    when it ends finished, that is the verdict. Otherwise, if it dropped any,
-    every reading is replayed, so the first violation is the one all readings meet.
+    Cheapest pass first. A replay keeping the first WITNESS_READINGS readings
+    later steps can finish (runtime.lookahead) proves the plan valid when it
+    ends finished; when it fails it proves nothing, unless the cap never cut.
+    Then all readings later steps can finish: when that replay ends finished,
+    that is the verdict. Otherwise, if it dropped any and no deadline asks for
+    the verdict alone, every reading is replayed, so the first violation is the
+    one all readings meet.
     """
-    look = Lookahead(model, sorted(plan.steps, key=step_order))
-    try:
-        program = progress(initial_program(model, goal), plan.steps, keep=look)
-        if not look.pruned or is_final(program)[0]:
-            return program
-    except ProgressError as err:
-        if not look.pruned:
-            return err
+    steps = sorted(plan.steps, key=step_order)
+    look = Lookahead(model, steps, deadline=deadline, cap=WITNESS_READINGS)
+    outcome = _progress(model, goal, plan.steps, look)
+    if look.cut and not _finished(outcome):
+        log.debug("capped replay failed after cutting %d readings: replaying all that can finish", look.cut)
+        look = Lookahead(model, steps, deadline=deadline)
+        outcome = _progress(model, goal, plan.steps, look)
+    if _finished(outcome) or not look.pruned or deadline < math.inf:
+        return outcome
     log.debug("pruned replay failed after dropping %d readings: replaying all", look.pruned)
+    return _progress(model, goal, plan.steps, None)
+
+
+def _progress(model: m.ProcessModel, goal: m.Goal, steps: list[PlanStep],
+              keep: Lookahead | None) -> Program | ProgressError:
+    """The goal program after `steps`, or the error that stopped it."""
     try:
-        return progress(initial_program(model, goal), plan.steps)
+        return progress(initial_program(model, goal), steps, keep=keep)
     except ProgressError as err:
         return err
+
+
+def _finished(outcome: Program | ProgressError) -> bool:
+    return isinstance(outcome, Program) and is_final(outcome)[0]

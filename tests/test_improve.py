@@ -140,6 +140,26 @@ def test_replay_left_shifts_the_party_plan() -> None:
     assert objective_of(tuple(decoded.steps), slots) == objective(decoded.plan)
 
 
+@pytest.mark.parametrize("extra", [0, 1])
+def test_a_replay_that_drops_too_many_specs_is_stuck(extra: int) -> None:
+    """Specs that fit nowhere (repeats of steps already done) are dropped; past max_drops the replay
+    gives up at once, with the steps it placed kept as `stuck` (the search blames the first drop)."""
+    model, goal = party()
+    specs = specs_of(party_plan())
+    replayer = Replayer(model, goal, party_plan())
+    alone = replayer.decode(specs)  # drops, re-appends two Delivers (test_replay_left_shifts_the_party_plan)
+    assert alone is not None and alone.dropped < replayer.max_drops
+    repeats = [specs[k % len(specs)] for k in range(replayer.max_drops - alone.dropped + extra)]
+    decoded = replayer.decode(specs + repeats)
+    if extra:
+        assert decoded is None and replayer.stuck is not None
+        assert len(replayer.stuck.steps) == len(specs) - alone.dropped  # nothing appended
+    else:
+        assert decoded is not None and decoded.dropped == replayer.max_drops
+        assert decoded.completed == alone.completed
+        assert validate(decoded.plan, model, goal).ok
+
+
 def test_estimate_refuses_a_step_before_its_predecessor() -> None:
     decoded, ids, estimator = party_replayed()
     k = next(k for k in ids if estimator.preds(k))
@@ -172,6 +192,22 @@ def test_an_unreplayable_plan_is_returned_unchanged() -> None:
     model, goal, best = folder("A1.1")
     empty = Plan([], best.tick, best.encoding, best.planner)
     assert improve_plan(empty, model, goal, SECONDS, max_rounds=ROUNDS) is empty
+
+
+def test_a_candidate_without_a_verdict_is_never_returned(monkeypatch) -> None:
+    """When the checks run out of time on the improved plans, the input plan (validated) stands."""
+    import runtime.validate as checks
+
+    model, goal = party()
+    asked = []
+
+    def undecided(plan, model, goal, deadline=float("inf")):
+        asked.append(deadline)
+        return checks.ValidationResult(checks.Verdict.UNDECIDED, "no time")
+
+    monkeypatch.setattr(checks, "validate", undecided)
+    assert improve_plan(party_plan(), model, goal, SECONDS, max_rounds=2) is party_plan()
+    assert len(asked) == 1 and asked[0] < float("inf")  # one bounded check, then the time is up
 
 
 def test_no_time_no_change() -> None:

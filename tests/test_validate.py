@@ -464,6 +464,25 @@ def test_invalid_result_needs_a_reason():
         ValidationResult(Verdict.INVALID)
 
 
+@pytest.mark.parametrize("starts, deadline, expected", [
+    ((0, 100), 0.0, Verdict.UNDECIDED),  # past before the first step: no verdict, whatever the plan
+    ((0, 50), 0.0, Verdict.UNDECIDED),
+    ((0, 100), 1e18, Verdict.VALID),  # a deadline far off: the verdict alone, the same verdict
+    ((0, 50), 1e18, Verdict.INVALID),
+])
+def test_a_deadline_bounds_the_check(starts, deadline, expected):
+    model, goal = sequence_of_two()
+    result = validate(plan(step(A1, starts[0]), step(A2, starts[1], "PICO")), model, goal, deadline=deadline)
+    assert result.verdict is expected
+    valid = expected is Verdict.VALID
+    assert result.ok is valid and (result.reason != "") is not valid
+
+
+def test_no_verdict_needs_a_reason():
+    with pytest.raises(ValueError):
+        ValidationResult(Verdict.UNDECIDED)
+
+
 def test_unknown_goal_is_a_model_error():
     model, _ = sequence_of_two()
     with pytest.raises(ModelError, match="not a process"):

@@ -172,3 +172,49 @@ def test_lookahead_keeps_everything_when_no_reading_can_finish(dest: Path) -> No
     program = pg.progress(pg.initial_program(model, goal), plan.steps[:3])
     assert all(look.doomed(c, len(plan.steps) - 1) for c in program.configs)
     assert look(program.configs, len(plan.steps) - 1) == program.configs and look.pruned == 0
+
+
+@pytest.mark.parametrize("cap", [1, 3])
+@pytest.mark.parametrize("name", SMALL)
+def test_a_capped_first_replay_changes_no_verdict_and_no_violation(cap: int, name: str, dest: Path,
+                                                                    monkeypatch) -> None:
+    """However few readings the witness replay keeps, validate agrees with the unpruned replay.
+
+    A cap of one reading cuts nearly every step's readings, so both the capped
+    pass's proofs (valid plans) and its fall-backs (broken ones) are exercised.
+    """
+    monkeypatch.setattr("runtime.validate.WITNESS_READINGS", cap)
+    model, goal = party(2, 4, dest)
+    plans = {"as stored": stored(name), **_corruptions(stored(name))}
+    for what, plan in plans.items():
+        before, now = replay_all(plan, model, goal), validate(plan, model, goal)
+        if isinstance(before, pg.Program):
+            assert now.ok, what
+        else:
+            assert (now.verdict, now.reason, now.step) == (before.verdict, before.reason, before.step), what
+
+
+def test_a_capped_first_replay_rejects_the_broken_big_plan_as_before(dest: Path, monkeypatch) -> None:
+    """On the 4x12 plan (whose unpruned replay outgrows memory) a cap of one changes neither verdict."""
+    model, goal = party(4, 12, dest)
+    plan = stored("party-s1-robots4-guests12__greedy.json")
+    second = [i for i, s in enumerate(plan.steps) if s.process == CP + "DetectDrink"][1]
+    broken = Plan(plan.steps[:second] + plan.steps[second + 1:], plan.tick)
+    monkeypatch.setattr("runtime.validate.WITNESS_READINGS", 10**9)  # never cuts: the pruned replay alone
+    uncapped = [validate(p, model, goal) for p in (plan, broken)]
+    monkeypatch.setattr("runtime.validate.WITNESS_READINGS", 1)
+    capped = [validate(p, model, goal) for p in (plan, broken)]
+
+    def seen(results):
+        return [(r.verdict, r.reason, r.step) for r in results]
+
+    assert [r.ok for r in uncapped] == [True, False] and seen(capped) == seen(uncapped)
+
+
+def test_the_capped_replay_alone_proves_the_big_plan_valid(dest: Path) -> None:
+    """The 4x12 plan's first, capped replay cuts readings and still ends finished: no second pass."""
+    model, goal = party(4, 12, dest)
+    plan = stored("party-s1-robots4-guests12__greedy.json")
+    look = Lookahead(model, sorted(plan.steps, key=pg.step_order), cap=3)
+    program = pg.progress(pg.initial_program(model, goal), plan.steps, keep=look)
+    assert look.cut > 0 and len(program.configs) <= 3 and pg.is_final(program)[0]
