@@ -36,7 +36,7 @@ from runtime.baseline_prune import Pruner
 from runtime.baseline_steps import Held, Placed, Scheduler, bindings, frontier, is_done
 from runtime.improve_ahead import Ahead
 from runtime.plan import Plan, PlanStep
-from runtime.program import Mark, Program, ProgressError, Waiting, initial_program, progress, type_ok
+from runtime.program import Mark, Program, ProgressError, Waiting, initial_program, local, progress, type_ok
 from runtime.timeline import same_value
 
 log = logging.getLogger(__name__)
@@ -154,7 +154,10 @@ class Replayer:
             hit = self._place(out.points[-1], specs[i], {u for j, u in pins if j == i}, taken, (look, i))
             if hit is not None:
                 out.append(hit, i)
-            elif i + 1 - len(out.steps) > self.max_drops:
+                continue
+            log.debug("replay: spec %d dropped: %s %s on %s", i, local(specs[i].process),
+                      [local(str(v)) for _, v in specs[i].args], local(specs[i].robot or "-"))
+            if i + 1 - len(out.steps) > self.max_drops:
                 log.debug("replay: stuck, %d of the first %d specs dropped", i + 1 - len(out.steps), i + 1)
                 self.stuck = out
                 return None
