@@ -263,8 +263,11 @@ def plan_compiled(
     if best is seed and side.before is not None and side.before > best.plan.makespan:
         result.polished_from = side.before  # the first plan's makespan, before local search
     polished = best is seed and side.before is not None
-    if polish and not proof and not polished and result.plan.makespan > result.bound.ticks:
+    again = not polished or side.cut_short  # local search beside the engine stopped early
+    if polish and not proof and again and result.plan.makespan > result.bound.ticks:
         _polish(result, polish_seconds(time.perf_counter() - t0))  # at the bound it is optimal already
+        if polished and result.polished_from is not None:
+            result.polished_from = max(result.polished_from, side.before)  # before any local search
     result.plan = consolidate_robots(result.plan, comp.model, comp.goal)
     if not result.proof and result.plan.makespan <= result.bound.ticks:
         result.proof = BOUND_PROOF
@@ -292,6 +295,7 @@ class _Beside:
         self.job = Construction(comp.model, comp.goal, budget=0.0)  # one pass: first plan soonest
         self.outcome = PlanningOutcome(PlanStatus.TIMEOUT, SEED_PLANNER)  # the first plan, later polished
         self.before: int | None = None  # the makespan local search started from (None: not polished)
+        self.cut_short = False  # the engine answered while local search still had time
 
     def first(self, seconds: float) -> None:
         """Try for a first plan in the foreground (before an engine starts: the soonest first plan)."""
@@ -323,6 +327,7 @@ class _Beside:
             self.before = plan.makespan
             self.outcome.plan = improve_plan(plan, self.comp.model, self.comp.goal, until - time.monotonic(),
                                              stop=done)
+            self.cut_short = until - time.monotonic() > MIN_POLISH_SECONDS
         except Exception:  # noqa: BLE001 - a failed side job must not lose the engine's answer
             log.exception("the constructive planner beside the engine failed")
 

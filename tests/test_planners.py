@@ -11,12 +11,13 @@ from fake_engines import PID_FILE_ENV, alive
 
 from compiler.errors import NoPlan
 from compiler.pipeline import compile_files
-from runtime import planners
+from runtime import planners, planning
 from runtime.planners import PLANNERS, PlannerSpec, PlanStatus, solve
-from runtime.planning import BOUND_PROOF, RETRIES, plan_compiled
+from runtime.planning import BOUND_PROOF, MIN_POLISH_SECONDS, RETRIES, plan_compiled
 from runtime.validate import validate
 
-A1_1 = Path(__file__).resolve().parent.parent / "domains" / "catalogue" / "A1.1"
+DOMAINS = Path(__file__).resolve().parent.parent / "domains"
+A1_1 = DOMAINS / "catalogue" / "A1.1"
 FAKES = {name: PlannerSpec(name, name, ("htn",), module="fake_engines", cls=cls)
          for name, cls in (("fake-hang", "Hang"), ("fake-crash", "Crash"), ("fake-garbage", "Garbage"))}
 
@@ -91,6 +92,24 @@ def test_a_slow_first_plan_is_finished_beside_the_engine(fakes, compiled, monkey
     assert result.attempts[0].status.solved and result.plan.planner == "greedy"
     names = [s.process.rsplit("#", 1)[-1] for s in result.plan.steps]
     assert names == ["Arbitrary_Action_1", "Arbitrary_Action_2"]
+
+
+def test_local_search_goes_on_when_the_engine_beside_it_ends_early(fakes, monkeypatch) -> None:
+    """An engine that gives up long before its timeout stopped local search beside it: polishing goes on."""
+    party = compile_files([DOMAINS / "cocktail_party"], encoding="htn")
+    monkeypatch.setitem(planners.AUTO_ORDER, "htn", ("fake-crash",))
+    calls, real = [], planning._polish
+
+    def polish(result, seconds):
+        calls.append((result.plan.makespan, seconds))
+        real(result, seconds)
+
+    monkeypatch.setattr(planning, "_polish", polish)
+    result = plan_compiled(party, planner="auto", timeout=10.0)
+    assert result.plan.planner == "greedy" and result.attempts[1].status is PlanStatus.ERROR
+    assert len(calls) == 1 and calls[0][1] >= MIN_POLISH_SECONDS and result.plan.makespan <= calls[0][0]
+    assert result.polished_from is None or result.polished_from > result.plan.makespan
+    assert validate(result.plan, party.model, party.goal).ok
 
 
 def test_auto_without_an_installed_engine_plans_alone(compiled, monkeypatch) -> None:
