@@ -113,7 +113,8 @@ def _wait(proc: subprocess.Popen, tree: _Tree, limit: float) -> bool:
 def _spawn(cell: Cell, work: Path) -> subprocess.Popen:
     """Start the child in a new session; its stderr goes to a file for crash reports."""
     (work / "cell.json").write_text(json.dumps(cell.to_json()), encoding="utf-8")
-    env = {**SINGLE_THREADED, **os.environ}
+    # its temporary files (the planner child's work folder) go under `work`, removed even after a hard kill
+    env = {**SINGLE_THREADED, **os.environ, "TMPDIR": str(work)}
     with open(work / "stderr.txt", "wb") as err:
         return subprocess.Popen(
             [sys.executable, "-m", "batch.cell", str(work / "cell.json"), str(work / "result.json")],

@@ -279,9 +279,15 @@ def _solve_here(conn, compiled, spec: PlannerSpec, timeout: float) -> None:
             conn.send(_oneshot(compiled, spec, timeout, stream))
 
 
-def _child(conn, compiled, spec: PlannerSpec, timeout: float) -> None:
-    """Child process body: lead a process group, solve, send outcomes, then a final None."""
+def _child(conn, compiled, spec: PlannerSpec, timeout: float, work: str) -> None:
+    """Child process body: lead a process group, solve in `work`, send outcomes, then a final None.
+
+    Engines write work files where they run (fast-downward's translator a
+    13 MB output.sas on a 4x12 party); one killed at its timeout cannot
+    clean up, so it runs in a folder of its own that the parent removes.
+    """
     os.setpgid(0, 0)
+    os.chdir(work)
     try:
         _solve_here(conn, compiled, spec, timeout)
     except Exception as err:  # noqa: BLE001 - everything is reported to the parent
@@ -355,13 +361,14 @@ def solve(compiled, planner: str, timeout: float = DEFAULT_TIMEOUT, improve: flo
     ctx = multiprocessing.get_context("fork")
     parent, child_end = ctx.Pipe(duplex=False)
     t0 = time.perf_counter()
-    proc = ctx.Process(target=_child, args=(child_end, compiled, spec, timeout), daemon=False)
-    proc.start()
-    child_end.close()
-    helper = _Alongside(alongside) if alongside is not None else None
-    outcome, finished = _collect(parent, t0, timeout, improve)
-    _kill_group(proc.pid)
-    proc.join(5)
+    with tempfile.TemporaryDirectory(prefix="owlsplan-engine-", ignore_cleanup_errors=True) as work:
+        proc = ctx.Process(target=_child, args=(child_end, compiled, spec, timeout, work), daemon=False)
+        proc.start()
+        child_end.close()
+        helper = _Alongside(alongside) if alongside is not None else None
+        outcome, finished = _collect(parent, t0, timeout, improve)
+        _kill_group(proc.pid)
+        proc.join(5)
     if helper is not None:
         helper.finish()
     result = _final(outcome, finished, spec, timeout, proc.exitcode, time.perf_counter() - t0)

@@ -15,7 +15,8 @@ from unified_planning.engines.mixins import OneshotPlannerMixin
 from unified_planning.model import ProblemKind
 from unified_planning.plans import SequentialPlan
 
-PID_FILE_ENV = "OWLSPLAN_TEST_PID_FILE"
+PID_FILE_ENV = "OWLSPLAN_TEST_PID_FILE"  # where Hang writes its helper's pid and the folder it ran in
+LITTER = "output.sas"
 
 
 class _Fake(Engine, OneshotPlannerMixin):
@@ -39,12 +40,17 @@ class _Fake(Engine, OneshotPlannerMixin):
 
 
 class Hang(_Fake):
-    """Starts a helper process (which must not outlive us) and never answers."""
+    """Starts a helper process (which must not outlive us), leaves a work file where it runs (as
+    fast-downward's translator leaves output.sas), and never answers."""
 
     def _solve(self, problem, heuristic=None, timeout=None, output_stream=None):
         helper = subprocess.Popen(["sleep", "600"])
-        with open(os.environ[PID_FILE_ENV], "w", encoding="utf-8") as f:
-            f.write(str(helper.pid))
+        with open(LITTER, "w", encoding="utf-8") as f:
+            f.write("a planner's work file")
+        record = os.environ[PID_FILE_ENV]
+        with open(record + ".part", "w", encoding="utf-8") as f:
+            f.write(f"{helper.pid}\n{os.getcwd()}")
+        os.replace(record + ".part", record)  # whole when it appears: tests wait for it
         time.sleep(600)
 
 
@@ -61,6 +67,12 @@ class Garbage(_Fake):
     def _solve(self, problem, heuristic=None, timeout=None, output_stream=None):
         solved = PlanGenerationResultStatus.SOLVED_SATISFICING
         return PlanGenerationResult(solved, SequentialPlan([]), self.name)
+
+
+def hang_record(path) -> tuple[int, str]:
+    """What Hang wrote to the PID_FILE_ENV file: its helper's pid and the folder it ran in."""
+    pid, ran_in = open(path, encoding="utf-8").read().split("\n")
+    return int(pid), ran_in
 
 
 def alive(pid: int) -> bool:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 from bench_scripts import load_bench
-from fake_engines import PID_FILE_ENV, alive
+from fake_engines import PID_FILE_ENV, alive, hang_record
 
 from batch.backends import create_backend
 from batch.bench import resume_bench, run_bench
@@ -143,7 +143,7 @@ def test_a_killed_batch_leaves_no_process_behind(tmp_path, monkeypatch) -> None:
     batch = subprocess.Popen([sys.executable, "-c", RUN_SAVED, str(out)])
     hanging = lambda: read_results(out) and (tmp_path / "hang.pid").exists()  # noqa: E731
     assert _wait_for(hanging, 120), "the hanging cell did not start"
-    helper = int((tmp_path / "hang.pid").read_text())
+    helper = hang_record(tmp_path / "hang.pid")[0]
     tree = psutil.Process(batch.pid).children(recursive=True)
     batch.kill()
     batch.wait()
@@ -181,7 +181,8 @@ def test_crashing_hanging_and_lying_planners_are_recorded_not_fatal(tmp_path, mo
     assert lines["fake-crash"]["status"] == "crash" and "exit code 3" in lines["fake-crash"]["message"]
     assert lines["fake-hang"]["status"] == "timeout" and "hard limit" in lines["fake-hang"]["message"]
     assert lines["fake-garbage"]["status"] == "invalid" and lines["fake-garbage"]["valid"] is False
-    pid = int((tmp_path / "hang.pid").read_text())
+    pid, ran_in = hang_record(tmp_path / "hang.pid")
+    assert not Path(ran_in).exists()  # the planner's work folder went with the cell
     for _ in range(50):  # a killed process may take a moment to be reaped by init
         if not alive(pid):
             break

@@ -7,7 +7,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from fake_engines import PID_FILE_ENV, alive
+from fake_engines import PID_FILE_ENV, alive, hang_record
 
 from compiler.errors import NoPlan
 from compiler.pipeline import compile_files
@@ -42,14 +42,20 @@ def test_every_registered_planner_is_installed_and_named(name: str) -> None:
     assert spec.encodings and set(spec.encodings) <= {"htn", "flat", "classical"}
 
 
-def test_hanging_planner_times_out_and_leaves_no_process(fakes, compiled, tmp_path, monkeypatch) -> None:
+def test_hanging_planner_times_out_and_leaves_no_process_and_no_file(fakes, compiled, tmp_path,
+                                                                     monkeypatch) -> None:
+    """Killed at its timeout, a planner leaves no process, and no work file where the user runs owlsplan."""
     pid_file = tmp_path / "pid"
     monkeypatch.setenv(PID_FILE_ENV, str(pid_file))
+    users = tmp_path / "cwd"
+    users.mkdir()
+    monkeypatch.chdir(users)
     t0 = time.perf_counter()
     outcome = solve(compiled.compiled, "fake-hang", timeout=1.0)
     assert outcome.status is PlanStatus.TIMEOUT and outcome.plan is None
     assert time.perf_counter() - t0 < 5
-    pid = int(pid_file.read_text())
+    pid, ran_in = hang_record(pid_file)
+    assert list(users.iterdir()) == [] and Path(ran_in) != users and not Path(ran_in).exists()
     for _ in range(50):  # the killed helper may take a moment to be reaped by init
         if not alive(pid):
             break
