@@ -260,14 +260,12 @@ def plan_compiled(
     best = min(solved, key=lambda o: objective(o.plan))
     proof = found.planner if _proven(found, best.plan) else ""
     result = PlanResult(best.plan, comp, bound(), proof, 0.0, attempts, notes, _first_seconds(attempts))
-    if best is seed and side.before is not None and side.before > best.plan.makespan:
-        result.polished_from = side.before  # the first plan's makespan, before local search
     polished = best is seed and side.before is not None
     again = not polished or side.cut_short  # local search beside the engine stopped early
     if polish and not proof and again and result.plan.makespan > result.bound.ticks:
         _polish(result, polish_seconds(time.perf_counter() - t0))  # at the bound it is optimal already
-        if polished and result.polished_from is not None:
-            result.polished_from = max(result.polished_from, side.before)  # before any local search
+    if polished and side.before > result.plan.makespan:
+        result.polished_from = side.before  # the first plan's makespan, before any local search
     result.plan = consolidate_robots(result.plan, comp.model, comp.goal)
     if not result.proof and result.plan.makespan <= result.bound.ticks:
         result.proof = BOUND_PROOF
