@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import subprocess
 import time
+from pathlib import Path
 
 from unified_planning.engines import Engine, PlanGenerationResult, PlanGenerationResultStatus
 from unified_planning.engines.mixins import OneshotPlannerMixin
@@ -71,7 +72,7 @@ class Garbage(_Fake):
 
 def hang_record(path) -> tuple[int, str]:
     """What Hang wrote to the PID_FILE_ENV file: its helper's pid and the folder it ran in."""
-    pid, ran_in = open(path, encoding="utf-8").read().split("\n")
+    pid, ran_in = Path(path).read_text(encoding="utf-8").split("\n")
     return int(pid), ran_in
 
 
