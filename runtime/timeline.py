@@ -14,7 +14,6 @@ from __future__ import annotations
 from bisect import bisect_left, bisect_right
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
-from functools import lru_cache
 from itertools import groupby
 
 from compiler import model as m
@@ -60,13 +59,29 @@ class State:
         return next(solutions(cond, self, env), None) is not None
 
 
-@lru_cache(maxsize=1024)
 def by_predicate(facts: frozenset[m.Atom]) -> dict[str, tuple[m.Atom, ...]]:
-    """The facts grouped by predicate, in the set's own order (matching scans every fact otherwise)."""
+    """The facts grouped by predicate, in the set's own order (matching scans every fact otherwise).
+
+    Remembered per set object, not per value: timelines rebuild equal sets as
+    they grow, and a cache keyed by value compares every fact of two such sets
+    on each hit (a big party's replays ran five times slower once the cache held
+    the sets of an earlier replay).
+    """
+    hit = _GROUPED.get(id(facts))
+    if hit is not None and hit[0] is facts:
+        return hit[1]
     out: dict[str, list[m.Atom]] = {}
     for fact in facts:
         out.setdefault(fact.predicate, []).append(fact)
-    return {p: tuple(fs) for p, fs in out.items()}
+    grouped = {p: tuple(fs) for p, fs in out.items()}
+    if len(_GROUPED) >= MAX_GROUPED:
+        del _GROUPED[next(iter(_GROUPED))]  # the oldest
+    _GROUPED[id(facts)] = (facts, grouped)  # the entry keeps the set alive: its id stays its own
+    return grouped
+
+
+MAX_GROUPED = 1024
+_GROUPED: dict[int, tuple[frozenset[m.Atom], dict[str, tuple[m.Atom, ...]]]] = {}
 
 
 PATCH_SHARE = 4  # what is derived from one fact set is patched for the next when under 1/4 of it differs
