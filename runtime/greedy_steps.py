@@ -358,7 +358,9 @@ def options(program: Program, held: Held, timeline: Timeline, grounder: Grounder
                 continue
             if key not in steps:
                 steps[key] = grounder.placed(w, env, sched, times, classes)
+            path = program.static.run_of_waiting(w)  # the runs it serves: replays read it so
             for step, items in steps[key]:
+                step = PlanStep(step.start, step.duration, step.process, step.args, step.robot, path)
                 option = Option(step, items, cfg, w, env, entered)
                 out.setdefault((id(w), step.start, step.args, id(cfg)), option)
     return list(out.values())

@@ -185,7 +185,8 @@ class Replayer:
         for w, env in options:
             if _fits(w, env, wanted, self.model.world):
                 once.setdefault((w.perform, w.ready.t), (w, env, wanted))
-        exact = list(once.values())
+        run = at.program.static.run_of_step(spec)
+        exact = sorted(once.values(), key=lambda t: at.program.static.run_of_waiting(t[0]) != run)
         hit = self._first(at, scheduler, exact, spec, ahead)
         if hit is None:
             hit = self._first(at, scheduler, self._repairs(options, wanted, pinned, taken), spec, ahead)
@@ -212,11 +213,15 @@ class Replayer:
                 placed.append((hit, w))
             if len(placed) >= enough:  # repairs come fewest changes first: the first few will do
                 break
-        placed.sort(key=lambda p: (p[0][0].start, p[0][0].end))
+        static = at.program.static
+        run = static.run_of_step(spec)
+        placed.sort(key=lambda p: (static.run_of_waiting(p[1]) != run, p[0][0].start, p[0][0].end))
         for (step, items), w in placed:
+            # the spec's own run: read the step as that Perform alone (other readings would multiply)
+            commit = len(run) > 1 and static.run_of_waiting(w) == run
             step = replace(step, path=spec.path if spec.path[-1:] == (w.perform.uri,) else step.path)
             try:
-                program = self.pruner.live(progress(at.program, [step]))
+                program = self.pruner.live(progress(at.program, [step], by_run=commit))
             except ProgressError:
                 continue
             if not program.configs:  # e.g. a tray run given to a robot without a tray

@@ -42,6 +42,7 @@ log = logging.getLogger(__name__)
 T = TypeVar("T")
 
 INSTANCE = "@@"  # separates a variable's id from the instance that renamed it
+TAG_SEP = " "  # between an instance tag's parts: never in an IRI
 
 
 class Bindings(frozenset):
@@ -120,6 +121,16 @@ def subst_construct(c: m.Construct | None, f: Callable[[m.Var], m.Term]) -> m.Co
     return replace(c, condition=subst_condition(c.condition, f), body=subst_construct(c.body, f))
 
 
+def instance_tag(outer: str, uri: str, consumed: int) -> str:
+    """The tag of a composite run or loop iteration entered inside the instance `outer`."""
+    return f"{outer}{TAG_SEP}{uri}{TAG_SEP}{consumed}"
+
+
+def tag_uris(tag: str) -> tuple[str, ...]:
+    """The construct URIs of the runs and iterations a tag names, outermost first."""
+    return tuple(tag.split(TAG_SEP)[1::2])
+
+
 def renamer(instance: str, only: Callable[[m.Var], bool] = lambda v: True) -> Callable:
     """A substitution giving variables (those `only` accepts) a per-instance id."""
     def f(v: m.Var) -> m.Term:
@@ -181,6 +192,7 @@ class Static:
     performs: dict[int, tuple] = field(default_factory=dict)  # construct id -> (it, its atomics)
     output_uris: dict[str, frozenset[str]] = field(default_factory=dict)  # process -> its outputs
     types: dict[tuple, bool] = field(default_factory=dict)  # (type, value) -> type_ok
+    runs: frozenset[str] = frozenset()  # URIs of the Performs of composite processes: they name runs
 
     def entered(self, consumed: int) -> dict:
         """The enter() results of contexts that have consumed `consumed` steps (a few counts kept)."""
@@ -207,6 +219,19 @@ class Static:
             verdict = self.types[key] = type_ok(cls, value, self.model.world)
         return verdict
 
+    def run_of_step(self, step: PlanStep) -> tuple[str, ...]:
+        """The composite runs a step's path names and its Perform ((): no path)."""
+        path = step.path
+        return tuple(u for u in path[:-1] if u in self.runs) + path[-1:]
+
+    def run_of_waiting(self, w: Waiting) -> tuple[str, ...]:
+        """The composite runs a waiting Perform is part of and the Perform: a step path (kept in it)."""
+        hit = w.__dict__.get("_run")
+        if hit is None or hit[0] is not self:
+            hit = (self, tuple(u for u in tag_uris(w.tag) if u in self.runs) + (w.perform.uri,))
+            object.__setattr__(w, "_run", hit)
+        return hit[1]
+
     def label(self, uri: str) -> str:
         """A construct for messages: "Sequence seq"."""
         return self.labels.get(uri, local(uri))
@@ -231,7 +256,10 @@ def _loop_locals(body: m.Construct, params: set[str]) -> dict[str, frozenset[str
 
 def build_static(model: m.ProcessModel) -> Static:
     """Label every construct and find each loop's per-iteration variables."""
-    static = Static(model)
+    runs = frozenset(c.uri for proc in model.composite if proc.body is not None
+                     for c in m.walk(proc.body) if isinstance(c, m.Perform)
+                     and isinstance(model.processes.get(c.process), m.CompositeProcess))
+    static = Static(model, runs=runs)
     for proc in model.composite:
         if proc.body is None:
             continue
@@ -397,10 +425,11 @@ class Pending(Node):
 
 @dataclass(frozen=True)
 class Waiting(Node):
-    """An atomic Perform waiting for its step."""
+    """An atomic Perform waiting for its step; `tag` names the composite runs it is part of."""
 
     perform: m.Perform
     ready: Mark
+    tag: str = field(default="", compare=False)  # a label, not state: twin readings stay equal
 
 
 @dataclass(frozen=True)
@@ -448,7 +477,7 @@ Config = tuple[Node, Bindings]
 Held = tuple[Node, ...]  # the Split branches a complete part leaves running (hoisted when it moves on)
 
 
-CACHES = ("_hash", "_sym", "_reach", "_entered", "_later")  # per-node memos kept in the node's __dict__
+CACHES = ("_hash", "_sym", "_reach", "_entered", "_later", "_run")  # per-node memos in its __dict__
 
 
 def _hash_once(cls: type) -> None:
@@ -490,6 +519,7 @@ class Ctx:
     befores: dict[tuple, bool] = field(default_factory=dict)  # holds_before_now, once per question
     silenced: Ctx | None = field(default=None, repr=False)  # silent(), made once
     viable: Callable[[Node, Bindings], bool] | None = None  # False: a part no later steps can finish
+    run: tuple[str, ...] = ()  # set: the step runs only a Perform of these composite runs (progress by_run)
 
     def miss(self, step: PlanStep | None, why: Why, rank: int = 1) -> None:
         """Remember why a candidate did not fit; the first of the lowest rank is reported.
@@ -598,8 +628,8 @@ def _enter_perform(p: Pending, ctx: Ctx) -> list[Node]:
         raise ModelError(perform.uri, f"performs unknown process {perform.process}",
                          "load the file that defines it")
     if isinstance(proc, m.AtomicProcess):
-        return [Waiting(perform, p.ready)]
-    tag = f"{p.tag}/{local(perform.uri)}.{ctx.consumed}"
+        return [Waiting(perform, p.ready, p.tag)]
+    tag = instance_tag(p.tag, perform.uri, ctx.consumed)
     bound = {param.var: perform.arg(param.uri) for param in proc.parameters
              if param.uri in dict(perform.args)}
     fresh, alias = renamer(tag), output_aliases(proc)
@@ -676,7 +706,7 @@ def _enter_if(p: Pending, ctx: Ctx) -> list[Node]:
 def _iteration(p: Pending, ctx: Ctx) -> tuple[m.Construct | None, m.Condition, str]:
     """The loop body and condition with this iteration's own variables."""
     loop = p.construct
-    tag = f"{p.tag}/{local(loop.uri)}.{ctx.consumed}"
+    tag = instance_tag(p.tag, loop.uri, ctx.consumed)
     locals_ = ctx.static.loop_locals.get(loop.uri, frozenset())
     f = renamer(tag, lambda v: v.id.split(INSTANCE, 1)[0] in locals_)
     return subst_construct(loop.body, f), subst_condition(loop.condition, f), tag  # type: ignore
@@ -817,11 +847,21 @@ def _trans_waiting(w: Waiting, env: Bindings, step: PlanStep, ctx: Ctx, seen: Se
     if step.start < w.ready.t:
         ctx.miss(step, lambda: f"{ctx.describe(step)} starts before {w.ready.because()}")
         return []
+    if ctx.run and not _same_run(ctx.run, ctx.static.run_of_waiting(w)):
+        return []  # another run's Perform: the step's path says whose it is
     bound = _unify_step(w, step, env, ctx)
     if callable(bound):
         ctx.miss(step, lambda: f"{ctx.describe(step)} {bound()}")  # type: ignore[operator]
         return []
     return [(Done(Mark(step.end, ctx.static.name(step.process))), bound)]
+
+
+def _same_run(step_run: tuple[str, ...], waiting_run: tuple[str, ...]) -> bool:
+    """Whether a step's path fits a waiting Perform: the same Perform, and the same runs when the
+    path names any (a path of the Perform alone names none)."""
+    if step_run[-1] != waiting_run[-1]:
+        return False
+    return len(step_run) == 1 or step_run == waiting_run
 
 
 def _trans_pending(p: Pending, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> list[Config]:
@@ -906,9 +946,14 @@ def distinct(nodes: Iterable[Node], static: Static) -> Iterator[tuple[int, Node]
             yield i, n
 
 
+def _tried(nodes: Iterable[Node], ctx: Ctx) -> Iterable[tuple[int, Node]]:
+    """The parts a step is tried on: symmetric copies are alike, unless the step names its run."""
+    return enumerate(nodes) if len(ctx.run) > 1 else distinct(nodes, ctx.static)
+
+
 def _trans_par(node: Par, env: Bindings, step: PlanStep, ctx: Ctx, seen: Seen) -> list[Config]:
     return [(Par(node.uri, _put(node.branches, i, c), node.ready), e)
-            for i, b in distinct(node.branches, ctx.static)
+            for i, b in _tried(node.branches, ctx)
             for c, e in _trans(b, env, step, ctx, seen)]
 
 
@@ -930,7 +975,7 @@ def _trans_any_order(node: AnyOrd, env: Bindings, step: PlanStep, ctx: Ctx,
         lock = relabel(later(node.lock, end(node.current)), ctx.static.label(node.uri))
     children = (Pending(c, node.tag, lock) for c in node.pending)
     instant = _instant(node.pending, node.tag, lock, env, ctx, seen)
-    for i, child in distinct(children, ctx.static):
+    for i, child in _tried(children, ctx):
         moves = _trans(child, env, step, ctx, seen)
         for rest, dropped in (_rests(node.pending, i, instant) if moves else ()):
             for held in _unique(w + dropped for w in ways):
@@ -1323,7 +1368,8 @@ def step_order(step: PlanStep) -> tuple[int, int, str]:
 Keep = Callable[[tuple[Config, ...], int], tuple[Config, ...]]  # readings after step i -> kept
 
 
-def progress(program: Program, executed: list[PlanStep], keep: Keep | None = None) -> Program:
+def progress(program: Program, executed: list[PlanStep], keep: Keep | None = None,
+             by_run: bool = False) -> Program:
     """The remaining program after `executed` (sorted by start); raise ProgressError if illegal.
 
     `keep` may drop readings after each step (given the step's index in
@@ -1331,6 +1377,9 @@ def progress(program: Program, executed: list[PlanStep], keep: Keep | None = Non
     If it has a `viable(node, env, i)` method too, parts of readings are
     judged as the step is consumed (a Sequence that moved): a reading whose
     part is not viable is dropped before the rest of it is built.
+    With `by_run` a step whose path names composite runs is read only as the
+    Perform of those runs (a replay that commits to the plan's reading); the
+    legal readings are a subset, so a failure proves nothing.
     """
     steps = sorted(executed, key=step_order)
     after = program.steps + tuple(steps)
@@ -1340,7 +1389,8 @@ def progress(program: Program, executed: list[PlanStep], keep: Keep | None = Non
     early = getattr(keep, "viable", None)
     for i, step in enumerate(steps):
         ctx = Ctx(program.static, timeline, len(program.steps) + i, now=step.start, states=states,
-                  viable=(lambda n, e, i=i: early(n, e, i)) if early is not None else None)
+                  viable=(lambda n, e, i=i: early(n, e, i)) if early is not None else None,
+                  run=program.static.run_of_step(step) if by_run else ())
         following = dict.fromkeys(c for node, env in configs
                                   for c in _trans(node, env, step, ctx))
         if not following:

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from compiler import model as m
+from runtime.collection import fewer_collections
 from runtime.lookahead import Lookahead, OutOfTime
 from runtime.plan import Plan, PlanStep
 from runtime.program import (
@@ -282,6 +283,7 @@ def resource_problem(steps: list[PlanStep], model: m.ProcessModel) -> tuple[str,
 
 
 # ------------------------------------------------------------ validate ----
+@fewer_collections()
 def validate(plan: Plan, model: m.ProcessModel, goal: m.Goal, deadline: float = math.inf) -> ValidationResult:
     """Whether `plan` is a legal, complete execution of `goal` in `model`.
 
@@ -317,7 +319,10 @@ def validate(plan: Plan, model: m.ProcessModel, goal: m.Goal, deadline: float = 
 def _replay(plan: Plan, model: m.ProcessModel, goal: m.Goal, deadline: float) -> Program | ProgressError:
     """The goal program after the plan's steps, or why they are not a legal execution.
 
-    Cheapest pass first. A replay keeping the first WITNESS_READINGS readings
+    Cheapest pass first. When the steps' paths name the composite runs they
+    serve, a replay reading each step as that run's Perform alone (few readings)
+    proves the plan valid when it ends finished; paths are hints, so when it
+    fails it proves nothing. A replay keeping the first WITNESS_READINGS readings
     later steps can finish (runtime.lookahead) proves the plan valid when it
     ends finished; when it fails it proves nothing, unless the cap never cut.
     Then all readings later steps can finish: when that replay ends finished,
@@ -326,6 +331,12 @@ def _replay(plan: Plan, model: m.ProcessModel, goal: m.Goal, deadline: float) ->
     one all readings meet.
     """
     steps = sorted(plan.steps, key=step_order)
+    if any(len(s.path) > 1 for s in steps):
+        look = Lookahead(model, steps, deadline=deadline, cap=WITNESS_READINGS)
+        outcome = _progress(model, goal, plan.steps, look, by_run=True)
+        if _finished(outcome):
+            return outcome
+        log.debug("replay by the steps' runs failed: replaying any reading")
     look = Lookahead(model, steps, deadline=deadline, cap=WITNESS_READINGS)
     outcome = _progress(model, goal, plan.steps, look)
     if look.cut and not _finished(outcome):
@@ -339,10 +350,10 @@ def _replay(plan: Plan, model: m.ProcessModel, goal: m.Goal, deadline: float) ->
 
 
 def _progress(model: m.ProcessModel, goal: m.Goal, steps: list[PlanStep],
-              keep: Lookahead | None) -> Program | ProgressError:
+              keep: Lookahead | None, by_run: bool = False) -> Program | ProgressError:
     """The goal program after `steps`, or the error that stopped it."""
     try:
-        return progress(initial_program(model, goal), steps, keep=keep)
+        return progress(initial_program(model, goal), steps, keep=keep, by_run=by_run)
     except ProgressError as err:
         return err
 
