@@ -23,6 +23,7 @@ from compiler.errors import NoPlan, OwlsError
 from compiler.pipeline import Compilation
 from runtime.baseline import objective
 from runtime.bounds import LowerBound, lower_bound
+from runtime.collection import fewer_collections
 from runtime.feasibility import no_plan_reason
 from runtime.improve import consolidate_robots, improve_plan
 from runtime.plan import Plan
@@ -220,6 +221,7 @@ def _first_seconds(attempts: list[PlanningOutcome]) -> float | None:
     return min(firsts, default=None)
 
 
+@fewer_collections()
 def plan_compiled(
     comp: Compilation, planner: str = "auto", timeout: float = DEFAULT_TIMEOUT, optimal: bool = False,
     improve: float = 3.0, polish: bool = True,
