@@ -217,9 +217,10 @@ class Replayer:
         run = static.run_of_step(spec)
         placed.sort(key=lambda p: (static.run_of_waiting(p[1]) != run, p[0][0].start, p[0][0].end))
         for (step, items), w in placed:
-            # the spec's own run: read the step as that Perform alone (other readings would multiply)
-            commit = len(run) > 1 and static.run_of_waiting(w) == run
-            step = replace(step, path=spec.path if spec.path[-1:] == (w.perform.uri,) else step.path)
+            # read the step as the Perform it was placed on alone (other readings would multiply) when
+            # that is the spec's own run or the spec names none; the step names that run
+            commit = len(run) <= 1 or static.run_of_waiting(w) == run
+            step = replace(step, path=static.run_of_waiting(w))
             try:
                 program = self.pruner.live(progress(at.program, [step], by_run=commit))
             except ProgressError:

@@ -85,3 +85,14 @@ def test_a_replay_commits_to_the_runs_its_specs_name() -> None:
     assert decoded is not None and decoded.dropped == 0
     assert len(decoded.points[-1].program.configs) == 1
     assert sorted(s.path for s in decoded.plan.steps) == sorted(s.path for s in plan.steps)
+
+
+def test_a_replay_names_the_runs_it_placed_steps_of_a_plan_without_them() -> None:
+    """Steps whose paths name only their Perform get the runs the replay put them in, and the plan
+    read by those runs is a finished execution (so the validator's first pass settles it)."""
+    model, goal = party()
+    bare = Plan([replace(s, path=s.path[-1:]) for s in greedy_plan().steps], greedy_plan().tick)
+    decoded = Replayer(model, goal, bare).decode(specs_of(bare))
+    assert decoded is not None and all(len(s.path) >= 2 for s in decoded.plan.steps)
+    program, _ = _replay(decoded.plan.steps, by_run=True)
+    assert pg.is_final(program)[0]
