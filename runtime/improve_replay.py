@@ -18,9 +18,15 @@ so every list decodes to a complete plan or to None. Appended steps may be
 forbidden some Performs: that is how a ruined Choice branch comes back as
 another (runtime.improve_ruin).
 
-The readings kept per step are capped; those the specs still to come can
-finish are kept first (runtime.improve_ahead), else a big party's replay
-loses the reading of which guest each PickUp serves and gets stuck.
+A spec whose path names the composite runs it serves (runtime.program's
+by_run) is placed on that run's Perform first and read as it alone; a spec
+naming no run is read as the Perform it was placed on, as list scheduling
+does. Every placed step names the run it was placed on, so the next replay of
+the plan and the validator read it alike. Where readings stay open (a spec
+placed on another run than its own), those kept per step are capped; those the
+specs still to come can finish are kept first (runtime.improve_ahead), else a
+big party's replay loses the reading of which guest each PickUp serves and
+gets stuck.
 """
 
 from __future__ import annotations
