@@ -32,3 +32,21 @@ def per_model(compute: Callable[..., T]) -> Callable[..., T]:
         return hit[1]
 
     return cached
+
+
+def by_identity(memo: dict, key: object, owner: object, compute: Callable[[], T], cap: int) -> T:
+    """`compute()`, remembered under `key` while `owner` (whose id is in the key) is the same object.
+
+    For values derived from objects that are equal by value but many (fact
+    sets, program nodes): a lookup by value would compare them in full. The
+    entry keeps `owner` alive, so its id cannot be reused for another object;
+    a table past `cap` entries starts afresh.
+    """
+    hit = memo.get(key)
+    if hit is not None and hit[0] is owner:
+        return hit[1]
+    value = compute()
+    if len(memo) >= cap:
+        memo.clear()
+    memo[key] = (owner, value)
+    return value

@@ -35,6 +35,7 @@ from typing import TypeVar
 
 from compiler import model as m
 from compiler.errors import ModelError, OwlsError
+from runtime.memo import by_identity
 from runtime.plan import PlanStep
 from runtime.timeline import State, Timeline, same_value
 
@@ -747,25 +748,9 @@ def enter(p: Pending, ctx: Ctx, seen: Seen) -> tuple[list[Node], Seen]:
         return hit[3]
     key = (id(p.construct), p.tag, p.ready, seen)  # equal Pendings are made anew (Sequences advancing)
     table = ctx.static.entered(ctx.consumed)
-    out = _memo(table, key, p.construct, lambda: _enter(p, ctx, seen), MAX_ENTRIES)
+    out = by_identity(table, key, p.construct, lambda: _enter(p, ctx, seen), MAX_ENTRIES)
     object.__setattr__(p, "_entered", (ctx.static, ctx.consumed, seen, out))
     return out
-
-
-def _memo(memo: dict, key: object, owner: object, compute: Callable[[], T], cap: int) -> T:
-    """`compute()`, remembered under `key` while `owner` (whose id is in the key) is the same object.
-
-    The entry keeps `owner` alive, so its id cannot be reused for another
-    object; a table past `cap` entries starts afresh.
-    """
-    hit = memo.get(key)
-    if hit is not None and hit[0] is owner:
-        return hit[1]
-    value = compute()
-    if len(memo) >= cap:
-        memo.clear()
-    memo[key] = (owner, value)
-    return value
 
 
 def _enter(p: Pending, ctx: Ctx, seen: Seen) -> tuple[list[Node], Seen]:
@@ -877,8 +862,8 @@ def _advances(node: Seq, env: Bindings, ctx: Ctx, seen: Seen) -> list[Seq]:
     """
     if not node.rest:
         return []
-    return [_memo(ctx.static.advanced, (id(node), held), node, lambda h=held: _advanced(node, ctx, h),
-                  MAX_ADVANCED) for held in _complete(node.current, env, ctx, seen)]
+    return [by_identity(ctx.static.advanced, (id(node), held), node, lambda h=held: _advanced(node, ctx, h),
+                        MAX_ADVANCED) for held in _complete(node.current, env, ctx, seen)]
 
 
 def _advanced(node: Seq, ctx: Ctx, held: Held) -> Seq:
@@ -1073,7 +1058,7 @@ def _construct_reach(c: m.Construct, static: Static) -> frozenset[str]:
             elif isinstance(x, m.Perform):
                 out |= static.reach.get(x.process, {ANY_PROCESS})
         return frozenset(out)
-    return _memo(static.performs, id(c), c, compute, MAX_PERFORMS)
+    return by_identity(static.performs, id(c), c, compute, MAX_PERFORMS)
 
 
 def _parts_reach(nodes: Iterable[Node], constructs: Iterable[m.Construct],

@@ -18,6 +18,7 @@ from itertools import groupby
 
 from compiler import model as m
 from compiler.world import AT
+from runtime.memo import by_identity
 from runtime.plan import PlanStep
 
 
@@ -67,17 +68,14 @@ def by_predicate(facts: frozenset[m.Atom]) -> dict[str, tuple[m.Atom, ...]]:
     on each hit (a big party's replays ran five times slower once the cache held
     the sets of an earlier replay).
     """
-    hit = _GROUPED.get(id(facts))
-    if hit is not None and hit[0] is facts:
-        return hit[1]
+    return by_identity(_GROUPED, id(facts), facts, lambda: _grouped(facts), MAX_GROUPED)
+
+
+def _grouped(facts: frozenset[m.Atom]) -> dict[str, tuple[m.Atom, ...]]:
     out: dict[str, list[m.Atom]] = {}
     for fact in facts:
         out.setdefault(fact.predicate, []).append(fact)
-    grouped = {p: tuple(fs) for p, fs in out.items()}
-    if len(_GROUPED) >= MAX_GROUPED:
-        del _GROUPED[next(iter(_GROUPED))]  # the oldest
-    _GROUPED[id(facts)] = (facts, grouped)  # the entry keeps the set alive: its id stays its own
-    return grouped
+    return {p: tuple(fs) for p, fs in out.items()}
 
 
 MAX_GROUPED = 1024
