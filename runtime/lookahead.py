@@ -21,6 +21,7 @@ that fails proves nothing.
 
 from __future__ import annotations
 
+import copy
 import itertools
 import logging
 import math
@@ -63,6 +64,12 @@ class Lookahead:
         for i, s in enumerate(self.steps):
             self._later.setdefault(s.process, []).append((i, s))
         self._outputs = {p.uri: {x.uri for x in p.outputs} for p in self.model.atomic}
+
+    def again(self, cap: int | None = None) -> Lookahead:
+        """The hook for another replay of the same steps: no readings counted, the tables shared."""
+        other = copy.copy(self)
+        other.pruned, other.cut, other.cap = 0, 0, cap
+        return other
 
     def __call__(self, configs: tuple[pg.Config, ...], i: int) -> tuple[pg.Config, ...]:
         """The readings after step `i` that later steps can finish (all of them if none can)."""

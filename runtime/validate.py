@@ -331,17 +331,17 @@ def _replay(plan: Plan, model: m.ProcessModel, goal: m.Goal, deadline: float) ->
     one all readings meet.
     """
     steps = sorted(plan.steps, key=step_order)
+    first = Lookahead(model, steps, deadline=deadline, cap=WITNESS_READINGS)  # the passes share its tables
     if any(len(s.path) > 1 for s in steps):
-        look = Lookahead(model, steps, deadline=deadline, cap=WITNESS_READINGS)
-        outcome = _progress(model, goal, plan.steps, look, by_run=True)
+        outcome = _progress(model, goal, plan.steps, first, by_run=True)
         if _finished(outcome):
             return outcome
         log.debug("replay by the steps' runs failed: replaying any reading")
-    look = Lookahead(model, steps, deadline=deadline, cap=WITNESS_READINGS)
+    look = first.again(cap=WITNESS_READINGS)
     outcome = _progress(model, goal, plan.steps, look)
     if look.cut and not _finished(outcome):
         log.debug("capped replay failed after cutting %d readings: replaying all that can finish", look.cut)
-        look = Lookahead(model, steps, deadline=deadline)
+        look = first.again()
         outcome = _progress(model, goal, plan.steps, look)
     if _finished(outcome) or not look.pruned or deadline < math.inf:
         return outcome
