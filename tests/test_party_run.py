@@ -25,13 +25,18 @@ import pytest
 
 from cli import main
 from compiler import model as m
+from compiler.errors import NoPlan
 from compiler.generate import write_party
 from compiler.load import load
 from compiler.pipeline import resolve_goal
+from runtime import executive
+from runtime.degrade import opened
 from runtime.execution import MemoryWorld, StepResult, create_world
 from runtime.executive import Executive, start_record
+from runtime.horizon import SPLITS
 from runtime.journal import RunStatus, RunSummary, read_journal, results_of
 from runtime.plan import Plan
+from runtime.planning import plan_compiled
 from runtime.residual import as_executed, residual
 from runtime.validate import validate
 
@@ -110,7 +115,23 @@ def test_the_executed_history_is_a_legal_complete_execution() -> None:
 
 # ----------------------------------------------------------- the party ----
 WHOLE_TIMEOUT = 90.0  # aries on the whole party: seconds uncontended, past 30 s on a loaded 2-core machine
-BATCH_TIMEOUT = 30.0  # 3 robots, 6 guests: no plan of the whole within minutes; then a few branches at a time
+# aries finds no plan for 3 robots and 6 guests within minutes, and how many branches it plans in time
+# depends on the machine's load (a run took from 46 s to over 5 min). The rolling horizon is tested with a
+# planner that gives up on more than this many top-level branches at once, and plans the rest with greedy.
+GIVE_UP_BEYOND = 2
+
+
+def giving_up_beyond(limit: int):
+    """plan_compiled as a planner that runs out of time on more than `limit` top-level branches."""
+    def plan(comp, planner, timeout, **kwargs):
+        top = opened(comp.model, comp.model.process(comp.goal.process).body)
+        n = len(top.children) if isinstance(top, SPLITS) else 1
+        if n > limit:
+            raise NoPlan(f"gives up on {n} branches (more than {limit})", NoPlan.TIMEOUT)
+        return plan_compiled(comp, "greedy", timeout, **kwargs)
+    return plan
+
+
 def succeeded(results: list[StepResult], name: str) -> list[dict[str, str]]:
     """Like `executed`, for any run's results."""
     return [{local(u).split("_", 1)[1]: local(v) for u, v in as_executed(r).args}
@@ -137,34 +158,40 @@ def check_party_done(model: m.ProcessModel, results: list[StepResult]) -> None:
 
 @functools.cache
 def party_run(world: str, robots: int = 0, guests: int = 0, seed: int = 0,
-              timeout: float = WHOLE_TIMEOUT) -> tuple[m.ProcessModel, Executive]:
-    """One whole party run (the default world, or a generated one) on `world`."""
+              limit: int = 0) -> tuple[m.ProcessModel, Executive]:
+    """One whole party run (the default world, or a generated one) on `world`, planned by aries, or with
+    `limit` by a planner that gives up on more than `limit` top-level branches."""
     inputs = [PARTY]
     if robots:
         folder = Path(tempfile.mkdtemp(prefix="owlsplan-party-"))
         inputs = [write_party(folder, robots, guests, seed), PARTY / "process.ttl"]
     model = load(inputs)
     goal = resolve_goal(model, None)
-    ex = Executive(model, goal, create_world(world, model, seed=seed), planner="aries", timeout=timeout,
+    ex = Executive(model, goal, create_world(world, model, seed=seed), planner="aries", timeout=WHOLE_TIMEOUT,
                    records=[start_record(model, goal)])
-    ex.run()
+    with pytest.MonkeyPatch.context() as patch:
+        if limit:
+            patch.setattr(executive, "plan_compiled", giving_up_beyond(limit))
+        ex.run()
     ex.close()
     return model, ex
 
 
-@pytest.mark.parametrize("world, robots, guests, seed, timeout", [
-    pytest.param("bullet", 0, 0, 0, WHOLE_TIMEOUT, id="default world, PyBullet"),
-    pytest.param("memory", 3, 6, 7, BATCH_TIMEOUT, id="6 guests 3 robots seed 7, memory world"),
+@pytest.mark.parametrize("world, robots, guests, seed, limit", [
+    pytest.param("bullet", 0, 0, 0, 0, id="default world, PyBullet"),
+    pytest.param("memory", 3, 6, 7, GIVE_UP_BEYOND, id="6 guests 3 robots seed 7, memory world"),
 ])
-def test_the_whole_party_completes(world: str, robots: int, guests: int, seed: int, timeout: float) -> None:
+def test_the_whole_party_completes(world: str, robots: int, guests: int, seed: int, limit: int) -> None:
     """The default party in PyBullet (the README's main command; physics decides durations and poses),
     and a bigger generated one in the memory world (the logic: three robots share the work, planned a
     few top-level branches at a time once the whole is too big for the planner)."""
-    model, ex = party_run(world, robots, guests, seed, timeout)
+    model, ex = party_run(world, robots, guests, seed, limit)
     summary = ex.records[-1]["summary"]
     assert summary["status"] == "done", summary["reason"]
     check_party_done(model, ex.results)
     assert len({r.step.robot for r in ex.results if r.ok}) >= 2  # the work is shared
+    horizons = [r["branches"] for r in ex.records if r["type"] == "horizon"]
+    assert horizons == ([3, 1] if limit else [])  # 7 branches (6 guests, the empties): halved until it plans
 
 
 ARM_CLEAN = "no robot left with capability Arm needed by CleanupDrink"
