@@ -9,7 +9,8 @@ strands the PickUp which fetched the can): the full party failed so.
 
 Then the whole party as `owlsplan run` does it: the default world in
 PyBullet (the README's main command), a generated 6-guest/3-robot world
-(seed 7) in the memory world, and the default party whose only arm robot
+(seed 7) in the memory world, planned a few branches at a time by a planner
+that gives up on more, and the default party whose only arm robot
 breaks down (memory world) through the CLI. Every check reads the executed
 steps: who was served what, which cans were found and cleaned up.
 """
