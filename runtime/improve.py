@@ -5,9 +5,10 @@ replay (runtime.improve_replay) turns a list into a left-shifted plan, exactly
 but slowly; an estimate (runtime.improve_estimate) times a list a thousand
 times faster with predecessors learnt from replays. Each round walks a few
 hundred moves (runtime.improve_moves) on estimates, keeping moves no worse by
-the ranked objective (makespan, robots used, busy time; then compactness),
-so it crosses plateaus; improving walks are replayed, and a replay that
-disagrees teaches the estimate and sends the search back. Those moves keep
+the search's key (makespan, robots used, each robot's end latest first, busy
+time; then compactness: runtime.improve_estimate.score), so it crosses
+plateaus; improving walks are replayed, and a replay that disagrees teaches
+the estimate and sends the search back. Those moves keep
 the plan's set of steps; when the walks stall, the search instead rebuilds
 one composite run or Choice branch (runtime.improve_ruin: another branch,
 another robot, fewer loop passes) or kicks the list with random moves. The
@@ -30,7 +31,7 @@ from dataclasses import dataclass, field, replace
 
 from compiler import model as m
 from runtime.baseline import objective
-from runtime.improve_estimate import Estimator, score
+from runtime.improve_estimate import Estimator, plan_score, score
 from runtime.improve_menu import WEIGHTS, create_move
 from runtime.improve_moves import Context, Draft
 from runtime.improve_replay import Decoded, Replayer, specs_of
@@ -120,8 +121,8 @@ class Search:
         draft = Draft.of(d, ids)
         slots = self.estimator.schedule(draft.specs, draft.ids)
         self.draft = draft.with_slots(slots) if slots is not None else draft
-        self.score = score(draft.specs, slots) if slots is not None else objective(d.plan) + (0,)
-        self.estimate = self.score[:3]
+        self.score = score(draft.specs, slots) if slots is not None else plan_score(d.plan) + (0,)
+        self.estimate = self.score[:-1]
         log.debug("improve: adopted %s, estimated %s", objective(d.plan), self.estimate)
         self.offer(d.plan)
 
@@ -131,9 +132,9 @@ class Search:
         t0 = time.monotonic()
         self.draft, self.score = self.walk()
         self.walked += time.monotonic() - t0
-        improved = self.score[:3] < self.estimate
+        improved = self.score[:-1] < self.estimate
         if improved:
-            self.estimate, self.pending = self.score[:3], self.pending + 1
+            self.estimate, self.pending = self.score[:-1], self.pending + 1
         self.stalled = 0 if improved else self.stalled + 1
         if self.pending >= BATCH or (self.pending and self.stalled >= CONFIRM_STALL) or self.due():
             self.confirm()
@@ -197,7 +198,7 @@ class Search:
             if not self.accept(new, value):
                 continue
             draft, value = candidate.with_slots(slots), new  # type: ignore[union-attr]
-            if value[:3] < best_value[:3]:
+            if value[:-1] < best_value[:-1]:
                 self.gains[name] = self.gains.get(name, 0) + 1
             if value <= best_value:
                 best, best_value = draft, value
@@ -222,7 +223,7 @@ class Search:
         log.debug("improve: replayed %d of %d steps in %.1f s (%s dropped, %s appended)",
                   len(draft.specs) - keep, len(draft.specs), self.replay_cost,
                   new.dropped if new else "-", new.completed if new else "-")
-        if new is not None and objective(new.plan) <= objective(self.current.plan):
+        if new is not None and plan_score(new.plan) <= plan_score(self.current.plan):
             self.adopt(new, self._ids(draft, new))
             return
         self.disappointed += 1

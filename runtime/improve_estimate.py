@@ -20,13 +20,14 @@ replay of a promising list is the check.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 
 from compiler import model as m
 from compiler.world import AT
 from runtime.improve_replay import Decoded
 from runtime.improve_scopes import scopes_of
-from runtime.plan import PlanStep
+from runtime.plan import Plan, PlanStep
 from runtime.program import local
 from runtime.timeline import step_env
 from runtime.validate import Demand, demands
@@ -358,6 +359,29 @@ def objective_of(specs: tuple[PlanStep, ...], slots: list[Slot]) -> tuple[int, i
             sum(d for _, d in slots))
 
 
-def score(specs: tuple[PlanStep, ...], slots: list[Slot]) -> tuple[int, int, int, int]:
-    """The objective, then the sum of ends: on a plateau the search prefers compact lists."""
-    return objective_of(specs, slots) + (sum(t + d for t, d in slots),)
+def robot_ends(robots: Iterable[str | None], ends: Iterable[int]) -> tuple[int, ...]:
+    """Each robot's last end, latest first (steps of no robot are left out)."""
+    last: dict[str, int] = {}
+    for robot, end in zip(robots, ends, strict=True):
+        if robot is not None:
+            last[robot] = max(last.get(robot, 0), end)
+    return tuple(sorted(last.values(), reverse=True))
+
+
+def score(specs: tuple[PlanStep, ...], slots: list[Slot]) -> tuple:
+    """The search's key: makespan, robots used, each robot's end latest first, busy time, sum of ends.
+
+    At an equal makespan the walk first lowers the next-latest robot's end:
+    a robot done sooner is free sooner to take work off the latest one or to
+    meet it (a tray robot the arm robot waits for), which busy time alone
+    does not reward. On a plateau the sum of ends prefers compact lists.
+    """
+    span, robots, busy = objective_of(specs, slots)
+    ends = [t + d for t, d in slots]
+    return span, robots, robot_ends((s.robot for s in specs), ends), busy, sum(ends)
+
+
+def plan_score(plan: Plan) -> tuple:
+    """`score` of a replayed plan, without the sum of ends."""
+    ends = robot_ends((s.robot for s in plan.steps), (s.start + s.duration for s in plan.steps))
+    return plan.makespan, len(plan.robots), ends, plan.busy_time

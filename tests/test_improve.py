@@ -18,7 +18,7 @@ from compiler.pipeline import resolve_goal
 from runtime import improve
 from runtime.baseline import objective, plan_model
 from runtime.improve import by_start, consolidate_robots, improve_plan
-from runtime.improve_estimate import Estimator, objective_of
+from runtime.improve_estimate import Estimator, objective_of, plan_score, score
 from runtime.improve_menu import create_move
 from runtime.improve_moves import Context
 from runtime.improve_replay import Replayer, specs_of
@@ -138,6 +138,17 @@ def test_replay_left_shifts_the_party_plan() -> None:
     slots = estimator.schedule(tuple(decoded.steps), tuple(ids))
     assert slots == [(s.start, s.duration) for s in decoded.steps]
     assert objective_of(tuple(decoded.steps), slots) == objective(decoded.plan)
+    assert score(tuple(decoded.steps), slots)[:-1] == plan_score(decoded.plan)
+
+
+def test_the_search_key_lowers_the_next_latest_robot_before_busy_time() -> None:
+    """Of two timings with one makespan, the one whose other robot is done sooner comes first, if busier."""
+    specs = (PlanStep(0, 50, "P", (), "r1"), PlanStep(0, 30, "P", (), "r2"), PlanStep(0, 5, "Q", ()))
+    sooner = score(specs, [(0, 50), (0, 30), (0, 5)])
+    later = score(specs, [(0, 50), (20, 25), (0, 5)])  # r2 busy 5 ticks less, done at 45
+    assert sooner[:2] == later[:2] == (50, 2)
+    assert sooner[2:4] == ((50, 30), 85) and later[2:4] == ((50, 45), 80)
+    assert sooner < later
 
 
 @pytest.mark.parametrize("extra", [0, 1])
