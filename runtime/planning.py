@@ -205,6 +205,13 @@ def polish_seconds(elapsed: float) -> float:
     return min(MAX_POLISH_SECONDS, max(MIN_POLISH_SECONDS, POLISH_SHARE * elapsed))
 
 
+def other_rules_seconds(timeout: float, first_seconds: float) -> float:
+    """The other priority rules' time: what the first plan left of their share of the timeout, or none
+    when that is shorter than the first plan took (a pass takes about as long: none would finish)."""
+    left = max(0.0, SEED_SHARE * timeout - first_seconds)
+    return left if left >= first_seconds else 0.0
+
+
 def _first_seconds(attempts: list[PlanningOutcome]) -> float | None:
     """Wall seconds until the first valid plan: the constructive planner's (timed from the start, it
     runs beside the engines) or the first solved engine's (earlier engine attempts included)."""
@@ -307,8 +314,8 @@ class _Beside:
         may take, if the foreground try had none (it is the fallback, whatever the engine does).
 
         In the foreground (`beside` false) the other rules get what is left
-        of the first plan's share of the timeout, and local search is left to
-        the caller's polish.
+        of the first plan's share of the timeout (other_rules_seconds), and
+        local search is left to the caller's polish.
         """
         until = time.monotonic() + self.timeout  # when the engine beside runs out of time
         try:
@@ -318,7 +325,7 @@ class _Beside:
             plan = self.outcome.plan
             if plan is None or not self.polish or plan.makespan <= self.bound().ticks:
                 return  # at the bound it is optimal already
-            left = max(0.0, SEED_SHARE * self.timeout - self.outcome.seconds)  # the other rules' share
+            left = other_rules_seconds(self.timeout, self.outcome.seconds)
             if not beside:
                 self.outcome.plan = _other_passes(plan, self.comp, left)
                 return
@@ -340,6 +347,8 @@ def _other_passes(plan: Plan, comp: Compilation, timeout: float, stop=None) -> P
     """
     from runtime.greedy import PASSES, construct
 
+    if timeout <= 0:
+        return plan
     other = construct(comp.model, comp.goal, timeout, budget=float("inf"), passes=PASSES[1:], stop=stop)
     if other is None or objective(other) >= objective(plan):
         return plan

@@ -13,7 +13,7 @@ from compiler.errors import NoPlan
 from compiler.pipeline import compile_files
 from runtime import planners, planning
 from runtime.planners import PLANNERS, PlannerSpec, PlanStatus, solve
-from runtime.planning import BOUND_PROOF, MIN_POLISH_SECONDS, RETRIES, plan_compiled
+from runtime.planning import BOUND_PROOF, MIN_POLISH_SECONDS, RETRIES, other_rules_seconds, plan_compiled
 from runtime.validate import validate
 
 DOMAINS = Path(__file__).resolve().parent.parent / "domains"
@@ -293,3 +293,12 @@ def test_greedy_s_other_rules_replace_a_longer_first_plan() -> None:
     assert others.makespan < first.makespan  # on the party another rule wins (148.7 vs 155.7 s)
     assert better.makespan == others.makespan and validate(better, comp.model, comp.goal).ok
     assert _other_passes(first, comp, 60.0, stop=lambda: True) is first  # a finished engine stops them
+    assert _other_passes(first, comp, 0.0) is first  # no time: no pass
+
+
+@pytest.mark.parametrize("timeout, first, left", [(60.0, 2.6, 27.4), (60.0, 15.0, 15.0), (60.0, 20.0, 0.0),
+                                                  (300.0, 20.0, 130.0), (60.0, 31.0, 0.0)])
+def test_other_rules_run_only_when_a_pass_can_finish(timeout: float, first: float, left: float) -> None:
+    """Half the timeout for the first plan and the other rules; none when less is left than the first took
+    (an 8x30 party's first plan takes 20 s: with a 60 s timeout the 10 s left would end no pass)."""
+    assert other_rules_seconds(timeout, first) == pytest.approx(left)
