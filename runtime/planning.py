@@ -200,9 +200,18 @@ def _why_unproven(attempt: PlanningOutcome, timeout: float) -> str:
     return f"{attempt.planner}: a plan, not proven"
 
 
-def polish_seconds(elapsed: float) -> float:
-    """Local-search time after planning: a share of the time spent so far, within fixed limits."""
-    return min(MAX_POLISH_SECONDS, max(MIN_POLISH_SECONDS, POLISH_SHARE * elapsed))
+def polish_seconds(elapsed: float, alone_in: float | None = None) -> float:
+    """Local-search time after planning: a share of the time spent so far, within fixed limits.
+
+    For the list scheduler alone (`alone_in`: the timeout) at least as long as
+    planning took, within its half of the timeout (SEED_SHARE): where no
+    engine runs, nothing else uses that time, and a first plan that took long
+    is a big problem's (8x30: 20 s), where local search pays most.
+    """
+    share = min(MAX_POLISH_SECONDS, max(MIN_POLISH_SECONDS, POLISH_SHARE * elapsed))
+    if alone_in is None:
+        return share
+    return max(share, min(elapsed, SEED_SHARE * alone_in - elapsed))
 
 
 def other_rules_seconds(timeout: float, first_seconds: float) -> float:
@@ -271,8 +280,8 @@ def plan_compiled(
     result = PlanResult(best.plan, comp, bound(), proof, 0.0, attempts, notes, _first_seconds(attempts))
     polished = best is seed and side.before is not None
     again = not polished or side.cut_short  # local search beside the engine stopped early
-    if polish and not proof and again and result.plan.makespan > result.bound.ticks:
-        _polish(result, polish_seconds(time.perf_counter() - t0))  # at the bound it is optimal already
+    if polish and not proof and again and result.plan.makespan > result.bound.ticks:  # else optimal already
+        _polish(result, polish_seconds(time.perf_counter() - t0, None if engines else timeout))
     if polished and side.before > result.plan.makespan:
         result.polished_from = side.before  # the first plan's makespan, before any local search
     result.plan = consolidate_robots(result.plan, comp.model, comp.goal)

@@ -13,7 +13,14 @@ from compiler.errors import NoPlan
 from compiler.pipeline import compile_files
 from runtime import planners, planning
 from runtime.planners import PLANNERS, PlannerSpec, PlanStatus, solve
-from runtime.planning import BOUND_PROOF, MIN_POLISH_SECONDS, RETRIES, other_rules_seconds, plan_compiled
+from runtime.planning import (
+    BOUND_PROOF,
+    MIN_POLISH_SECONDS,
+    RETRIES,
+    other_rules_seconds,
+    plan_compiled,
+    polish_seconds,
+)
 from runtime.validate import validate
 
 DOMAINS = Path(__file__).resolve().parent.parent / "domains"
@@ -294,6 +301,15 @@ def test_greedy_s_other_rules_replace_a_longer_first_plan() -> None:
     assert better.makespan == others.makespan and validate(better, comp.model, comp.goal).ok
     assert _other_passes(first, comp, 60.0, stop=lambda: True) is first  # a finished engine stops them
     assert _other_passes(first, comp, 0.0) is first  # no time: no pass
+
+
+@pytest.mark.parametrize("elapsed, alone_in, seconds", [
+    (1.0, None, 1.5), (20.0, None, 6.0), (60.0, None, 10.0),
+    (1.0, 60.0, 1.5), (12.0, 60.0, 12.0), (21.0, 60.0, 9.0), (40.0, 60.0, 10.0)])
+def test_local_search_after_planning(elapsed: float, alone_in: float | None, seconds: float) -> None:
+    """A share of the planning time within 1.5-10 s; the list scheduler alone also gets as long as it took
+    within half the timeout (8x30: first plan 21 s of 60, 9 s of local search)."""
+    assert polish_seconds(elapsed, alone_in) == pytest.approx(seconds)
 
 
 @pytest.mark.parametrize("timeout, first, left", [(60.0, 2.6, 27.4), (60.0, 15.0, 15.0), (60.0, 20.0, 0.0),
