@@ -20,7 +20,12 @@ SPLITS = (m.SplitJoin, m.Split, m.AnyOrder)
 
 def branches(res: Residual) -> int:
     """How many top-level branches the remaining program has (1 when it is no Split-Join)."""
-    top = opened(res.model, res.remaining)
+    return top_branches(res.model, res.remaining)
+
+
+def top_branches(model: m.ProcessModel, body: m.Construct | None) -> int:
+    """How many top-level branches a composite's body has, opened from a Perform if need be."""
+    top = opened(model, body)
     return len(top.children) if isinstance(top, SPLITS) else 1
 
 

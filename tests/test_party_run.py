@@ -31,10 +31,9 @@ from compiler.generate import write_party
 from compiler.load import load
 from compiler.pipeline import resolve_goal
 from runtime import executive
-from runtime.degrade import opened
 from runtime.execution import MemoryWorld, StepResult, create_world
 from runtime.executive import Executive, start_record
-from runtime.horizon import SPLITS
+from runtime.horizon import top_branches
 from runtime.journal import RunStatus, RunSummary, read_journal, results_of
 from runtime.plan import Plan
 from runtime.planning import plan_compiled
@@ -125,8 +124,7 @@ GIVE_UP_BEYOND = 2
 def giving_up_beyond(limit: int):
     """plan_compiled as a planner that runs out of time on more than `limit` top-level branches."""
     def plan(comp, planner, timeout, **kwargs):
-        top = opened(comp.model, comp.model.process(comp.goal.process).body)
-        n = len(top.children) if isinstance(top, SPLITS) else 1
+        n = top_branches(comp.model, comp.model.process(comp.goal.process).body)
         if n > limit:
             raise NoPlan(f"gives up on {n} branches (more than {limit})", NoPlan.TIMEOUT)
         return plan_compiled(comp, "greedy", timeout, **kwargs)
