@@ -187,8 +187,12 @@ def with_deadline(problem, ticks: int):
     return bounded
 
 
-def _tighten(conn, compiled, spec: PlannerSpec, timeout: float, best: PlanningOutcome, t0: float) -> None:
-    """Improve by re-solving under ever tighter deadlines (when the engine's own optimiser fails)."""
+def _tighten(conn, compiled, spec: PlannerSpec, timeout: float, best: PlanningOutcome, t0: float,
+             stream) -> None:
+    """Improve by re-solving under ever tighter deadlines (when the engine's own optimiser fails).
+
+    The engine logs to `stream`: without one, up-aries leaves a log file in /tmp per solve.
+    """
     from unified_planning.shortcuts import OneshotPlanner
 
     base = compiled.problem
@@ -197,7 +201,8 @@ def _tighten(conn, compiled, spec: PlannerSpec, timeout: float, best: PlanningOu
         bounded = with_deadline(base, best.plan.makespan - 1)
         try:
             with OneshotPlanner(**engine_kwargs(compiled, spec)) as engine:
-                result = engine.solve(bounded, timeout=max(0.1, timeout - (time.perf_counter() - t0)))
+                left = max(0.1, timeout - (time.perf_counter() - t0))
+                result = engine.solve(bounded, timeout=left, output_stream=stream)
         except Exception as err:  # noqa: BLE001 - keep the best plan so far
             log.info("%s failed under a deadline: %s", spec.name, err)
             break
@@ -234,7 +239,7 @@ def _anytime(conn, compiled, spec: PlannerSpec, timeout: float, stream) -> None:
                 conn.send(_outcome(compiled, spec, result, time.perf_counter() - t0, _tail(stream)))
     except Exception as err:  # noqa: BLE001 - e.g. a server panic while improving a plan
         log.info("%s crashed while optimising (%s); tightening deadlines instead", spec.name, err)
-        _tighten(conn, compiled, spec, timeout, best, t0)
+        _tighten(conn, compiled, spec, timeout, best, t0, stream)
 
 
 def _tail(stream, size: int = 2000) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tempfile
 from dataclasses import replace
 from pathlib import Path
 
@@ -26,11 +27,16 @@ MODELS = eb.every_construct()
 AMIGO, PICO = EX + "AMIGO", EX + "PICO"
 
 
+def engine_solve(name: str, problem, timeout: float = 20):
+    """One plain solve by the engine `name`, logging to a private file (up-aries leaves one in /tmp otherwise)."""
+    with tempfile.TemporaryFile("w+") as log, ups.OneshotPlanner(name=name) as planner:
+        return planner.solve(problem, timeout=timeout, output_stream=log)
+
+
 def solve(encoding: str, model: m.ProcessModel, goal: m.Goal) -> Plan:
     """Compile and solve with the encoding's test planner; fail the test if there is no plan."""
     cp = create_encoding(encoding).compile(model, goal)
-    with ups.OneshotPlanner(name=PLANNER[encoding]) as planner:
-        result = planner.solve(cp.problem, timeout=20)
+    result = engine_solve(PLANNER[encoding], cp.problem)
     assert result.plan is not None, f"{encoding}: {result.status} {result.log_messages}"
     return cp.decode(result.plan)
 
@@ -133,8 +139,7 @@ def test_any_order_never_overlaps(encoding: str) -> None:
 def test_any_order_lock_is_per_instance(encoding: str) -> None:
     model, goal = eb.two_rounds()
     cp = create_encoding(encoding).compile(model, goal)
-    with ups.OneshotPlanner(name="aries") as planner:  # a shared lock needs 400 ticks
-        result = planner.solve(planners.with_deadline(cp.problem, 210), timeout=20)
+    result = engine_solve("aries", planners.with_deadline(cp.problem, 210))  # a shared lock needs 400 ticks
     assert result.plan is not None, result.status
     plan = cp.decode(result.plan)
     assert validate(plan, model, goal).ok and len(plan.robots) == 2
@@ -276,8 +281,7 @@ def test_split_children_all_run(encoding: str) -> None:
 def test_flat_problem_solves_with_tamer_without_metric() -> None:
     cp = create_encoding("flat").compile(*eb.list_construct("splitjoin", 2))
     cp.problem.clear_quality_metrics()  # tamer supports no optimisation metric
-    with ups.OneshotPlanner(name="tamer") as planner:
-        result = planner.solve(cp.problem, timeout=20)
+    result = engine_solve("tamer", cp.problem)
     plan = cp.decode(result.plan)
     assert sorted(local(s) for s in plan.steps) == ["A1", "A2"]
 
@@ -335,8 +339,7 @@ def test_the_cocktail_party_plans_and_validates() -> None:
     from compiler.pipeline import compile_files
 
     comp = compile_files([PARTY], "htn")  # flat plans too, in about 10 s: too slow for here
-    with ups.OneshotPlanner(name="aries") as planner:
-        result = planner.solve(comp.compiled.problem, timeout=30)
+    result = engine_solve("aries", comp.compiled.problem, timeout=30)
     assert result.plan is not None, result.status
     plan = comp.compiled.decode(result.plan)
     assert validate(plan, comp.model, comp.goal).ok
@@ -396,7 +399,6 @@ def test_min_depth_is_the_shortest_derivation(build, depth: int) -> None:
 def _aries_plan_depth(problem) -> int:
     """The depth at which aries, starting from 0, finds its first plan (recursive problems)."""
     import re
-    import tempfile
 
     with tempfile.TemporaryFile("w+") as log, ups.OneshotPlanner(name="aries") as planner:
         result = planner.solve(problem, output_stream=log, timeout=20)
@@ -419,8 +421,7 @@ def test_htn_inlines_each_perform_of_a_static_composite_with_variables_of_its_ow
     model, goal = eb.two_rounds()  # Round(?r) performed twice, no preconditions
     cp = create_encoding("htn").compile(model, goal)
     assert "Round" not in {t.name for t in cp.problem.tasks}
-    with ups.OneshotPlanner(name="aries") as planner:
-        result = planner.solve(planners.with_deadline(cp.problem, 210), timeout=20)
+    result = engine_solve("aries", planners.with_deadline(cp.problem, 210))
     assert result.plan is not None, result.status
     plan = cp.decode(result.plan)
     copies = {s.path[1]: s.robot for s in plan.steps}  # (split-join, r1|r2, any-order, perform)

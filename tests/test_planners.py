@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -239,10 +240,14 @@ def test_a_panicking_optimiser_still_yields_a_plan(compiled, monkeypatch, tmp_pa
     monkeypatch.setattr(_PanickingAnytime, "plans", plans)
     monkeypatch.setattr(_PanickingAnytime, "marker", str(tmp_path / "panicked"))
     monkeypatch.setattr(ups, "AnytimePlanner", _PanickingAnytime)  # the forked child inherits it
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
     outcome = solve(compiled.compiled, "aries", timeout=30.0)
     assert (tmp_path / "panicked").exists()
     assert outcome.status.solved
     assert [s.process.rsplit("_", 1)[-1] for s in outcome.plan.steps] == ["1", "2"]
+    assert list(scratch.iterdir()) == []  # the plain solve and the deadlines logged to our own stream
 
 
 def _later(plan, ticks: int):
