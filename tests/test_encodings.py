@@ -28,7 +28,7 @@ AMIGO, PICO = EX + "AMIGO", EX + "PICO"
 
 
 def engine_solve(name: str, problem, timeout: float = 20):
-    """One plain solve by the engine `name`, logging to a private file (up-aries leaves one in /tmp otherwise)."""
+    """One plain solve by the engine `name`, logging to a private file (up-aries leaves one in /tmp else)."""
     with tempfile.TemporaryFile("w+") as log, ups.OneshotPlanner(name=name) as planner:
         return planner.solve(problem, timeout=timeout, output_stream=log)
 
