@@ -52,6 +52,18 @@ RUIN_COST = 1.0  # timed searches rebuild only where a replay takes under a seco
 # readings can multiply past any budget in a list the replay, capping readings, took in its stride.
 CHECK_REPLAYS, MIN_CHECK_SECONDS = 2.0, 2.0
 RUIN_SLACK = 0.1  # a rebuilt list estimated more than 10 % longer than the current one is not walked on
+MIN_PATIENCE_SECONDS = 1.0  # a search with patience runs at least this long after its last gain
+
+
+def converged(since_gain: float, to_gain: float, patience: float) -> bool:
+    """Whether a search has waited long enough for its next gain: `patience` times as long as it took to
+    reach its last one (`to_gain`, from its start), and at least MIN_PATIENCE_SECONDS.
+
+    Gains come ever more slowly (8x30 party: 4220 -> 3969 -> 3818 ticks by 9 and 17 s, 3791 at 55 s), so
+    a search that has gone as long again without one is likely done; a small party's is done in a
+    second or two.
+    """
+    return since_gain >= max(MIN_PATIENCE_SECONDS, patience * to_gain)
 
 
 def _key(step: PlanStep) -> tuple:
@@ -103,6 +115,7 @@ class Search:
     replay_cost: float = 0.0  # seconds the last replay took
     kicks: int = 0
     ruins: int = 0
+    gained_at: float = field(default_factory=time.monotonic)  # when the best plan last improved
 
     def __post_init__(self) -> None:
         self.context = Context(self.replayer.model, self.estimator.preds, self.estimator.schedule)
@@ -264,10 +277,12 @@ class Search:
         if not self.best or objective(plan) < objective(self.best[-1]):
             log.debug("improve: %s after %d moves", objective(plan), self.moves)
             self.best = (self.best + [plan])[-KEEP_BEST:]
+            self.gained_at = time.monotonic()
 
 
 def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float, seed: int = 0,
-                 max_rounds: int | None = None, stop: Callable[[], bool] | None = None) -> Plan:
+                 max_rounds: int | None = None, stop: Callable[[], bool] | None = None,
+                 patience: float | None = None) -> Plan:
     """A plan at least as good as `plan` and valid, found within about `seconds`.
 
     The first replay of the plan (what removes needless waits) must fit in
@@ -277,7 +292,9 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
 
     Reproducible for a seed when `max_rounds` rather than the time ends the search.
     `stop()` turning true ends the search after the current round (e.g. once
-    a planner searching alongside has answered).
+    a planner searching alongside has answered). With `patience` the search
+    also ends once it has `converged` (no shorter plan for `patience` times
+    as long as the last one took to find).
     """
     from runtime.validate import VALID, Verdict, validate
 
@@ -292,8 +309,14 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
     search = Search(replayer, Estimator(model, goal.process, free=True), random.Random(seed), first, [plan],
                     timed=max_rounds is None)
     replay = search.replay_cost = time.monotonic() - t0  # what one replay costs here and now
+    def done() -> bool:
+        if stop is not None and stop():
+            return True
+        now = time.monotonic()
+        return patience is not None and converged(now - search.gained_at, search.gained_at - t0, patience)
+
     while time.monotonic() < t0 + seconds - replay and (max_rounds is None or search.rounds < max_rounds) \
-            and not (stop is not None and stop()):
+            and not done():
         search.round()
     replayer.deadline = max(replayer.deadline, time.monotonic() + replay)  # the last replay may finish
     search.confirm()

@@ -46,6 +46,7 @@ BOUND_PROOF = "lower bound"  # the plan's makespan equals the lower bound: optim
 RETRY_SHARE, RETRIES = 0.1, 2  # an engine failing within this share of its timeout is run again, at most
 # RETRIES times: aries's server panics at random (11 of 20 aries-opt runs on catalogue B3, up-aries 0.5.0)
 POLISH_SHARE, MIN_POLISH_SECONDS, MAX_POLISH_SECONDS = 0.3, 1.5, 10.0  # one party replay: ~0.5 s CPU
+PATIENCE = 1.0  # the list scheduler alone: local search stops once it went as long again without a gain
 
 
 class PlannerFailure(OwlsError):
@@ -203,15 +204,15 @@ def _why_unproven(attempt: PlanningOutcome, timeout: float) -> str:
 def polish_seconds(elapsed: float, alone_in: float | None = None) -> float:
     """Local-search time after planning: a share of the time spent so far, within fixed limits.
 
-    For the list scheduler alone (`alone_in`: the timeout) at least as long as
-    planning took, within its half of the timeout (SEED_SHARE): where no
-    engine runs, nothing else uses that time, and a first plan that took long
-    is a big problem's (8x30: 20 s), where local search pays most.
+    For the list scheduler alone (`alone_in`: the timeout) the rest of the
+    timeout: no engine runs, so nothing else uses that time, and a first plan
+    that took long is a big problem's (8x30: 20 s), where local search pays
+    most. It stops sooner once it stops finding shorter plans (PATIENCE).
     """
     share = min(MAX_POLISH_SECONDS, max(MIN_POLISH_SECONDS, POLISH_SHARE * elapsed))
     if alone_in is None:
         return share
-    return max(share, min(elapsed, SEED_SHARE * alone_in - elapsed))
+    return max(share, alone_in - elapsed)
 
 
 def other_rules_seconds(timeout: float, first_seconds: float) -> float:
@@ -281,7 +282,9 @@ def plan_compiled(
     polished = best is seed and side.before is not None
     again = not polished or side.cut_short  # local search beside the engine stopped early
     if polish and not proof and again and result.plan.makespan > result.bound.ticks:  # else optimal already
-        _polish(result, polish_seconds(time.perf_counter() - t0, None if engines else timeout))
+        alone = not engines
+        _polish(result, polish_seconds(time.perf_counter() - t0, timeout if alone else None),
+                PATIENCE if alone else None)
     if polished and side.before > result.plan.makespan:
         result.polished_from = side.before  # the first plan's makespan, before any local search
     result.plan = consolidate_robots(result.plan, comp.model, comp.goal)
@@ -366,10 +369,12 @@ def _other_passes(plan: Plan, comp: Compilation, timeout: float, stop=None) -> P
     return other
 
 
-def _polish(result: PlanResult, seconds: float) -> None:
-    """Shorten the result's plan by local search; remember the makespan it had."""
+def _polish(result: PlanResult, seconds: float, patience: float | None = None) -> None:
+    """Shorten the result's plan by local search (ending early once converged, with `patience`);
+    remember the makespan it had."""
     before = result.plan
-    after = improve_plan(before, result.compilation.model, result.compilation.goal, seconds)
+    comp = result.compilation
+    after = improve_plan(before, comp.model, comp.goal, seconds, patience=patience)
     if objective(after) < objective(before):
         result.plan, result.polished_from = after, before.makespan
         log.info("local search: makespan %d -> %d ticks", before.makespan, after.makespan)

@@ -221,6 +221,26 @@ def test_a_candidate_without_a_verdict_is_never_returned(monkeypatch) -> None:
     assert len(asked) == 1 and asked[0] < float("inf")  # one bounded check, then the time is up
 
 
+def test_a_patient_search_ends_once_it_has_converged(monkeypatch, caplog) -> None:
+    """With patience the search asks `converged` before each round and ends when it says so (here at the
+    third question: after two rounds), long before its time is up; without, it never asks."""
+    asked = []
+
+    def third_time(since_gain: float, to_gain: float, patience: float) -> bool:
+        asked.append((patience, since_gain >= 0 and to_gain >= 0))
+        return len(asked) == 3
+
+    monkeypatch.setattr(improve, "converged", third_time)
+    model, goal = party()
+    with caplog.at_level(logging.INFO, logger="runtime.improve"):
+        better = improve_plan(party_plan(), model, goal, SECONDS, patience=1.5)
+    assert asked == [(1.5, True)] * 3 and "(2 rounds," in caplog.text
+    assert validate(better, model, goal).ok and better.makespan < party_plan().makespan
+    asked.clear()
+    improve_plan(party_plan(), model, goal, SECONDS, max_rounds=2)
+    assert asked == []
+
+
 def test_no_time_no_change() -> None:
     """A budget too small for one replay returns the input plan itself."""
     model, goal = party()

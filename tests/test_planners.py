@@ -114,14 +114,15 @@ def test_local_search_goes_on_when_the_engine_beside_it_ends_early(fakes, monkey
     monkeypatch.setitem(planners.AUTO_ORDER, "htn", ("fake-crash",))
     calls, real = [], planning._polish
 
-    def polish(result, seconds):
-        calls.append((result.plan.makespan, seconds))
-        real(result, seconds)
+    def polish(result, seconds, patience=None):
+        calls.append((result.plan.makespan, seconds, patience))
+        real(result, seconds, patience)
 
     monkeypatch.setattr(planning, "_polish", polish)
     result = plan_compiled(party, planner="auto", timeout=10.0)
     assert result.plan.planner == "greedy" and result.attempts[1].status is PlanStatus.ERROR
     assert len(calls) == 1 and calls[0][1] >= MIN_POLISH_SECONDS and result.plan.makespan <= calls[0][0]
+    assert calls[0][2] is None  # beside an engine, polishing has a fixed time: no early stop
     assert result.polished_from is None or result.polished_from > result.plan.makespan
     assert validate(result.plan, party.model, party.goal).ok
 
@@ -310,11 +311,22 @@ def test_greedy_s_other_rules_replace_a_longer_first_plan() -> None:
 
 @pytest.mark.parametrize("elapsed, alone_in, seconds", [
     (1.0, None, 1.5), (20.0, None, 6.0), (60.0, None, 10.0),
-    (1.0, 60.0, 1.5), (12.0, 60.0, 12.0), (21.0, 60.0, 9.0), (40.0, 60.0, 10.0)])
+    (1.0, 60.0, 59.0), (21.0, 60.0, 39.0), (59.5, 60.0, 10.0)])
 def test_local_search_after_planning(elapsed: float, alone_in: float | None, seconds: float) -> None:
-    """A share of the planning time within 1.5-10 s; the list scheduler alone also gets as long as it took
-    within half the timeout (8x30: first plan 21 s of 60, 9 s of local search)."""
+    """A share of the planning time within 1.5-10 s; the list scheduler alone gets the rest of the timeout,
+    at least that share (8x30: first plan 21 s of 60, 39 s of local search unless it converges)."""
     assert polish_seconds(elapsed, alone_in) == pytest.approx(seconds)
+
+
+@pytest.mark.parametrize("since_gain, to_gain, patience, done", [
+    (0.5, 0.2, 1.0, False), (1.0, 0.2, 1.0, True), (10.0, 17.0, 1.0, False), (17.0, 17.0, 1.0, True),
+    (20.0, 17.0, 2.0, False)])
+def test_local_search_converges_when_it_waited_as_long_again(since_gain: float, to_gain: float,
+                                                            patience: float, done: bool) -> None:
+    """At least a second after the last gain, and `patience` times as long as the search took to reach it."""
+    from runtime.improve import converged
+
+    assert converged(since_gain, to_gain, patience) is done
 
 
 @pytest.mark.parametrize("timeout, first, left", [(60.0, 2.6, 27.4), (60.0, 15.0, 15.0), (60.0, 20.0, 0.0),
