@@ -34,6 +34,7 @@ from runtime.baseline import objective
 from runtime.improve_estimate import Estimator, plan_score, score
 from runtime.improve_menu import WEIGHTS, create_move
 from runtime.improve_moves import Context, Draft
+from runtime.improve_regroup import Regrouper
 from runtime.improve_replay import Decoded, Replayer, specs_of
 from runtime.improve_ruin import Rebuilder, pick_ruin
 from runtime.improve_scopes import scopes_of
@@ -52,18 +53,21 @@ RUIN_COST = 1.0  # timed searches rebuild only where a replay takes under a seco
 # readings can multiply past any budget in a list the replay, capping readings, took in its stride.
 CHECK_REPLAYS, MIN_CHECK_SECONDS = 2.0, 2.0
 RUIN_SLACK = 0.1  # a rebuilt list estimated more than 10 % longer than the current one is not walked on
-MIN_PATIENCE_SECONDS = 1.0  # a search with patience runs at least this long after its last gain
+MIN_PATIENCE_SECONDS = 1.0  # a search runs at least this long after its last gain before it is converged
+RESTART_PATIENCE = 1.0  # a converged search (`converged` with this patience) restarts from the best plan
+RESTART_REPLAYS = 10  # ... but not before it went this many replays' time without a shorter current list
 
 
-def converged(since_gain: float, to_gain: float, patience: float) -> bool:
+def converged(since_gain: float, to_gain: float, patience: float,
+              floor: float = MIN_PATIENCE_SECONDS) -> bool:
     """Whether a search has waited long enough for its next gain: `patience` times as long as it took to
-    reach its last one (`to_gain`, from its start), and at least MIN_PATIENCE_SECONDS.
+    reach its last one (`to_gain`, from its start), and at least `floor` seconds.
 
     Gains come ever more slowly (8x30 party: 4220 -> 3969 -> 3818 ticks by 9 and 17 s, 3791 at 55 s), so
     a search that has gone as long again without one is likely done; a small party's is done in a
     second or two.
     """
-    return since_gain >= max(MIN_PATIENCE_SECONDS, patience * to_gain)
+    return since_gain >= max(floor, patience * to_gain)
 
 
 def _key(step: PlanStep) -> tuple:
@@ -115,7 +119,10 @@ class Search:
     replay_cost: float = 0.0  # seconds the last replay took
     kicks: int = 0
     ruins: int = 0
-    gained_at: float = field(default_factory=time.monotonic)  # when the best plan last improved
+    gained_at: float = 0.0  # when the best plan last improved (`begun`: not since the search began)
+    moved_at: float = 0.0  # when the current list last got shorter (or used fewer robots or less time)
+    begun: float = 0.0
+    best_replay: Decoded | None = None  # the exact replay of best[-1], if this search made it
 
     def __post_init__(self) -> None:
         self.context = Context(self.replayer.model, self.estimator.preds, self.estimator.schedule)
@@ -124,6 +131,7 @@ class Search:
         self.ids = list(range(len(self.current.steps)))
         self.fresh = len(self.ids)
         self.adopt(self.current, self.ids)
+        self.begun = self.gained_at = self.moved_at = time.monotonic()
 
     def adopt(self, d: Decoded, ids: list[int]) -> None:
         """Make an exact replay the current list."""
@@ -137,7 +145,7 @@ class Search:
         self.score = score(draft.specs, slots) if slots is not None else plan_score(d.plan) + (0,)
         self.estimate = self.score[:-1]
         log.debug("improve: adopted %s, estimated %s", objective(d.plan), self.estimate)
-        self.offer(d.plan)
+        self.offer(d.plan, d)
 
     def round(self) -> None:
         """One walk from the draft; replayed after BATCH improving rounds, or before the walks stall."""
@@ -237,6 +245,8 @@ class Search:
                   len(draft.specs) - keep, len(draft.specs), self.replay_cost,
                   new.dropped if new else "-", new.completed if new else "-")
         if new is not None and plan_score(new.plan) <= plan_score(self.current.plan):
+            if objective(new.plan) < objective(self.current.plan):
+                self.moved_at = time.monotonic()
             self.adopt(new, self._ids(draft, new))
             return
         self.disappointed += 1
@@ -272,12 +282,34 @@ class Search:
         self.fresh += 1
         return self.fresh
 
-    def offer(self, plan: Plan) -> None:
-        """Remember `plan` if it beats the best so far."""
+    def offer(self, plan: Plan, replay: Decoded | None = None) -> None:
+        """Remember `plan` (and its exact replay, to restart from) if it beats the best so far."""
         if not self.best or objective(plan) < objective(self.best[-1]):
             log.debug("improve: %s after %d moves", objective(plan), self.moves)
             self.best = (self.best + [plan])[-KEEP_BEST:]
-            self.gained_at = time.monotonic()
+            self.best_replay, self.gained_at = replay, time.monotonic()
+
+
+def restart(search: Search, seed: int) -> Search:
+    """A fresh search (a new estimate, a new random stream) from the best plan so far, with its runs
+    regrouped where that cuts travel (runtime.improve_regroup; as it was if that does not replay).
+
+    Measured on the 8x30 party: 60 s of search reached 3758 ticks; 60 s more went on to 3748 in the same
+    search, but to 3589 in a fresh one and to 3488 in a fresh one from the regrouped list (3853). Likely
+    the predecessors a long search learns from its failed replays forbid more and more moves.
+    """
+    search.confirm()  # what the walks found since the last replay
+    replayer, best = search.replayer, search.best_replay or search.current  # current: nothing beat the input
+    specs = Regrouper(replayer.model, best).regrouped()
+    regrouped = replayer.decode(specs) if specs is not None else None
+    fresh = Search(replayer, Estimator(replayer.model, replayer.goal.process, free=True), random.Random(seed),
+                   regrouped or best, list(search.best), timed=search.timed)
+    fresh.replay_cost = search.replay_cost
+    if fresh.best_replay is None:  # the regrouped list is longer: the best stays the last search's
+        fresh.best_replay = best
+    log.debug("improve: restarted from %d ticks (regrouped: %s)", best.plan.makespan,
+              regrouped.plan.makespan if regrouped else "-")
+    return fresh
 
 
 def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float, seed: int = 0,
@@ -292,9 +324,11 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
 
     Reproducible for a seed when `max_rounds` rather than the time ends the search.
     `stop()` turning true ends the search after the current round (e.g. once
-    a planner searching alongside has answered). With `patience` the search
-    also ends once it has `converged` (no shorter plan for `patience` times
-    as long as the last one took to find).
+    a planner searching alongside has answered). A timed search that has
+    `converged` (no shorter plan for as long again as the last one took to
+    find) starts afresh from the best plan (`restart`); with `patience` (the
+    factor instead of RESTART_PATIENCE) it ends there when the search since
+    the last restart found nothing shorter.
     """
     from runtime.validate import VALID, Verdict, validate
 
@@ -309,15 +343,21 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
     search = Search(replayer, Estimator(model, goal.process, free=True), random.Random(seed), first, [plan],
                     timed=max_rounds is None)
     replay = search.replay_cost = time.monotonic() - t0  # what one replay costs here and now
-    def done() -> bool:
-        if stop is not None and stop():
-            return True
-        now = time.monotonic()
-        return patience is not None and converged(now - search.gained_at, search.gained_at - t0, patience)
+    restarts = 0
 
-    while time.monotonic() < t0 + seconds - replay and (max_rounds is None or search.rounds < max_rounds) \
-            and not done():
+    def over() -> bool:
+        out_of_rounds = max_rounds is not None and search.rounds >= max_rounds
+        return time.monotonic() >= t0 + seconds - replay or out_of_rounds or (stop is not None and stop())
+
+    while not over():
         search.round()
+        since, took = time.monotonic() - search.moved_at, search.moved_at - search.begun
+        floor = max(MIN_PATIENCE_SECONDS, RESTART_REPLAYS * search.replay_cost)
+        halfway = restarts == 0 and time.monotonic() - t0 >= seconds / 2
+        if max_rounds is None and (halfway or converged(since, took, patience or RESTART_PATIENCE, floor)):
+            if patience is not None and search.gained_at == search.begun:
+                break  # patient, and nothing shorter since the last restart: done
+            search, restarts = restart(search, seed + restarts + 1), restarts + 1
     replayer.deadline = max(replayer.deadline, time.monotonic() + replay)  # the last replay may finish
     search.confirm()
     checks_end = time.monotonic() + max(MIN_CHECK_SECONDS, CHECK_REPLAYS * replay)
@@ -328,9 +368,10 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
                      verdict.reason)
             break  # the time for checks is up: the input plan stands
         if verdict.ok:
-            log.info("improve: makespan %d -> %d ticks (%d rounds, %d moves, %d rebuilds, %d replays, "
-                     "%d worse than estimated, %.1f s)", plan.makespan, candidate.makespan, search.rounds,
-                     search.moves, search.ruins, replayer.replays, search.disappointed, time.monotonic() - t0)
+            log.info("improve: makespan %d -> %d ticks (%d restarts; the last search: %d rounds, %d moves, "
+                     "%d rebuilds; %d replays, %d worse than estimated, %.1f s)", plan.makespan,
+                     candidate.makespan, restarts, search.rounds, search.moves, search.ruins,
+                     replayer.replays, search.disappointed, time.monotonic() - t0)
             log.debug("improve: estimated gains by move %s", search.gains)
             return candidate
         log.warning("improve: a replayed plan failed validation; trying the next best")

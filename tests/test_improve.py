@@ -221,24 +221,51 @@ def test_a_candidate_without_a_verdict_is_never_returned(monkeypatch) -> None:
     assert len(asked) == 1 and asked[0] < float("inf")  # one bounded check, then the time is up
 
 
-def test_a_patient_search_ends_once_it_has_converged(monkeypatch, caplog) -> None:
-    """With patience the search asks `converged` before each round and ends when it says so (here at the
-    third question: after two rounds), long before its time is up; without, it never asks."""
-    asked = []
+def _converged_from(n: int, asked: list):
+    """A stand-in for improve.converged that says yes from its n-th question on (and notes each)."""
+    def converged(since_gain: float, to_gain: float, patience: float, floor: float = 0.0) -> bool:
+        asked.append(patience)
+        return len(asked) >= n
+    return converged
 
-    def third_time(since_gain: float, to_gain: float, patience: float) -> bool:
-        asked.append((patience, since_gain >= 0 and to_gain >= 0))
-        return len(asked) == 3
 
-    monkeypatch.setattr(improve, "converged", third_time)
+def test_a_converged_search_restarts_from_its_best_plan(monkeypatch, caplog) -> None:
+    """A timed search asks `converged` after each round; yes starts a fresh search from the best plan
+    (the party's runs regrouped), which goes on improving until the time is up; the best plan stands."""
+    asked: list = []
+    monkeypatch.setattr(improve, "converged", _converged_from(3, asked))
+    monkeypatch.setattr(improve, "restart", _counting(improve.restart, restarts := []))
+    model, goal = party()
+    with caplog.at_level(logging.INFO, logger="runtime.improve"):
+        better = improve_plan(party_plan(), model, goal, 3.0)
+    assert len(restarts) >= 1 and f"({len(restarts)} restarts;" in caplog.text
+    assert asked[:3] == [improve.RESTART_PATIENCE] * 3
+    assert validate(better, model, goal).ok and better.makespan < party_plan().makespan
+
+
+def test_a_patient_search_ends_once_a_restart_finds_nothing_shorter(monkeypatch, caplog) -> None:
+    """With patience: a converged search that found shorter plans restarts; once a fresh one, asked after
+    its first round, has found none, the search ends, long before its time is up. Rounds, not the clock,
+    end a search with max_rounds: it never asks and never restarts (reproducible)."""
+    asked: list = []
+    monkeypatch.setattr(improve, "converged", _converged_from(3, asked))
+    monkeypatch.setattr(improve, "restart", _counting(improve.restart, restarts := []))
     model, goal = party()
     with caplog.at_level(logging.INFO, logger="runtime.improve"):
         better = improve_plan(party_plan(), model, goal, SECONDS, patience=1.5)
-    assert asked == [(1.5, True)] * 3 and "(2 rounds," in caplog.text
+    n = len(restarts)  # each search after the first is asked after its first round
+    assert n >= 1 and asked == [1.5] * (3 + n) and f"({n} restarts; the last search: 1 rounds," in caplog.text
     assert validate(better, model, goal).ok and better.makespan < party_plan().makespan
     asked.clear()
     improve_plan(party_plan(), model, goal, SECONDS, max_rounds=2)
-    assert asked == []
+    assert asked == [] and len(restarts) == n
+
+
+def _counting(fn, calls: list):
+    def counted(*args, **kwargs):
+        calls.append(args)
+        return fn(*args, **kwargs)
+    return counted
 
 
 def test_no_time_no_change() -> None:
