@@ -56,6 +56,7 @@ RUIN_SLACK = 0.1  # a rebuilt list estimated more than 10 % longer than the curr
 MIN_PATIENCE_SECONDS = 1.0  # a search runs at least this long after its last gain before it is converged
 RESTART_PATIENCE = 1.0  # a converged search (`converged` with this patience) restarts from the best plan
 RESTART_REPLAYS = 10  # ... but not before it went this many replays' time without a shorter current list
+FRUITLESS = 2  # a patient search ends after this many searches in a row found nothing shorter
 
 
 def converged(since_gain: float, to_gain: float, patience: float,
@@ -326,9 +327,10 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
     `stop()` turning true ends the search after the current round (e.g. once
     a planner searching alongside has answered). A timed search that has
     `converged` (no shorter plan for as long again as the last one took to
-    find) starts afresh from the best plan (`restart`); with `patience` (the
-    factor instead of RESTART_PATIENCE) it ends there when the search since
-    the last restart found nothing shorter.
+    find) starts afresh from the best plan (`restart`), and so does one
+    halfway through a long budget (each half at least 20 replays' time);
+    with `patience` (the factor instead of RESTART_PATIENCE) it ends there
+    when the last FRUITLESS searches found nothing shorter.
     """
     from runtime.validate import VALID, Verdict, validate
 
@@ -343,7 +345,7 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
     search = Search(replayer, Estimator(model, goal.process, free=True), random.Random(seed), first, [plan],
                     timed=max_rounds is None)
     replay = search.replay_cost = time.monotonic() - t0  # what one replay costs here and now
-    restarts = 0
+    restarts = fruitless = 0
 
     def over() -> bool:
         out_of_rounds = max_rounds is not None and search.rounds >= max_rounds
@@ -353,10 +355,11 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
         search.round()
         since, took = time.monotonic() - search.moved_at, search.moved_at - search.begun
         floor = max(MIN_PATIENCE_SECONDS, RESTART_REPLAYS * search.replay_cost)
-        halfway = restarts == 0 and time.monotonic() - t0 >= seconds / 2
+        halfway = restarts == 0 and time.monotonic() - t0 >= seconds / 2 >= 2 * floor
         if max_rounds is None and (halfway or converged(since, took, patience or RESTART_PATIENCE, floor)):
-            if patience is not None and search.gained_at == search.begun:
-                break  # patient, and nothing shorter since the last restart: done
+            fruitless = fruitless + 1 if search.gained_at == search.begun else 0
+            if patience is not None and fruitless >= FRUITLESS:
+                break  # patient, and the last searches found nothing shorter: done
             search, restarts = restart(search, seed + restarts + 1), restarts + 1
     replayer.deadline = max(replayer.deadline, time.monotonic() + replay)  # the last replay may finish
     search.confirm()

@@ -244,9 +244,9 @@ def test_a_converged_search_restarts_from_its_best_plan(monkeypatch, caplog) -> 
 
 
 def test_a_patient_search_ends_once_a_restart_finds_nothing_shorter(monkeypatch, caplog) -> None:
-    """With patience: a converged search that found shorter plans restarts; once a fresh one, asked after
-    its first round, has found none, the search ends, long before its time is up. Rounds, not the clock,
-    end a search with max_rounds: it never asks and never restarts (reproducible)."""
+    """With patience: a converged search restarts; once FRUITLESS searches in a row (each asked after its
+    first round) have found nothing shorter, the search ends, long before its time is up. Rounds, not the
+    clock, end a search with max_rounds: it never asks and never restarts (reproducible)."""
     asked: list = []
     monkeypatch.setattr(improve, "converged", _converged_from(3, asked))
     monkeypatch.setattr(improve, "restart", _counting(improve.restart, restarts := []))
@@ -254,7 +254,7 @@ def test_a_patient_search_ends_once_a_restart_finds_nothing_shorter(monkeypatch,
     with caplog.at_level(logging.INFO, logger="runtime.improve"):
         better = improve_plan(party_plan(), model, goal, SECONDS, patience=1.5)
     n = len(restarts)  # each search after the first is asked after its first round
-    assert n >= 1 and asked == [1.5] * (3 + n) and f"({n} restarts; the last search: 1 rounds," in caplog.text
+    assert n >= improve.FRUITLESS - 1 and asked == [1.5] * (3 + n) and f"({n} restarts; the last search: 1 rounds," in caplog.text
     assert validate(better, model, goal).ok and better.makespan < party_plan().makespan
     asked.clear()
     improve_plan(party_plan(), model, goal, SECONDS, max_rounds=2)
