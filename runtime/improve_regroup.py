@@ -5,7 +5,7 @@ Moves rebind a variable only where the first step that uses it can follow
 first built stay its own: on a party, the storage each guest's drink comes
 from never changes. On the 8x30 party the trays then carry the drinks twice
 as far as an assignment of the picked drinks to the guests would (344.6
-against 175.9 m). `regroup` lets two runs of one Perform swap a part: the
+against 175.9 m). `Regrouper` lets two runs of one Perform swap a part: the
 steps of guest 3's ServeGuest_serve (pick, come, load, deliver) take guest
 7's context (the guest, its seat) and guest 7's take guest 3's. The same
 robots do the same work at the same places; only the deliveries go to each

@@ -46,7 +46,8 @@ BOUND_PROOF = "lower bound"  # the plan's makespan equals the lower bound: optim
 RETRY_SHARE, RETRIES = 0.1, 2  # an engine failing within this share of its timeout is run again, at most
 # RETRIES times: aries's server panics at random (11 of 20 aries-opt runs on catalogue B3, up-aries 0.5.0)
 POLISH_SHARE, MIN_POLISH_SECONDS, MAX_POLISH_SECONDS = 0.3, 1.5, 10.0  # one party replay: ~0.5 s CPU
-PATIENCE = 1.0  # the list scheduler alone: local search stops once it went as long again without a gain
+PATIENCE = 1.0  # the list scheduler alone: local search converged once it went as long again without a gain
+# (runtime.improve.converged); it then restarts, and stops after improve.FRUITLESS fruitless searches in a row
 
 
 class PlannerFailure(OwlsError):
@@ -207,7 +208,7 @@ def polish_seconds(elapsed: float, alone_in: float | None = None) -> float:
     For the list scheduler alone (`alone_in`: the timeout) the rest of the
     timeout: no engine runs, so nothing else uses that time, and a first plan
     that took long is a big problem's (8x30: 20 s), where local search pays
-    most. It stops sooner once it stops finding shorter plans (PATIENCE).
+    most. It stops sooner once fresh starts stop finding shorter plans (PATIENCE).
     """
     share = min(MAX_POLISH_SECONDS, max(MIN_POLISH_SECONDS, POLISH_SHARE * elapsed))
     if alone_in is None:

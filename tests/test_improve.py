@@ -254,7 +254,8 @@ def test_a_patient_search_ends_once_a_restart_finds_nothing_shorter(monkeypatch,
     with caplog.at_level(logging.INFO, logger="runtime.improve"):
         better = improve_plan(party_plan(), model, goal, SECONDS, patience=1.5)
     n = len(restarts)  # each search after the first is asked after its first round
-    assert n >= improve.FRUITLESS - 1 and asked == [1.5] * (3 + n) and f"({n} restarts; the last search: 1 rounds," in caplog.text
+    assert n >= improve.FRUITLESS - 1 and asked == [1.5] * (3 + n)
+    assert f"({n} restarts; the last search: 1 rounds," in caplog.text
     assert validate(better, model, goal).ok and better.makespan < party_plan().makespan
     asked.clear()
     improve_plan(party_plan(), model, goal, SECONDS, max_rounds=2)
