@@ -202,18 +202,20 @@ def _why_unproven(attempt: PlanningOutcome, timeout: float) -> str:
     return f"{attempt.planner}: a plan, not proven"
 
 
-def polish_seconds(elapsed: float, alone_in: float | None = None) -> float:
+def polish_seconds(elapsed: float, alone_in: float | None = None, improve: float = 3.0) -> float:
     """Local-search time after planning: a share of the time spent so far, within fixed limits.
 
-    For the list scheduler alone (`alone_in`: the timeout) the rest of the
-    timeout: no engine runs, so nothing else uses that time, and a first plan
-    that took long is a big problem's (8x30: 20 s), where local search pays
-    most. It stops sooner once fresh starts stop finding shorter plans (PATIENCE).
+    For the list scheduler alone (`alone_in`: the timeout) `improve` times as
+    long as planning took, as anytime engines get, within the timeout: no
+    engine runs, so nothing else uses that time, and a first plan that took
+    long is a big problem's (8x30: 20 s), where local search pays most. It
+    stops sooner once fresh starts stop finding shorter plans (PATIENCE).
+    The executive's replans (improve 1) stay about as quick as before.
     """
     share = min(MAX_POLISH_SECONDS, max(MIN_POLISH_SECONDS, POLISH_SHARE * elapsed))
     if alone_in is None:
         return share
-    return max(share, alone_in - elapsed)
+    return max(share, min(improve * elapsed, alone_in - elapsed))
 
 
 def other_rules_seconds(timeout: float, first_seconds: float) -> float:
@@ -284,7 +286,7 @@ def plan_compiled(
     again = not polished or side.cut_short  # local search beside the engine stopped early
     if polish and not proof and again and result.plan.makespan > result.bound.ticks:  # else optimal already
         alone = not engines
-        _polish(result, polish_seconds(time.perf_counter() - t0, timeout if alone else None),
+        _polish(result, polish_seconds(time.perf_counter() - t0, timeout if alone else None, improve),
                 PATIENCE if alone else None)
     if polished and side.before > result.plan.makespan:
         result.polished_from = side.before  # the first plan's makespan, before any local search

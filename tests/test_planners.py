@@ -309,13 +309,15 @@ def test_greedy_s_other_rules_replace_a_longer_first_plan() -> None:
     assert _other_passes(first, comp, 0.0) is first  # no time: no pass
 
 
-@pytest.mark.parametrize("elapsed, alone_in, seconds", [
-    (1.0, None, 1.5), (20.0, None, 6.0), (60.0, None, 10.0),
-    (1.0, 60.0, 59.0), (21.0, 60.0, 39.0), (59.5, 60.0, 10.0)])
-def test_local_search_after_planning(elapsed: float, alone_in: float | None, seconds: float) -> None:
-    """A share of the planning time within 1.5-10 s; the list scheduler alone gets the rest of the timeout,
-    at least that share (8x30: first plan 21 s of 60, 39 s of local search unless it converges)."""
-    assert polish_seconds(elapsed, alone_in) == pytest.approx(seconds)
+@pytest.mark.parametrize("elapsed, alone_in, improve, seconds", [
+    (1.0, None, 3.0, 1.5), (20.0, None, 3.0, 6.0), (60.0, None, 3.0, 10.0),
+    (1.0, 60.0, 3.0, 3.0), (21.0, 60.0, 3.0, 39.0), (59.5, 60.0, 3.0, 10.0), (4.0, 20.0, 1.0, 4.0)])
+def test_local_search_after_planning(elapsed: float, alone_in: float | None, improve: float,
+                                     seconds: float) -> None:
+    """A share of the planning time within 1.5-10 s; the list scheduler alone gets `improve` times the
+    planning time within the timeout, at least that share (8x30: first plan 21 s of 60, 39 s of local
+    search unless it converges; a replan of the executive, improve 1: as long as planning took)."""
+    assert polish_seconds(elapsed, alone_in, improve) == pytest.approx(seconds)
 
 
 @pytest.mark.parametrize("since_gain, to_gain, patience, done", [
