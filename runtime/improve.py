@@ -120,7 +120,7 @@ class Search:
     replay_cost: float = 0.0  # seconds the last replay took
     kicks: int = 0
     ruins: int = 0
-    gained_at: float = 0.0  # when the best plan last improved (`begun`: not since the search began)
+    gained: bool = False  # whether the best plan improved since the search began
     moved_at: float = 0.0  # when the current list last got shorter (or used fewer robots or less time)
     begun: float = 0.0
     best_replay: Decoded | None = None  # the exact replay of best[-1], if this search made it
@@ -132,7 +132,8 @@ class Search:
         self.ids = list(range(len(self.current.steps)))
         self.fresh = len(self.ids)
         self.adopt(self.current, self.ids)
-        self.begun = self.gained_at = self.moved_at = time.monotonic()
+        self.begun = self.moved_at = time.monotonic()
+        self.gained = False  # the adoption above is the start, not a gain
 
     def adopt(self, d: Decoded, ids: list[int]) -> None:
         """Make an exact replay the current list."""
@@ -288,7 +289,7 @@ class Search:
         if not self.best or objective(plan) < objective(self.best[-1]):
             log.debug("improve: %s after %d moves", objective(plan), self.moves)
             self.best = (self.best + [plan])[-KEEP_BEST:]
-            self.best_replay, self.gained_at = replay, time.monotonic()
+            self.best_replay, self.gained = replay, True
 
 
 def restart(search: Search, seed: int) -> Search:
@@ -296,8 +297,9 @@ def restart(search: Search, seed: int) -> Search:
     regrouped where that cuts travel (runtime.improve_regroup; as it was if that does not replay).
 
     Measured on the 8x30 party: 60 s of search reached 3758 ticks; 60 s more went on to 3748 in the same
-    search, but to 3589 in a fresh one and to 3488 in a fresh one from the regrouped list (3853). Likely
-    the predecessors a long search learns from its failed replays forbid more and more moves.
+    search, but to 3589 in a fresh one and to 3488 in a fresh one from a regrouped list (3853; regrouped
+    by a prototype of runtime.improve_regroup). Likely the predecessors a long search learns from its
+    failed replays forbid more and more moves.
     """
     search.confirm()  # what the walks found since the last replay
     replayer, best = search.replayer, search.best_replay or search.current  # current: nothing beat the input
@@ -357,7 +359,7 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
         floor = max(MIN_PATIENCE_SECONDS, RESTART_REPLAYS * search.replay_cost)
         halfway = restarts == 0 and time.monotonic() - t0 >= seconds / 2 >= 2 * floor
         if max_rounds is None and (halfway or converged(since, took, patience or RESTART_PATIENCE, floor)):
-            fruitless = fruitless + 1 if search.gained_at == search.begun else 0
+            fruitless = 0 if search.gained else fruitless + 1
             if patience is not None and fruitless >= FRUITLESS:
                 break  # patient, and the last searches found nothing shorter: done
             search, restarts = restart(search, seed + restarts + 1), restarts + 1
