@@ -64,15 +64,16 @@ class Regrouper:
         found = parts_of(self.steps)
         self.inner = _inner(d.links, found)
         self.parts = [(key[1], ks) for key, ks in sorted(found.items())]
+        self.order = _start_order(self.steps)  # swaps change no start: one order for every candidate
 
     def regrouped(self) -> list[PlanStep] | None:
         """The steps with the swaps made, in the replay's order; None when no swap cuts travel."""
-        steps, travel, swapped = list(self.steps), _travel(self.model, self.steps), False
+        steps, travel, swapped = list(self.steps), _travel(self.model, self.steps, self.order), False
         for _ in range(MAX_SWEEPS):
             gained = False
             for a, b in self._pairs():
                 new = self._swapped(steps, a, b)
-                cost = _travel(self.model, new) if new is not None else travel
+                cost = _travel(self.model, new, self.order) if new is not None else travel
                 if cost < travel:
                     steps, travel, gained, swapped = new, cost, True, True  # type: ignore[assignment]
             if not gained:
@@ -90,7 +91,8 @@ class Regrouper:
         run_a, run_b = steps[a[0]].path[0], steps[b[0]].path[0]
         if run_a == run_b or not (self._in_time(steps, a, run_b, b) and self._in_time(steps, b, run_a, a)):
             return None
-        forward, back = self._mapping(steps, a, run_a, run_b), self._mapping(steps, b, run_b, run_a)
+        of_a, of_b = self._context(steps, run_a), self._context(steps, run_b)
+        forward, back = self._mapping(steps, a, of_a, of_b), self._mapping(steps, b, of_b, of_a)
         if forward is None or back is None:
             return None
         out = list(steps)
@@ -101,11 +103,10 @@ class Regrouper:
                 out[k] = replace(s, args=args, path=(run,) + s.path[1:])
         return out
 
-    def _mapping(self, steps: list[PlanStep], part: list[int], mine: str,
-                 theirs: str) -> dict[m.Const, m.Const] | None:
-        """Each context value of `part` (in run `mine`) -> its counterpart in run `theirs`; None if one
-        has none or two, or a variable of the runs (the order) differs."""
-        here, there = self._context(steps, mine), self._context(steps, theirs)
+    def _mapping(self, steps: list[PlanStep], part: list[int], here: dict[tuple, m.Const],
+                 there: dict[tuple, m.Const]) -> dict[m.Const, m.Const] | None:
+        """Each context value of `part` (its run's `_context`: `here`) -> its counterpart in the other run
+        (`there`); None if one has none or two, or a variable of the runs (the order) differs."""
         out: dict[m.Const, m.Const] = {}
         for key, value in here.items():
             other = there.get(key)
@@ -142,12 +143,17 @@ class Regrouper:
                    if s.path and s.path[0] == run and k not in gone)
 
 
-def _travel(model: m.ProcessModel, steps: list[PlanStep]) -> int:
-    """The robots' total drive ticks along the steps in start order, from where each starts."""
+def _start_order(steps: list[PlanStep]) -> list[int]:
+    return sorted(range(len(steps)), key=lambda k: (steps[k].start, steps[k].end))
+
+
+def _travel(model: m.ProcessModel, steps: list[PlanStep], order: list[int] | None = None) -> int:
+    """The robots' total drive ticks along the steps in start order (`order`, if known), from where
+    each starts."""
     world = model.world
     at = {uri: r.location for uri, r in world.robots.items()}
     total = 0
-    for s in sorted(steps, key=lambda s: (s.start, s.end)):
+    for s in (steps[k] for k in (order if order is not None else _start_order(steps))):
         proc = model.processes[s.process]
         target = proc.duration.travel_to if isinstance(proc, m.AtomicProcess) else None
         if target is None or s.robot is None:
