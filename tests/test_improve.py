@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import functools
-import json
 import logging
 import random
 from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from party_model import party
+from party_model import party, party_plan
 
 from compiler import model as m
 from compiler.load import load
@@ -25,14 +24,12 @@ from runtime.improve_replay import Replayer, specs_of
 from runtime.improve_ruin import Rebuilder, Ruin, instance
 from runtime.improve_scopes import scopes_of
 from runtime.improve_shift import reverse, shift
-from runtime.journal import step_from
 from runtime.plan import Plan, PlanStep
 from runtime.program import local
 from runtime.validate import validate
 
 ROOT = Path(__file__).resolve().parent.parent
 CATALOGUE = ROOT / "domains" / "catalogue"
-PARTY_PLAN = Path(__file__).parent / "data" / "improve" / "party_aries.json"
 ROUNDS = 4  # rounds end these searches, not the clock: results do not depend on the machine's load
 SECONDS = 120.0  # only a guard
 
@@ -49,13 +46,6 @@ def folder(test_id: str) -> tuple[m.ProcessModel, m.Goal, Plan]:
     result = plan_model(model, goal, timeout=60.0)
     assert result.plan is not None
     return model, goal, result.plan
-
-
-@functools.cache
-def party_plan() -> Plan:
-    """aries's first plan for the default party (293.7 s), stored so the test needs no planner."""
-    doc = json.loads(PARTY_PLAN.read_text(encoding="utf-8"))
-    return Plan([step_from(s) for s in doc["steps"]], doc["tick"], doc["encoding"], doc["planner"])
 
 
 @functools.cache

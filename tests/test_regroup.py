@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from party_model import party
-from test_improve import party_plan
+from party_model import party, party_plan
 
 from runtime.improve_regroup import Regrouper, _travel, parts_of
 from runtime.improve_replay import Replayer, specs_of
