@@ -167,6 +167,7 @@ class GrowingTimeline(Timeline):
         facts = set(self._states[keep - 1] if keep else self._initial)
         new._replay(facts, [e for e in new._events() if e[:2] >= split])
         new._states[keep:] = [_intern(new.interned, s) for s in new._states[keep:]]
+        self._pass_index(new, [step])
         return new
 
 

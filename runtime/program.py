@@ -594,7 +594,7 @@ class Ctx:
         question = (cond, t, key, expect)
         answer = self.befores.get(question)
         if answer is None:
-            times = [t] + self.timeline.changes(t, self.now)
+            times = [t] + self.timeline.changes_touching(t, self.now, _bound_atoms(cond, key))
             answer = self.befores[question] = any(
                 self._holds_in(cond, mine, key, self.state_at(x)) == expect for x in times)
         return answer
@@ -603,6 +603,13 @@ class Ctx:
         """A step for messages: "a2 by PICO at t=50"."""
         by = f" by {local(step.robot)}" if step.robot else ""
         return f"{self.static.name(step.process)}{by} at t={step.start}"
+
+
+@lru_cache(maxsize=65536)
+def _bound_atoms(cond: m.Condition, bound: frozenset) -> frozenset[m.Atom]:
+    """The condition's atoms with its bound variables filled in (its truth hangs on their facts)."""
+    values = dict(bound)
+    return frozenset(m.Atom(a.predicate, tuple(values.get(x, x) for x in a.args)) for a in m.atoms(cond))
 
 
 class _Discard(list):

@@ -11,6 +11,7 @@ atoms for where robots stand (nowhere while they drive, as in the encodings).
 
 from __future__ import annotations
 
+import math
 from bisect import bisect_left, bisect_right
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
@@ -216,6 +217,54 @@ def apply_step(facts: set[m.Atom], process: m.AtomicProcess, step: PlanStep, wor
                 (facts.add if positive else facts.discard)(atom)
 
 
+Mark = tuple[int, bool]  # a step's end (False: the state at it differs) or start (True: the one after it)
+Key = tuple[str, tuple]  # a fact whose arguments are all individuals: predicate and their URIs
+
+
+def _exact(atom: m.Atom) -> Key | None:
+    """The key of a ground atom over individuals; None if a variable or a literal is left."""
+    if any(not isinstance(a, m.Const) or a.datatype is not None for a in atom.args):
+        return None
+    return atom.predicate, tuple(a.value for a in atom.args)
+
+
+@dataclass(frozen=True)
+class ChangeIndex:
+    """When facts may change and which: every step's effect atoms (the facts it consumes are among
+    them) grounded by its inputs, marked at its end and its start. Extensions add their new steps."""
+
+    exact: dict[Key, tuple[Mark, ...]]  # effect atoms ground over individuals
+    loose: dict[str, tuple[Mark, ...]]  # per predicate, effect atoms not so ground (they match any fact)
+    any_of: dict[str, tuple[Mark, ...]]  # per predicate, all of them
+
+    def plus(self, steps: Iterable[PlanStep], processes: dict[PlanStep, m.Process | None]) -> ChangeIndex:
+        exact, loose, any_of = dict(self.exact), dict(self.loose), dict(self.any_of)
+        for s in steps:
+            proc = processes[s]
+            if not isinstance(proc, m.AtomicProcess):
+                continue
+            env, marks = step_env(proc, s), ((s.end, False), (s.start, True))
+            for eff in (*(e for r in proc.results for e in r.effects), proc.finished_effect):
+                ground = _ground(eff.atom, env)
+                key = _exact(ground) if ground is not None else None
+                pred = eff.atom.predicate
+                if key is None:
+                    loose[pred] = loose.get(pred, ()) + marks
+                else:
+                    exact[key] = exact.get(key, ()) + marks
+                any_of[pred] = any_of.get(pred, ()) + marks
+        return ChangeIndex(exact, loose, any_of)
+
+    def marks(self, atom: m.Atom) -> tuple[Mark, ...]:
+        """The marks of the steps that may add or delete a fact matching `atom` (variables match any
+        value; `finished(P)` matches any run of P, so it takes every mark of `finished`)."""
+        key = None if atom.predicate == m.FINISHED else _exact(atom)
+        if key is None:
+            return self.any_of.get(atom.predicate, ())
+        return self.exact.get(key, ()) + self.loose.get(atom.predicate, ())
+
+
+NO_CHANGES = ChangeIndex({}, {}, {})
 Event = tuple[int, int, PlanStep]  # time, 0 for an end and 1 for a start, the step
 Drives = tuple[list[int], list[str | None]]  # one robot's travel ends (in step order) and targets
 
@@ -271,6 +320,7 @@ class Timeline:
         new._replay(set(self._states[keep - 1] if keep else self._initial),
                     [e for e in new._events() if e[:2] >= split])
         new._state_memo = {t: s for t, s in self._memo().items() if t < split[0]}
+        self._pass_index(new, added)
         return new
 
     def _events(self) -> list[Event]:
@@ -300,6 +350,42 @@ class Timeline:
             self._change_memo = sorted({t for t, _ in self._times})
         times = self._change_memo
         return times[bisect_right(times, after):bisect_right(times, until)]
+
+    def changes_touching(self, after: float, until: float, atoms: frozenset[m.Atom]) -> list[float]:
+        """The times of `changes(after, until)` after which a fact matching one of `atoms` may differ:
+        a condition over those atoms alone is decided at `after` and at these. Robot positions move
+        with any drive, so an `at` atom keeps every change."""
+        if any(a.predicate == AT for a in atoms):
+            return self.changes(after, until)
+        memo = self.__dict__.setdefault("_touch_memo", {})
+        times = memo.get(atoms)
+        if times is None:
+            times = memo[atoms] = self._sampled({k for a in atoms for k in self.change_index().marks(a)})
+        return times[bisect_right(times, after):bisect_right(times, until)]
+
+    def _sampled(self, marks: set[Mark]) -> list[float]:
+        """The change times at which marked events show: an end at its time; a start at the next
+        change (state_at(t) sees the starts before t only)."""
+        every = self.changes(-math.inf, math.inf)
+        out = set()
+        for t, at_start in marks:
+            i = bisect_right(every, t) if at_start else -1
+            if not at_start:
+                out.add(t)
+            elif i < len(every):
+                out.add(every[i])
+        return sorted(out)
+
+    def change_index(self) -> ChangeIndex:
+        """Which steps may change which facts (built once; an extension adds to its base's, if built)."""
+        if "_change_index" not in self.__dict__:
+            self._change_index = NO_CHANGES.plus(self.steps, self._travel)
+        return self._change_index
+
+    def _pass_index(self, new: Timeline, added: list[PlanStep]) -> None:
+        """Give an extension this timeline's change index plus its new steps (if this one has one)."""
+        if "_change_index" in self.__dict__:
+            new._change_index = self._change_index.plus(added, new._travel)
 
     def _positions(self, t: float) -> frozenset[m.Atom]:
         moving = {r for r, start, end in self._drive_spans() if start < t < end}

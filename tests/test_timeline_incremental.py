@@ -179,3 +179,67 @@ def test_an_atom_matches_the_facts_an_argument_by_argument_unification_does(args
     assert list(solutions(atom, plain, env)) == want
     assert list(solutions(atom, indexed, env)) == want
     assert State(FACTS, world).holds(atom, env) is bool(want)
+
+
+def _matches(atom: m.Atom, state: State) -> frozenset:
+    """What of `state` a condition on `atom` reads: its solutions."""
+    return frozenset(frozenset(env.items()) for env in solutions(atom, state, {}))
+
+
+def _probes(timeline: Timeline) -> list[m.Atom]:
+    """Atoms to ask about: every fact of any state but robot placements (ground over individuals), each
+    predicate with variables only, and finished(P) for each process P run (any run of it)."""
+    facts = {f for t in [0, *timeline.changes(-1, float("inf"))] for f in timeline.state_at(t).facts}
+    ground = sorted({f for f in facts if f.predicate != AT}, key=str)
+    loose = [m.Atom(p, tuple(m.Var(f"x{i}", "") for i in range(n)))
+             for p, n in sorted({(f.predicate, len(f.args)) for f in ground})]
+    finished = [m.Atom(m.FINISHED, (m.Const(p),)) for p in sorted({s.process for s in timeline.steps})]
+    return ground + loose + finished
+
+
+def _skips_only_unchanged(timeline: Timeline, atom: m.Atom) -> int:
+    """Assert that between the change times changes_touching keeps, the atom's matches stay as they
+    were; return how many change times it skipped."""
+    every = timeline.changes(-1, float("inf"))
+    kept = set(timeline.changes_touching(-1, float("inf"), frozenset([atom])))
+    assert kept <= set(every)
+    before = _matches(atom, timeline.state_at(0))
+    for t in every:
+        now = _matches(atom, timeline.state_at(t))
+        assert t in kept or now == before, (str(atom), t)
+        before = now
+    return len(every) - len(kept)
+
+
+def test_changes_touching_skips_only_times_at_which_the_atoms_facts_stay() -> None:
+    model, _ = party()
+    timeline = Timeline(model, party_steps())
+    skipped = [_skips_only_unchanged(timeline, atom) for atom in _probes(timeline)]
+    assert len(skipped) > 50 and sum(skipped) > 0  # it does leave times out: the check can fail
+    robot = next(iter(model.world.robots))
+    at = m.Atom(AT, (m.Const(robot), m.Var("where", "")))  # robots move with any drive: every change
+    assert timeline.changes_touching(-1, 1e9, frozenset([at])) == timeline.changes(-1, 1e9)
+
+
+@pytest.mark.parametrize("cut", [0, 1, 14, 28])
+def test_an_extension_adds_its_steps_to_the_change_index_of_its_base(cut: int) -> None:
+    model, _ = party()
+    steps = party_steps()
+    base = Timeline(model, steps[:cut])
+    base.change_index()
+    grown, fresh = base.extended(steps[cut:]).change_index(), Timeline(model, steps).change_index()
+    for table in ("exact", "loose", "any_of"):
+        got, want = getattr(grown, table), getattr(fresh, table)
+        assert {k: sorted(v) for k, v in got.items()} == {k: sorted(v) for k, v in want.items()}
+
+
+def test_a_grown_timeline_indexes_the_changes_a_fresh_one_does() -> None:
+    model, _ = party()
+    timeline = GrowingTimeline(model, ())
+    timeline.change_index()
+    for step in sorted(party_steps(), key=lambda s: s.start):
+        timeline = timeline.extend(step)
+    fresh = Timeline(model, timeline.steps)
+    for atom in _probes(fresh):
+        assert timeline.changes_touching(-1, 1e9, frozenset([atom])) == \
+            fresh.changes_touching(-1, 1e9, frozenset([atom])), str(atom)
