@@ -35,6 +35,7 @@ from typing import TypeVar
 
 from compiler import model as m
 from compiler.errors import ModelError, OwlsError
+from compiler.world import AT
 from runtime.memo import by_identity
 from runtime.plan import PlanStep
 from runtime.timeline import State, Timeline, same_value
@@ -184,8 +185,9 @@ class Static:
     labels: dict[str, str] = field(default_factory=dict)  # construct URI -> "Sequence seq"
     loop_locals: dict[str, frozenset[str]] = field(default_factory=dict)  # loop URI -> var ids
     single_use: set[str] = field(default_factory=set)  # var ids that link nothing
-    # (condition, its bindings, facts, positions) -> holds: one test per distinct state
+    # (question number, facts, positions) -> holds: one test per distinct state (Ctx._question)
     verdicts: dict[tuple, bool] = field(default_factory=dict)
+    questions: dict[tuple, int] = field(default_factory=dict)  # (condition, bindings), up to renaming -> id
     # steps consumed -> what enter() made of each node then: shared by every context of that count
     entries: dict[int, dict] = field(default_factory=dict)
     advanced: dict = field(default_factory=dict)  # (Seq id, what it hands on) -> (Seq, it moved on)
@@ -549,17 +551,26 @@ class Ctx:
 
     def holds(self, cond: m.Condition, t: int, env: Bindings) -> bool:
         mine = self._own(cond, env)
-        return self._holds_in(cond, mine, frozenset(mine.items()), self.state_at(t))
+        return self._holds_in(cond, mine, self._question(cond, frozenset(mine.items())), self.state_at(t))
 
     def _own(self, cond: m.Condition, env: Bindings) -> dict:
         """The bindings of the condition's own variables (the solver copies what it gets)."""
         bound = self.env(env)
         return {v: bound[v] for v in condition_vars(cond) if v in bound}
 
-    def _holds_in(self, cond: m.Condition, mine: dict, key: frozenset, state: State) -> bool:
-        """Whether `cond` holds in `state`, remembered per condition, bindings and state."""
+    def _question(self, cond: m.Condition, key: frozenset) -> tuple[int, bool]:
+        """A number for the condition and its bindings `key`, the same for the same guard in every run
+        of a composite (its variables are renamed per run), and whether it reads robot positions."""
+        ids = self.static.questions
+        if len(ids) >= MAX_VERDICTS:  # numbers are reused from here on: forget their verdicts too
+            ids.clear()
+            self.static.verdicts.clear()
+        return ids.setdefault(_canonical(cond, key), len(ids)), AT in predicates_of(cond)
+
+    def _holds_in(self, cond: m.Condition, mine: dict, question: tuple[int, bool], state: State) -> bool:
+        """Whether `cond` holds in `state`, remembered per question (_question) and state."""
         memo = self.static.verdicts
-        full = (cond, key, state.facts, state.positions)
+        full = (question[0], state.facts, state.positions if question[1] else None)
         verdict = memo.get(full)
         if verdict is None:
             if len(memo) >= MAX_VERDICTS:
@@ -595,8 +606,9 @@ class Ctx:
         answer = self.befores.get(question)
         if answer is None:
             times = [t] + self.timeline.changes_touching(t, self.now, _bound_atoms(cond, key))
+            asked = self._question(cond, key)
             answer = self.befores[question] = any(
-                self._holds_in(cond, mine, key, self.state_at(x)) == expect for x in times)
+                self._holds_in(cond, mine, asked, self.state_at(x)) == expect for x in times)
         return answer
 
     def describe(self, step: PlanStep) -> str:
@@ -610,6 +622,25 @@ def _bound_atoms(cond: m.Condition, bound: frozenset) -> frozenset[m.Atom]:
     """The condition's atoms with its bound variables filled in (its truth hangs on their facts)."""
     values = dict(bound)
     return frozenset(m.Atom(a.predicate, tuple(values.get(x, x) for x in a.args)) for a in m.atoms(cond))
+
+
+@lru_cache(maxsize=4096)
+def predicates_of(cond: m.Condition) -> frozenset[str]:
+    """The predicates a condition reads (robot positions matter only to `at`)."""
+    return frozenset(a.predicate for a in m.atoms(cond))
+
+
+@lru_cache(maxsize=65536)
+def _canonical(cond: m.Condition, bound: frozenset) -> tuple[m.Condition, frozenset]:
+    """The condition and its bindings with the variables renamed in order of appearance: the same
+    guard in every run of a composite (variables renamed per run) shares its verdicts."""
+    names: dict[m.Var, m.Var] = {}
+
+    def rename(term: m.Term) -> m.Term:
+        return names.setdefault(term, m.Var(f"v{len(names)}", "")) if isinstance(term, m.Var) else term
+
+    canon = m.map_terms(cond, rename)
+    return canon, frozenset((names[v], c) for v, c in bound if v in names)
 
 
 class _Discard(list):

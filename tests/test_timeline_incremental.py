@@ -7,7 +7,7 @@ import functools
 from dataclasses import replace
 
 import pytest
-from party_model import party
+from party_model import CP, party
 
 from compiler import model as m
 from compiler.world import AT
@@ -243,3 +243,23 @@ def test_a_grown_timeline_indexes_the_changes_a_fresh_one_does() -> None:
     for atom in _probes(fresh):
         assert timeline.changes_touching(-1, 1e9, frozenset([atom])) == \
             fresh.changes_touching(-1, 1e9, frozenset([atom])), str(atom)
+
+
+def test_guards_equal_up_to_renaming_share_their_verdicts_and_no_others() -> None:
+    """The interpreter remembers a condition's verdict per state for the condition up to renaming its
+    variables (the same guard in every run of a composite): a repeated variable, another predicate or
+    another bound value must make another question."""
+    from runtime.program import Ctx, build_static
+
+    model, _ = party()
+    ctx = Ctx(build_static(model), Timeline(model, ()))
+    x, y, z = (m.Var(f"{CP}{n}", "") for n in "xyz")
+    a, b = m.Const(f"{CP}AMIGO"), m.Const(f"{CP}PICO")
+
+    def asked(*args: m.Term, pred: str = "holding", bound: tuple = ()) -> int:
+        return ctx._question(m.Not(m.Atom(f"{CP}{pred}", args)), frozenset(bound))[0]
+
+    assert asked(x, y) == asked(y, z) == asked(z, x)
+    assert asked(x, y, bound=((x, a),)) == asked(y, z, bound=((y, a),))
+    assert len({asked(x, y), asked(x, x), asked(x, y, pred="onTray"), asked(x, y, bound=((x, a),)),
+                asked(x, y, bound=((x, b),)), asked(x, y, bound=((y, a),))}) == 6
