@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import itertools
 import logging
+from bisect import bisect_right
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field, replace
 
@@ -99,6 +100,7 @@ class Scheduler:
     held: Held
     floor: int  # the start of the last step: starts never decrease
     states: dict[int, State] = field(default_factory=dict)  # state_at is costly: once per time
+    by_end: list = field(default_factory=list)  # [held sorted by end, their ends], made once (see held_over)
 
     def state(self, t: int) -> State:
         """The state at `t`, computed once."""
@@ -115,7 +117,8 @@ class Scheduler:
         if robot == "":
             return None
         t0 = max(self.floor, w.ready.t)
-        for t in sorted({t0} | {e for _, _, e in self.held if e > t0}):
+        held, ends = self._by_end()
+        for t in sorted({t0, *ends[bisect_right(ends, t0):]}):
             step = self._at(t, proc, args, robot, (w.perform.uri,))
             if step is not None:
                 return step
@@ -140,9 +143,18 @@ class Scheduler:
         ticks = expected_duration(StepCheck(draft, proc, self.model, self.timeline))
         return None if isinstance(ticks, str) else replace(draft, duration=ticks)
 
+    def _by_end(self) -> tuple[list, list[int]]:
+        """The held items sorted by the end of their steps, and those ends: a step overlaps only those
+        ending after its start, and on a long plan most ended long before."""
+        if not self.by_end:
+            held = sorted(self.held, key=lambda h: h[2])
+            self.by_end.extend((held, [e for _, _, e in held]))
+        return self.by_end[0], self.by_end[1]
+
     def assign(self, step: PlanStep) -> tuple[str, ...] | None:
         """Free resources for each of the step's demands (greedy; one item may serve several)."""
-        busy = {r for r, s, e in self.held if s < step.end and step.start < e}
+        held, ends = self._by_end()
+        busy = {r for r, s, _ in held[bisect_right(ends, step.start):] if s < step.end}
         chosen: list[str] = []
         for need in demands(step, self.model):
             pick = _free(need, busy, chosen)
