@@ -9,9 +9,10 @@ that it can be compared, hashed and printed. Identifiers are URIs (strings);
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import TypeVar
 
 FINISHED = "urn:owlsplan:finished"
 """Predicate of the implicit `finished(process, args...)` effect."""
@@ -224,6 +225,16 @@ class AtomicProcess(Process):
 @dataclass(frozen=True)
 class CompositeProcess(Process):
     body: Construct | None = None
+
+
+V = TypeVar("V")
+
+
+def drive_target(process: Process | None, args: Iterable[tuple[str, V]]) -> V | None:
+    """What `args` (parameter URI, value or term pairs: a step's or a Perform's) give the input a
+    process drives its robot to; None if it drives nowhere or leaves that input out."""
+    to = process.duration.travel_to if isinstance(process, AtomicProcess) else None
+    return next((v for uri, v in args if uri == to), None) if to else None
 
 
 # ---------------------------------------------------- control constructs --

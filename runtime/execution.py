@@ -374,8 +374,7 @@ class ExecutionWorld(ABC):
 
     def _target(self, step: PlanStep) -> str | None:
         """The location the step travels to, if any."""
-        to = self._process(step).duration.travel_to
-        value = dict(step.args).get(to) if to else None
+        value = m.drive_target(self._process(step), step.args)
         return str(value.value) if value is not None else None
 
     def _modelled(self, step: PlanStep, origin: str | None) -> int:

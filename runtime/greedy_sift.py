@@ -64,9 +64,8 @@ class Sifter:
         if o.waiting.perform.uri not in self.statics.positioning:
             return None
         proc = self.model.processes[o.step.process]
-        target = proc.duration.travel_to if isinstance(proc, m.AtomicProcess) else None
-        term = dict(o.waiting.perform.args).get(target) if target else None
-        value = o.step.arg(target) if target and isinstance(term, m.Var) else None
+        term = m.drive_target(proc, o.waiting.perform.args)
+        value = m.drive_target(proc, o.step.args) if isinstance(term, m.Var) else None
         return (term, value) if value is not None else None  # type: ignore[return-value]
 
     def _meets(self, found: list[Option]) -> Meets:

@@ -38,9 +38,7 @@ def _agent_and_target(model: m.ProcessModel, p: m.Perform) -> tuple[m.Term | Non
     proc = model.processes.get(p.process)
     if not isinstance(proc, m.AtomicProcess) or proc.agent is None:
         return None, None
-    args = dict(p.args)
-    target = args.get(proc.duration.travel_to) if proc.duration.travel_to else None
-    return args.get(proc.agent), target
+    return dict(p.args).get(proc.agent), m.drive_target(proc, p.args)
 
 
 def _atomic_performs(model: m.ProcessModel, body: m.Construct) -> list[m.Perform]:

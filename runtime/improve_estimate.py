@@ -192,8 +192,7 @@ class Estimator:
 
     def _info(self, spec: PlanStep) -> Info:
         proc = self.model.processes[spec.process]
-        d = proc.duration if isinstance(proc, m.AtomicProcess) else None
-        target = dict(spec.args).get(d.travel_to) if d is not None and d.travel_to else None
+        target = m.drive_target(proc, spec.args)
         robots = self.model.world.robots
         atoms = self._atoms(spec, preconditions=True)
         placed = tuple((str(a.args[0].value), str(a.args[1].value)) for a in atoms
@@ -205,7 +204,8 @@ class Estimator:
         options = [need.options for need in self.demands(spec)]
         parties = tuple(dict.fromkeys([spec.robot] + [str(v.value) for _, v in spec.args
                                                       if str(v.value) in robots]))
-        return Info(d.ticks if d else spec.duration, str(target.value) if target is not None else None,
+        fixed = proc.duration.ticks if isinstance(proc, m.AtomicProcess) else spec.duration
+        return Info(fixed, str(target.value) if target is not None else None,
                     spec.robot, tuple(o for o in options if len(o) > 1), placed, needed, *effects,
                     fixed=tuple(dict.fromkeys(o[0] for o in options if len(o) == 1)), parties=parties,
                     touches=needed | effects[0] | effects[1])

@@ -154,11 +154,10 @@ def _travel(model: m.ProcessModel, steps: list[PlanStep], order: list[int] | Non
     at = {uri: r.location for uri, r in world.robots.items()}
     total = 0
     for s in (steps[k] for k in (order if order is not None else _start_order(steps))):
-        proc = model.processes[s.process]
-        target = proc.duration.travel_to if isinstance(proc, m.AtomicProcess) else None
+        target = m.drive_target(model.processes[s.process], s.args)
         if target is None or s.robot is None:
             continue
-        place = str(dict(s.args)[target].value)
+        place = str(target.value)
         if at.get(s.robot) is not None and at[s.robot] != place:
             total += world.travel_ticks(s.robot, at[s.robot], place)
         at[s.robot] = place

@@ -412,7 +412,7 @@ class Timeline:
             index: dict[str | None, Drives] = {}
             for s in self.steps:
                 if self._drives(s):
-                    target = dict(s.args).get(self._travel[s].duration.travel_to)  # type: ignore
+                    target = m.drive_target(self._travel[s], s.args)
                     ends, targets = index.setdefault(s.robot, ([], []))
                     ends.append(s.end)
                     targets.append(str(target.value) if target is not None else None)

@@ -131,7 +131,7 @@ def expected_duration(c: StepCheck) -> int | str:
     d = c.process.duration
     if d.travel_to is None:
         return d.ticks
-    robot, target = c.robot(), dict(c.step.args).get(d.travel_to)
+    robot, target = c.robot(), m.drive_target(c.process, c.step.args)
     if robot is None or target is None:
         return d.ticks
     world = c.model.world
@@ -205,7 +205,7 @@ def demands(step: PlanStep, model: m.ProcessModel) -> list[Demand]:
             for cls in dict.fromkeys(proc.requires):
                 items = sorted((h for h in robot.hardware if cls in h.types), key=lambda h: len(h.types))
                 out.append(Demand(f"{robot.name}'s {local(cls)}", tuple(h.uri for h in items)))
-    target = dict(step.args).get(proc.duration.travel_to) if proc.duration.travel_to else None
+    target = m.drive_target(proc, step.args)
     if target is not None:
         out.append(Demand(f"location {local(str(target.value))}", ("loc:" + str(target.value),)))
     for atom in sorted(consumed(proc, step), key=repr):  # e.g. a can two arms would hand over
