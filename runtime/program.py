@@ -27,7 +27,9 @@ from __future__ import annotations
 
 import itertools
 import logging
+import math
 import weakref
+from bisect import bisect_right
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
@@ -520,6 +522,7 @@ class Ctx:
     states: dict[float, State] = field(default_factory=dict)  # state_at is costly: once per time
     envs: dict[Bindings, dict] = field(default_factory=dict)  # bindings as dicts, built once
     befores: dict[tuple, bool] = field(default_factory=dict)  # holds_before_now, once per question
+    turns: dict[tuple, list[float]] = field(default_factory=dict)  # see holds_before_now
     silenced: Ctx | None = field(default=None, repr=False)  # silent(), made once
     viable: Callable[[Node, Bindings], bool] | None = None  # False: a part no later steps can finish
     run: tuple[str, ...] = ()  # set: the step runs only a Perform of these composite runs (progress by_run)
@@ -605,11 +608,22 @@ class Ctx:
         question = (cond, t, key, expect)
         answer = self.befores.get(question)
         if answer is None:
-            times = [t] + self.timeline.changes_touching(t, self.now, _bound_atoms(cond, key))
             asked = self._question(cond, key)
-            answer = self.befores[question] = any(
-                self._holds_in(cond, mine, asked, self.state_at(x)) == expect for x in times)
+            turns = self._turns(cond, mine, key, asked, expect)
+            answer = self.befores[question] = bisect_right(turns, t) < len(turns) or \
+                self._holds_in(cond, mine, asked, self.state_at(t)) == expect
         return answer
+
+    def _turns(self, cond: m.Condition, mine: dict, key: frozenset, asked: tuple[int, bool],
+               expect: bool) -> list[float]:
+        """The changes up to now after which `cond` is `expect`, of those that can touch its atoms'
+        facts; made once per question up to renaming (asked), as every guest's run tests its guard."""
+        found = self.turns.get((asked, expect))
+        if found is None:
+            times = self.timeline.changes_touching(-math.inf, self.now, _bound_atoms(cond, key))
+            found = self.turns[asked, expect] = [
+                x for x in times if self._holds_in(cond, mine, asked, self.state_at(x)) == expect]
+        return found
 
     def describe(self, step: PlanStep) -> str:
         """A step for messages: "a2 by PICO at t=50"."""

@@ -263,3 +263,33 @@ def test_guards_equal_up_to_renaming_share_their_verdicts_and_no_others() -> Non
     assert asked(x, y, bound=((x, a),)) == asked(y, z, bound=((y, a),))
     assert len({asked(x, y), asked(x, x), asked(x, y, pred="onTray"), asked(x, y, bound=((x, a),)),
                 asked(x, y, bound=((x, b),)), asked(x, y, bound=((y, a),))}) == 6
+
+
+def test_a_guard_tested_before_now_answers_as_testing_every_change_does() -> None:
+    """holds_before_now finds the changes after which a guard turns `expect` once per question up to
+    renaming (runtime.program Ctx._turns); it must answer as a test at t and at every change up to now."""
+    from runtime.program import Bindings, Ctx, build_static
+
+    model, _ = party()
+    steps = party_steps()
+    timeline = Timeline(model, steps)
+    ends = sorted({s.end for s in steps})
+    x, y = m.Var(f"{CP}x", ""), m.Var(f"{CP}y", "")
+    robots = [m.Const(r) for r in sorted(model.world.robots)]
+    conds = [m.Not(m.Atom(f"{CP}holding", (x, y))), m.Atom(f"{CP}holding", (x, y)),
+             m.Not(m.Atom(f"{CP}SpottedDrink", (y,)))]
+    envs = [Bindings(), *(Bindings({(x, r)}) for r in robots)]
+    answers = set()
+    for now in ends[::7]:
+        ctx = Ctx(build_static(model), timeline, now=now)
+        for cond in conds:
+            for env in envs:
+                for expect in (True, False):
+                    for t in [0, *ends[::5]]:
+                        if t > now:
+                            continue
+                        want = any(ctx.holds(cond, u, env) == expect
+                                   for u in [t, *timeline.changes(t, now)])
+                        assert ctx.holds_before_now(cond, t, env, expect) == want, (cond, env, t, now)
+                        answers.add(want)
+    assert answers == {True, False}
