@@ -190,6 +190,7 @@ class Static:
     # (question number, facts, positions) -> holds: one test per distinct state (Ctx._question)
     verdicts: dict[tuple, bool] = field(default_factory=dict)
     questions: dict[tuple, int] = field(default_factory=dict)  # (condition, bindings), up to renaming -> id
+    numbering: Iterator[int] = field(default_factory=itertools.count)  # question ids: never reused
     # steps consumed -> what enter() made of each node then: shared by every context of that count
     entries: dict[int, dict] = field(default_factory=dict)
     advanced: dict = field(default_factory=dict)  # (Seq id, what it hands on) -> (Seq, it moved on)
@@ -522,7 +523,7 @@ class Ctx:
     states: dict[float, State] = field(default_factory=dict)  # state_at is costly: once per time
     envs: dict[Bindings, dict] = field(default_factory=dict)  # bindings as dicts, built once
     befores: dict[tuple, bool] = field(default_factory=dict)  # holds_before_now, once per question
-    turns: dict[tuple, list[float]] = field(default_factory=dict)  # see holds_before_now
+    turns: dict[tuple, list[float]] = field(default_factory=dict)  # see _turns
     silenced: Ctx | None = field(default=None, repr=False)  # silent(), made once
     viable: Callable[[Node, Bindings], bool] | None = None  # False: a part no later steps can finish
     run: tuple[str, ...] = ()  # set: the step runs only a Perform of these composite runs (progress by_run)
@@ -564,11 +565,13 @@ class Ctx:
     def _question(self, cond: m.Condition, key: frozenset) -> tuple[int, bool]:
         """A number for the condition and its bindings `key`, the same for the same guard in every run
         of a composite (its variables are renamed per run), and whether it reads robot positions."""
-        ids = self.static.questions
-        if len(ids) >= MAX_VERDICTS:  # numbers are reused from here on: forget their verdicts too
-            ids.clear()
-            self.static.verdicts.clear()
-        return ids.setdefault(_canonical(cond, key), len(ids)), AT in predicates_of(cond)
+        ids, canon = self.static.questions, _canonical(cond, key)
+        number = ids.get(canon)
+        if number is None:
+            if len(ids) >= MAX_VERDICTS:
+                ids.clear()  # a question asked again gets a new number: no verdict or turn is misread
+            number = ids[canon] = next(self.static.numbering)
+        return number, AT in predicates_of(cond)
 
     def _holds_in(self, cond: m.Condition, mine: dict, question: tuple[int, bool], state: State) -> bool:
         """Whether `cond` holds in `state`, remembered per question (_question) and state."""

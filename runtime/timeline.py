@@ -369,10 +369,11 @@ class Timeline:
         every = self.changes(-math.inf, math.inf)
         out = set()
         for t, at_start in marks:
-            i = bisect_right(every, t) if at_start else -1
             if not at_start:
                 out.add(t)
-            elif i < len(every):
+                continue
+            i = bisect_right(every, t)
+            if i < len(every):
                 out.add(every[i])
         return sorted(out)
 
