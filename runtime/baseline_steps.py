@@ -100,7 +100,7 @@ class Scheduler:
     held: Held
     floor: int  # the start of the last step: starts never decrease
     states: dict[int, State] = field(default_factory=dict)  # state_at is costly: once per time
-    by_end: list = field(default_factory=list)  # [held sorted by end, their ends], made once (see held_over)
+    by_end: list = field(default_factory=list)  # [held sorted by end, their ends], made once (_by_end)
 
     def state(self, t: int) -> State:
         """The state at `t`, computed once."""
@@ -117,7 +117,7 @@ class Scheduler:
         if robot == "":
             return None
         t0 = max(self.floor, w.ready.t)
-        held, ends = self._by_end()
+        _, ends = self._by_end()
         for t in sorted({t0, *ends[bisect_right(ends, t0):]}):
             step = self._at(t, proc, args, robot, (w.perform.uri,))
             if step is not None:

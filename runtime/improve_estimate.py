@@ -204,8 +204,8 @@ class Estimator:
         options = [need.options for need in self.demands(spec)]
         parties = tuple(dict.fromkeys([spec.robot] + [str(v.value) for _, v in spec.args
                                                       if str(v.value) in robots]))
-        fixed = proc.duration.ticks if isinstance(proc, m.AtomicProcess) else spec.duration
-        return Info(fixed, str(target.value) if target is not None else None,
+        ticks = proc.duration.ticks if isinstance(proc, m.AtomicProcess) else spec.duration
+        return Info(ticks, str(target.value) if target is not None else None,
                     spec.robot, tuple(o for o in options if len(o) > 1), placed, needed, *effects,
                     fixed=tuple(dict.fromkeys(o[0] for o in options if len(o) == 1)), parties=parties,
                     touches=needed | effects[0] | effects[1])
