@@ -1,5 +1,6 @@
 """Incremental timelines (Timeline.extended, Program.timeline) answer exactly as timelines built afresh;
-an atom matches the facts as argument-by-argument unification does."""
+an atom matches the facts as argument-by-argument unification does; the shortcuts the interpreter takes
+testing guards (changes_touching, verdicts shared up to renaming) answer as testing every change does."""
 
 from __future__ import annotations
 
@@ -288,7 +289,7 @@ def test_a_guard_tested_before_now_answers_as_testing_every_change_does() -> Non
                     for t in [0, *ends[::5]]:
                         if t > now:
                             continue
-                        want = any(ctx.holds(cond, u, env) == expect
+                        want = any(timeline.state_at(u).holds(cond, dict(env)) == expect  # no memo
                                    for u in [t, *timeline.changes(t, now)])
                         assert ctx.holds_before_now(cond, t, env, expect) == want, (cond, env, t, now)
                         answers.add(want)
