@@ -49,9 +49,11 @@ STALL, KICK = 3, 4  # after 3 rounds without gain, 4 random moves shake the draf
 BATCH = 4  # improving rounds between replays: the estimate is rarely wrong
 RUIN_EVERY = 3  # every third stall (from the first) is met by rebuilding a scope instance rather than a kick
 RUIN_COST = 1.0  # timed searches rebuild only where a replay takes under a second (big parties: kicks)
-# Candidates are checked within this many first-replay times (at least MIN_CHECK_SECONDS), all together:
-# readings can multiply past any budget in a list the replay, capping readings, took in its stride.
-CHECK_REPLAYS, MIN_CHECK_SECONDS = 2.0, 2.0
+# A candidate is checked within this many first-replay times (at least MIN_CHECK_SECONDS): readings can
+# multiply past any budget in a list the replay, capping readings, took in its stride. Up to CHECK_TRIES
+# candidates get that long, best first: the next best is a shorter plan than the input one too (an 8x30
+# run lost a 3708-tick plan and kept the 4224-tick input when the one check ran out of time).
+CHECK_REPLAYS, MIN_CHECK_SECONDS, CHECK_TRIES = 2.0, 2.0, 3
 RUIN_SLACK = 0.1  # a rebuilt list estimated more than 10 % longer than the current one is not walked on
 MIN_PATIENCE_SECONDS = 1.0  # a search runs at least this long after its last gain before it is converged
 RESTART_PATIENCE = 1.0  # a converged search (`converged` with this patience) restarts from the best plan
@@ -365,13 +367,17 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
             search, restarts = restart(search, seed + restarts + 1), restarts + 1
     replayer.deadline = max(replayer.deadline, time.monotonic() + replay)  # the last replay may finish
     search.confirm()
-    checks_end = time.monotonic() + max(MIN_CHECK_SECONDS, CHECK_REPLAYS * replay)
+    tries = 0
     for candidate in reversed(search.best):
+        checks_end = time.monotonic() + max(MIN_CHECK_SECONDS, CHECK_REPLAYS * replay)
         verdict = VALID if candidate is plan else validate(candidate, model, goal, deadline=checks_end)
         if verdict.verdict is Verdict.UNDECIDED:
-            log.info("improve: no verdict on the %d-tick plan in the time left (%s)", candidate.makespan,
+            tries += 1
+            log.info("improve: no verdict on the %d-tick plan in the time allowed (%s)", candidate.makespan,
                      verdict.reason)
-            break  # the time for checks is up: the input plan stands
+            if tries >= CHECK_TRIES:
+                break  # the input plan stands
+            continue
         if verdict.ok:
             log.info("improve: makespan %d -> %d ticks (%d restarts; the last search: %d rounds, %d moves, "
                      "%d rebuilds; %d replays, %d worse than estimated, %.1f s)", plan.makespan,

@@ -197,6 +197,7 @@ def test_an_unreplayable_plan_is_returned_unchanged() -> None:
 
 def test_a_candidate_without_a_verdict_is_never_returned(monkeypatch) -> None:
     """When the checks run out of time on the improved plans, the input plan (validated) stands."""
+    import runtime.improve as improve
     import runtime.validate as checks
 
     model, goal = party()
@@ -207,8 +208,29 @@ def test_a_candidate_without_a_verdict_is_never_returned(monkeypatch) -> None:
         return checks.ValidationResult(checks.Verdict.UNDECIDED, "no time")
 
     monkeypatch.setattr(checks, "validate", undecided)
-    assert improve_plan(party_plan(), model, goal, SECONDS, max_rounds=2) is party_plan()
-    assert len(asked) == 1 and asked[0] < float("inf")  # one bounded check, then the time is up
+    assert improve_plan(party_plan(), model, goal, SECONDS, max_rounds=4) is party_plan()
+    assert 1 <= len(asked) <= improve.CHECK_TRIES and max(asked) < float("inf")  # bounded checks, a few
+
+
+def test_the_next_best_plan_stands_when_the_best_gets_no_verdict(monkeypatch) -> None:
+    """A check that runs out of time on the best plan leaves the next best, shorter than the input plan
+    too, to be checked in its own time."""
+    import runtime.validate as checks
+
+    model, goal = party()
+    real, asked = checks.validate, []
+
+    def first_undecided(plan, model, goal, deadline=float("inf")):
+        asked.append(plan)
+        if len(asked) == 1:
+            return checks.ValidationResult(checks.Verdict.UNDECIDED, "no time")
+        return real(plan, model, goal, deadline)
+
+    monkeypatch.setattr(checks, "validate", first_undecided)
+    out = improve_plan(party_plan(), model, goal, SECONDS, max_rounds=ROUNDS)
+    assert len(asked) >= 2, "the search found only one shorter plan: nothing to fall back on"
+    assert out is asked[1] and asked[0].makespan < out.makespan < party_plan().makespan
+    assert real(out, model, goal).ok
 
 
 def _converged_from(n: int, asked: list):
