@@ -41,6 +41,9 @@ log = logging.getLogger(__name__)
 
 SEED_PLANNER = "greedy"  # runtime.greedy: the constructive planner behind `auto`'s first plan
 SEED_SHARE = 0.5  # of the timeout: the constructive planner's first plan and other rules when it runs alone
+# A pass takes about as long as the first plan (8x30 party: 9.1 s, then 9.2 / 9.6 / 11.3 s for the next
+# three rules): a share that holds only a pass or two goes to local search, which pays more there
+OTHER_RULES_FIRSTS = 3.0
 FIRST_SHARE = 0.2  # of the timeout: a first plan in the foreground before an engine starts; later, beside it
 BOUND_PROOF = "lower bound"  # the plan's makespan equals the lower bound: optimal, whatever the engines said
 RETRY_SHARE, RETRIES = 0.1, 2  # an engine failing within this share of its timeout is run again, at most
@@ -220,9 +223,9 @@ def polish_seconds(elapsed: float, alone_in: float | None = None, improve: float
 
 def other_rules_seconds(timeout: float, first_seconds: float) -> float:
     """The other priority rules' time: what the first plan left of their share of the timeout, or none
-    when that is shorter than the first plan took (a pass takes about as long: none would finish)."""
+    when that holds less than OTHER_RULES_FIRSTS times what the first plan took."""
     left = max(0.0, SEED_SHARE * timeout - first_seconds)
-    return left if left >= first_seconds else 0.0
+    return left if left >= OTHER_RULES_FIRSTS * first_seconds else 0.0
 
 
 def _first_seconds(attempts: list[PlanningOutcome]) -> float | None:

@@ -331,9 +331,11 @@ def test_local_search_converges_when_it_waited_as_long_again(since_gain: float, 
     assert converged(since_gain, to_gain, patience) is done
 
 
-@pytest.mark.parametrize("timeout, first, left", [(60.0, 2.6, 27.4), (60.0, 15.0, 15.0), (60.0, 20.0, 0.0),
-                                                  (300.0, 20.0, 130.0), (60.0, 31.0, 0.0)])
-def test_other_rules_run_only_when_a_pass_can_finish(timeout: float, first: float, left: float) -> None:
-    """Half the timeout for the first plan and the other rules; none when less is left than the first took
-    (an 8x30 party's first plan takes 20 s: with a 60 s timeout the 10 s left would end no pass)."""
+@pytest.mark.parametrize("timeout, first, left", [(60.0, 2.6, 27.4), (60.0, 7.0, 23.0), (60.0, 9.1, 0.0),
+                                                  (60.0, 15.0, 0.0), (300.0, 20.0, 130.0), (60.0, 31.0, 0.0)])
+def test_other_rules_run_only_when_their_share_holds_three_first_plans(timeout: float, first: float,
+                                                                      left: float) -> None:
+    """Half the timeout for the first plan and the other rules; none when what is left holds less than three
+    times the first plan's time (an 8x30 party's first plan takes 9 s: the 21 s left would hold two passes,
+    time local search needs more there)."""
     assert other_rules_seconds(timeout, first) == pytest.approx(left)
