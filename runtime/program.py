@@ -1409,7 +1409,7 @@ Keep = Callable[[tuple[Config, ...], int], tuple[Config, ...]]  # readings after
 
 
 def progress(program: Program, executed: list[PlanStep], keep: Keep | None = None,
-             by_run: bool = False) -> Program:
+             by_run: bool = False, loose: bool = False) -> Program:
     """The remaining program after `executed` (sorted by start); raise ProgressError if illegal.
 
     `keep` may drop readings after each step (given the step's index in
@@ -1419,7 +1419,10 @@ def progress(program: Program, executed: list[PlanStep], keep: Keep | None = Non
     part is not viable is dropped before the rest of it is built.
     With `by_run` a step whose path names composite runs is read only as the
     Perform of those runs (a replay that commits to the plan's reading); the
-    legal readings are a subset, so a failure proves nothing.
+    legal readings are a subset, so a failure proves nothing. With `loose` too,
+    a step that no reading can take as its runs' is read as any Perform instead:
+    a path can be stale (a twin DriveTo the replay placed on one guest's run,
+    whose reading a later step dropped for another's).
     """
     steps = sorted(executed, key=step_order)
     after = program.steps + tuple(steps)
@@ -1428,11 +1431,13 @@ def progress(program: Program, executed: list[PlanStep], keep: Keep | None = Non
     configs = program.configs
     early = getattr(keep, "viable", None)
     for i, step in enumerate(steps):
-        ctx = Ctx(program.static, timeline, len(program.steps) + i, now=step.start, states=states,
-                  viable=(lambda n, e, i=i: early(n, e, i)) if early is not None else None,
-                  run=program.static.run_of_step(step) if by_run else ())
-        following = dict.fromkeys(c for node, env in configs
-                                  for c in _trans(node, env, step, ctx))
+        run = program.static.run_of_step(step) if by_run else ()
+        for runs in (run, ()) if run and loose else (run,):
+            ctx = Ctx(program.static, timeline, len(program.steps) + i, now=step.start, states=states,
+                      viable=(lambda n, e, i=i: early(n, e, i)) if early is not None else None, run=runs)
+            following = dict.fromkeys(c for node, env in configs for c in _trans(node, env, step, ctx))
+            if following:
+                break
         if not following:
             raise ProgressError(_stuck(ctx, step), step)
         configs = keep(tuple(following), i) if keep is not None else tuple(following)

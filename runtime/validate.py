@@ -320,9 +320,10 @@ def _replay(plan: Plan, model: m.ProcessModel, goal: m.Goal, deadline: float) ->
     """The goal program after the plan's steps, or why they are not a legal execution.
 
     Cheapest pass first. When the steps' paths name the composite runs they
-    serve, a replay reading each step as that run's Perform alone (few readings)
-    proves the plan valid when it ends finished; paths are hints, so when it
-    fails it proves nothing. A replay keeping the first WITNESS_READINGS readings
+    serve, a replay reading each step as that run's Perform alone (few readings),
+    or as any Perform where no reading can take it so (a stale path), proves
+    the plan valid when it ends finished; paths are hints, so when it fails it
+    proves nothing. A replay keeping the first WITNESS_READINGS readings
     later steps can finish (runtime.lookahead) proves the plan valid when it
     ends finished; when it fails it proves nothing, unless the cap never cut.
     Then all readings later steps can finish: when that replay ends finished,
@@ -333,7 +334,7 @@ def _replay(plan: Plan, model: m.ProcessModel, goal: m.Goal, deadline: float) ->
     steps = sorted(plan.steps, key=step_order)
     first = Lookahead(model, steps, deadline=deadline, cap=WITNESS_READINGS)  # the passes share its tables
     if any(len(s.path) > 1 for s in steps):
-        outcome = _progress(model, goal, plan.steps, first, by_run=True)
+        outcome = _progress(model, goal, plan.steps, first, by_run=True, loose=True)
         if _finished(outcome):
             return outcome
         log.debug("replay by the steps' runs failed: replaying any reading")
@@ -350,10 +351,10 @@ def _replay(plan: Plan, model: m.ProcessModel, goal: m.Goal, deadline: float) ->
 
 
 def _progress(model: m.ProcessModel, goal: m.Goal, steps: list[PlanStep],
-              keep: Lookahead | None, by_run: bool = False) -> Program | ProgressError:
+              keep: Lookahead | None, by_run: bool = False, loose: bool = False) -> Program | ProgressError:
     """The goal program after `steps`, or the error that stopped it."""
     try:
-        return progress(initial_program(model, goal), steps, keep=keep, by_run=by_run)
+        return progress(initial_program(model, goal), steps, keep=keep, by_run=by_run, loose=loose)
     except ProgressError as err:
         return err
 

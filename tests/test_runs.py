@@ -29,12 +29,12 @@ def _arg(step: PlanStep, name: str) -> str | None:
     return next((str(v.value).rsplit("#", 1)[-1] for u, v in step.args if u == CP + name), None)
 
 
-def _replay(steps: list[PlanStep], by_run: bool) -> tuple[pg.Program, list[int]]:
+def _replay(steps: list[PlanStep], by_run: bool, loose: bool = False) -> tuple[pg.Program, list[int]]:
     """The program after the steps one at a time, and the readings kept after each."""
     model, goal = party()
     program, readings = pg.initial_program(model, goal), []
     for step in sorted(steps, key=pg.step_order):
-        program = pg.progress(program, [step], by_run=by_run)
+        program = pg.progress(program, [step], by_run=by_run, loose=loose)
         readings.append(len(program.configs))
     return program, readings
 
@@ -75,6 +75,21 @@ def test_paths_of_other_runs_fail_the_run_reading_but_not_the_validator() -> Non
     with pytest.raises(pg.ProgressError):
         _replay(steps, by_run=True)
     assert validate(Plan(steps, greedy_plan().tick), model, goal).ok
+
+
+def test_a_stale_path_is_read_as_any_run_and_the_rest_by_their_runs() -> None:
+    """With `loose`, the PickUps whose paths name each other's guest are read as any run's PickUp and
+    every other step as its own run's: the plan reads as a finished execution in a few readings (the
+    validator's first pass: an 8x30 plan whose twin DriveTo named a stale run was 'undecided' in 60 s)."""
+    steps = list(greedy_plan().steps)
+    picks = [i for i, s in enumerate(steps) if _arg(s, "PickUp_drink") and "guest" in s.path[0]]
+    first, second = picks[:2]
+    steps[first], steps[second] = (replace(steps[first], path=steps[second].path),
+                                   replace(steps[second], path=steps[first].path))
+    program, readings = _replay(steps, by_run=True, loose=True)
+    _, plain = _replay(steps, by_run=False)
+    assert pg.is_final(program)[0]
+    assert max(readings) > 1 and max(readings) < max(plain)  # the stale steps opened a few readings only
 
 
 def test_a_replay_commits_to_the_runs_its_specs_name() -> None:
