@@ -1421,8 +1421,8 @@ def progress(program: Program, executed: list[PlanStep], keep: Keep | None = Non
     Perform of those runs (a replay that commits to the plan's reading); the
     legal readings are a subset, so a failure proves nothing. With `loose` too,
     a step that no reading can take as its runs' is read as any Perform instead:
-    a path can be stale (a twin DriveTo the replay placed on one guest's run,
-    whose reading a later step dropped for another's).
+    a path can be stale (a local-search plan at 8x30 had a DriveTo on guest_4's
+    run start before guest_4's order ended; it served another guest's run).
     """
     steps = sorted(executed, key=step_order)
     after = program.steps + tuple(steps)
