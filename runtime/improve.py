@@ -324,8 +324,9 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
 
     The first replay of the plan (what removes needless waits) must fit in
     `seconds`, else `plan` comes back as it was; the last replay (of the best
-    walk since the one before) and one validation may run past it by about
-    one replay's time.
+    walk since the one before) may run past it by about one replay's time, and
+    the checks of the best plans by CHECK_REPLAYS replays' time each (one
+    check, unless a candidate runs out of time; at most CHECK_TRIES).
 
     Reproducible for a seed when `max_rounds` rather than the time ends the search.
     `stop()` turning true ends the search after the current round (e.g. once
