@@ -151,10 +151,15 @@ class Scheduler:
             self.by_end.extend((held, [e for _, _, e in held]))
         return self.by_end[0], self.by_end[1]
 
+    def overlapping(self, start: int, end: int) -> frozenset[str]:
+        """The items held by steps (s, e) with s < end and start < e: overlapping a step from `start`
+        to `end`, or running across `start` when the two are equal."""
+        held, ends = self._by_end()
+        return frozenset(r for r, s, _ in held[bisect_right(ends, start):] if s < end)
+
     def assign(self, step: PlanStep) -> tuple[str, ...] | None:
         """Free resources for each of the step's demands (greedy; one item may serve several)."""
-        held, ends = self._by_end()
-        busy = {r for r, s, _ in held[bisect_right(ends, step.start):] if s < step.end}
+        busy = self.overlapping(step.start, step.end)
         chosen: list[str] = []
         for need in demands(step, self.model):
             pick = _free(need, busy, chosen)
@@ -175,6 +180,6 @@ def acting_robot(proc: m.AtomicProcess, args: dict[str, m.Const], world: m.World
     return robot.uri
 
 
-def _free(need: Demand, busy: set[str], chosen: list[str]) -> str | None:
+def _free(need: Demand, busy: frozenset[str], chosen: list[str]) -> str | None:
     """The first option of a demand no overlapping step holds (or this step already took)."""
     return next((r for r in need.options if r in chosen or r not in busy), None)

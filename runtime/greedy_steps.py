@@ -106,11 +106,10 @@ class QuickScheduler(Scheduler):
         return step
 
     def held_over(self, start: int, end: int) -> frozenset[str]:
-        """The items held by steps (s, e) with s < end and start < e: overlapping a step from `start`
-        to `end`, or running across `start` when the two are equal (once per span: steps ask alike)."""
+        """`Scheduler.overlapping`, once per span (steps ask alike)."""
         key = (start, end)
         if key not in self.busy:
-            self.busy[key] = frozenset(r for r, s, e in self.held if s < end and start < e)
+            self.busy[key] = self.overlapping(start, end)
         return self.busy[key]
 
     def assign(self, step: PlanStep) -> tuple[str, ...] | None:
