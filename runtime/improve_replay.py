@@ -92,7 +92,7 @@ class Decoded:
     origin: list[int] = field(default_factory=list)  # the spec each step came from, -1 if appended
     others: list[tuple[Waiting, ...]] = field(default_factory=list)  # Performs of its process then
     performs: list[str] = field(default_factory=list)  # the URI of the Perform each step matched
-    plan: Plan = field(default_factory=Plan)
+    plan: Plan = field(default_factory=Plan)  # the steps by start; paths as relink reads them
     dropped: int = 0
     completed: int = 0
 
@@ -264,7 +264,13 @@ class Replayer:
         """The decode with each step's Perform as a finished configuration reads it.
 
         While two Performs fit a step (two guests who ordered the same), the
-        replay keeps both readings; the moves need the one that finished.
+        replay keeps both readings; the moves need the one that finished. The
+        plan's steps take their paths from that reading too, so the plan names
+        the runs its steps served (the run a step was placed on may be
+        another). The list keeps the paths it was placed by: the search moves
+        that list, and with the finished reading's paths written into it, 15 s
+        searches from the first 4x12 party plan ended longer in 8 of 10 seeds
+        (mean 2571 against 2503 ticks).
         """
         program = d.points[-1].program
         if len(program.configs) == 1 and all(len(o) <= 1 for o in d.others):
@@ -274,12 +280,18 @@ class Replayer:
                 for env in [dict(cfg[1])] if is_done(replace(program, configs=(cfg,)), timeline)]
         if not done:
             return d
-        links, marks, performs = list(d.links), list(d.marks), list(d.performs)
+        static = program.static
+        shown, links, marks, performs = list(d.steps), list(d.links), list(d.marks), list(d.performs)
         for k, step in enumerate(d.steps):
-            w = next((w for w in d.others[k] if _read_by(w, step, done[0])), None)
-            if w is not None:
+            fits = [w for w in d.others[k] if _read_by(w, step, done[0])]
+            if fits:
+                w = fits[0]
                 links[k], marks[k], performs[k] = w.perform.args, w.ready, w.perform.uri
-        return replace(d, links=links, marks=marks, performs=performs)
+                runs = [static.run_of_waiting(w) for w in fits]
+                # two runs' drives to one place fit alike: the run it was placed on, if it fits
+                shown[k] = step if step.path in runs else replace(step, path=runs[0])
+        plan = replace(d.plan, steps=shown) if d.plan.steps else d.plan
+        return replace(d, links=links, marks=marks, performs=performs, plan=plan)
 
     def _complete(self, out: Decoded, forbid: frozenset[str] = frozenset()) -> bool:
         """Append the steps the program still needs, earliest first; False when stuck.

@@ -111,3 +111,30 @@ def test_a_replay_names_the_runs_it_placed_steps_of_a_plan_without_them() -> Non
     assert decoded is not None and all(len(s.path) >= 2 for s in decoded.plan.steps)
     program, _ = _replay(decoded.plan.steps, by_run=True)
     assert pg.is_final(program)[0]
+
+
+def test_relink_names_in_the_plan_the_runs_the_finished_reading_gives() -> None:
+    """A step placed on another run than the one that used it names it in the replay's list; the
+    relinked plan names the run whose bindings it fits, so it reads by runs to the end, while the list
+    the search moves keeps the paths it was placed by."""
+    model, goal = party()
+    plan = greedy_plan()
+    replayer = Replayer(model, goal, plan)
+    decoded = replayer.decode(specs_of(plan))
+    assert decoded is not None
+    picks = [k for k, s in enumerate(decoded.steps) if _arg(s, "PickUp_drink") and "guest" in s.path[0]]
+    first, second = picks[:2]
+    true_paths = decoded.steps[first].path, decoded.steps[second].path
+    steps = list(decoded.steps)  # as if each PickUp had been placed on the other's run
+    steps[first], steps[second] = (replace(steps[first], path=true_paths[1]),
+                                   replace(steps[second], path=true_paths[0]))
+    stale = replace(decoded, steps=steps, plan=Plan(list(steps), plan.tick))
+    with pytest.raises(pg.ProgressError):
+        _replay(stale.plan.steps, by_run=True)
+    relinked = replayer.relink(stale)
+    shown = {(s.start, s.process, s.robot, s.args): s.path for s in relinked.plan.steps}
+    named = [shown[(s.start, s.process, s.robot, s.args)] for s in (steps[first], steps[second])]
+    assert named == list(true_paths)
+    program, _ = _replay(relinked.plan.steps, by_run=True)
+    assert pg.is_final(program)[0]
+    assert relinked.steps == steps
