@@ -267,10 +267,11 @@ class Replayer:
         replay keeps both readings; the moves need the one that finished. The
         plan's steps take their paths from that reading too, so the plan names
         the runs its steps served (the run a step was placed on may be
-        another). The list keeps the paths it was placed by: the search moves
-        that list, and with the finished reading's paths written into it, 15 s
-        searches from the first 4x12 party plan ended longer in 8 of 10 seeds
-        (mean 2571 against 2503 ticks).
+        another). The list the search moves keeps the paths it was placed by:
+        with these paths written into it too, 15 s searches from the first 4x12
+        party plan ended within 12 ticks of before (10 seeds), and 30 s ones
+        at 8x30 the same in 3 of 5 seeds and longer in 2 (3869 against 3681,
+        3910 against 3835 ticks).
         """
         program = d.points[-1].program
         if len(program.configs) == 1 and all(len(o) <= 1 for o in d.others):
@@ -290,7 +291,7 @@ class Replayer:
                 runs = [static.run_of_waiting(w) for w in fits]
                 # two runs' drives to one place fit alike: the run it was placed on, if it fits
                 shown[k] = step if step.path in runs else replace(step, path=runs[0])
-        plan = replace(d.plan, steps=shown) if d.plan.steps else d.plan
+        plan = replace(d.plan, steps=list(shown)) if d.plan.steps else d.plan  # Plan sorts its list
         return replace(d, links=links, marks=marks, performs=performs, plan=plan)
 
     def _complete(self, out: Decoded, forbid: frozenset[str] = frozenset()) -> bool:
