@@ -44,6 +44,8 @@ class Places:
         self._of: dict[tuple, list[str]] = {}  # one party asks the same of every guest's steps
         self._reach: dict[tuple, int] = {}
         self._capacity: dict[tuple, Capacity] = {}
+        # values the composite run being walked leaves its variables (runtime.bound_kinds); set by the bound
+        self.allowed: dict[m.Var, frozenset[str]] = {}
 
     def members(self, cls: str) -> frozenset[str]:
         """URIs of the individuals of a class (cached: asked once per atom and step)."""
@@ -51,9 +53,15 @@ class Places:
             self._members[cls] = frozenset(i.uri for i in self.world.instances(cls))
         return self._members[cls]
 
+    def _key(self, proc: m.AtomicProcess, args: dict[str, m.Term]) -> tuple:
+        """A cache key: the process, its arguments apart from their runs, and what those runs allow."""
+        narrowed = frozenset((uri, self.allowed[t]) for uri, t in args.items()
+                             if isinstance(t, m.Var) and t in self.allowed)
+        return proc.uri, frozenset((uri, plain(t)) for uri, t in args.items()), narrowed
+
     def of(self, proc: m.AtomicProcess, args: dict[str, m.Term]) -> list[str]:
         """Locations the step's target may be (cached per process and arguments)."""
-        key = (proc.uri, frozenset((uri, plain(t)) for uri, t in args.items()))
+        key = self._key(proc, args)
         if key not in self._of:
             self._of[key] = self._find(proc, args)
         return self._of[key]
@@ -61,8 +69,9 @@ class Places:
     def capacity(self, proc: m.AtomicProcess, args: dict[str, m.Term]) -> Capacity:
         """How often the step can run at each of its places, when it takes away an object standing
         there (PickUp deletes at(drink, location)) that nothing can bring back: once per object of the
-        object's class that stands there at the start. None when that is not known to be bounded."""
-        key = (proc.uri, frozenset((uri, plain(t)) for uri, t in args.items()))
+        object's class that stands there at the start (of those the run allows the object: a guest's
+        run takes a can of the ordered kind). None when that is not known to be bounded."""
+        key = self._key(proc, args)
         if key not in self._capacity:
             self._capacity[key] = self._capacity_of(proc, args)
         return self._capacity[key]
@@ -76,16 +85,17 @@ class Places:
             if isinstance(where, m.Var) and where.id == target and atom in deleted:
                 thing = bind(atom.args[0], args)
                 if isinstance(thing, m.Var) and self.members(thing.type):
-                    return self._counts(thing.type, self.of(proc, args))
+                    return self._counts(thing, self.of(proc, args))
         return None
 
-    def _counts(self, cls: str, places: list[str]) -> Capacity:
-        """Objects of `cls` standing at each place at the start; None if an effect may put one there."""
+    def _counts(self, thing: m.Var, places: list[str]) -> Capacity:
+        """Objects `thing` may be standing at each place at the start; None if an effect may put an
+        object of its class there."""
         for atom in self.added_at:
-            thing, where = atom.args
-            if self._unifies(thing, m.Var("", cls)) and (self._values(where) or set(places)) & set(places):
+            obj, where = atom.args
+            if self._unifies(obj, m.Var("", thing.type)) and set(self._values(where) or places) & set(places):
                 return None  # an effect may bring an object of the class back to one of the places
-        members, counts = self.members(cls), dict.fromkeys(places, 0)
+        members, counts = self._may_be(thing), dict.fromkeys(places, 0)
         for atom in initial_atoms(self.world):
             if atom.predicate == AT and atom.args[1].value in counts and atom.args[0].value in members:
                 counts[str(atom.args[1].value)] += 1
@@ -149,8 +159,13 @@ class Places:
             return True
         if isinstance(wanted, m.Const):
             return fact.value == wanted.value
-        members = self.members(wanted.type)
+        members = self._may_be(wanted)
         return not members or fact.value in members  # a class with no members: could be anything
+
+    def _may_be(self, var: m.Var) -> frozenset[str]:
+        """The individuals a variable may stand for: of its class, and of those its run allows."""
+        allowed = self.allowed.get(var)
+        return self.members(var.type) if allowed is None else self.members(var.type) & allowed
 
 
 def targets(world: m.World, target: m.Term | None) -> list[str]:

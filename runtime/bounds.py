@@ -34,7 +34,8 @@ Two bounds, the larger wins:
     then), its load, and its walk from the start through its visits in the
     order Sequences impose, where the makers of the facts its steps use up
     drove it (bound_sources), and through several places where one cannot
-    supply all its pick-ups (Places.capacity) (runtime.bound_split,
+    supply all its pick-ups (Places.capacity; only the objects the fixed facts
+    its run's steps need admit count: runtime.bound_kinds) (runtime.bound_split,
     bound_order, bound_walks; on programs of at most MAX_DETAIL_STEPS steps,
     with few fillings);
   * share: the same work poured over the robots by water filling (any size);
@@ -70,6 +71,7 @@ from runtime.bound_classes import USED, capable_sets, charge, class_shares, prod
 from runtime.bound_fleet import SPREAD, VISIT
 from runtime.bound_guards import Guards, occurrences, scoped
 from runtime.bound_judge import KINDS, Judge, Who
+from runtime.bound_kinds import Kinds
 from runtime.bound_options import Ways, Work
 from runtime.bound_order import ordered
 from runtime.bound_places import Capacity, Places, initial_atoms
@@ -109,6 +111,8 @@ class _Bounder:
         self.steps: list[tuple[int, m.Term | None, list[str]]] = []  # earliest start, agent, capable robots
         self.guards = guards
         self.places = Places(model)
+        self.kinds = Kinds(model)
+        self.planned: dict[m.Term, m.Const] = {}  # output variable -> its assumed value, once walked
         self.supplies = supplies(model)
         self.arrival: dict[str, int] = {}  # location -> earliest arrival of any capable robot
         self.able_at: dict[str, set[str]] = {}  # location -> robots any step of any way may drive there
@@ -182,6 +186,9 @@ class _Bounder:
         args = {uri: scoped(t, env, self.scopes[-1]) for uri, t in p.args}
         if isinstance(proc, m.CompositeProcess):
             return self._composite(proc, start, args, path)
+        for uri, value in proc.assumed:  # the plan is made for the assumed value (DESIGN.md)
+            if isinstance(value, m.Const) and isinstance(args.get(uri), m.Var):
+                self.planned[args[uri]] = value
         world = self.model.world
         robots = agents(world, proc, args)
         places = self.places.of(proc, args) if proc.duration.travel_to else []
@@ -210,11 +217,27 @@ class _Bounder:
             return start, start, Ways()
         self.stack.append(proc.uri)
         self.scopes.append("/".join(path))
+        outer = self.places.allowed
+        narrowed = self.kinds.allowed(proc.body, args, self.scopes[-1], self.planned)
+        self.places.allowed = {**outer, **{v: outer[v] & a if v in outer else a for v, a in narrowed.items()}}
         try:
-            return self.end(proc.body, start, args, path)
+            walked = self.end(proc.body, start, args, path)
+            self._plan_outputs(proc, args)
+            return walked
         finally:
             self.stack.pop()
             self.scopes.pop()
+            self.places.allowed = outer
+
+    def _plan_outputs(self, proc: m.CompositeProcess, args: dict[str, m.Term]) -> None:
+        """A run's outputs bound (withOutput) to a step's assumed value carry it out to the caller."""
+        for result in proc.results:
+            if result.condition != m.TRUE:
+                continue
+            for uri, term in result.outputs:
+                inner, outer = scoped(term, args, self.scopes[-1]), args.get(uri)
+                if inner in self.planned and isinstance(outer, m.Var):
+                    self.planned[outer] = self.planned[inner]
 
     def _step_work(self, proc: m.AtomicProcess, args: dict[str, m.Term], robots: list[m.Robot],
                    places: list[str], start: int, path: Path) -> Work:

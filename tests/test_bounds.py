@@ -190,6 +190,65 @@ def test_a_pick_up_runs_at_a_place_at_most_once_per_can_standing_there() -> None
         (PARTY_NS + "bar", 3), (PARTY_NS + "fridge", 3))  # nothing brings a full drink back to storage
 
 
+def _tray_run(kind: m.Term) -> tuple[m.ProcessModel, m.CompositeProcess, dict[str, m.Term]]:
+    """The party model, ServeByTray, and a run's arguments: guest_1, its seat, the given kind."""
+    from compiler.load import load
+
+    model = load([PARTY])
+    tray = model.process(PARTY_NS + "ServeByTray")
+    args: dict[str, m.Term] = {p.uri: m.Var(p.uri + "@run", p.type) for p in tray.parameters}
+    args |= {PARTY_NS + "ServeByTray_kind": kind,
+             PARTY_NS + "ServeByTray_guest": m.Const(PARTY_NS + "guest_1"),
+             PARTY_NS + "ServeByTray_location": m.Const(PARTY_NS + "serve_1")}
+    return model, tray, args
+
+
+@pytest.mark.parametrize("planned, colas", [(True, 2), (False, 3)])
+def test_a_tray_run_picks_a_can_of_the_kind_it_delivers(planned: bool, colas: int) -> None:
+    """Deliver needs ofKind(drink, kind), which no effect changes: with the order planned as cola, the
+    run's can is one of the four colas, and the bar (two colas, a water) supplies it at most twice."""
+    from runtime.bound_kinds import Kinds
+    from runtime.bound_places import Places
+
+    order = m.Var(PARTY_NS + "order@guest_1", PARTY_NS + "DrinkKind")
+    model, tray, args = _tray_run(order)
+    drink = args[PARTY_NS + "ServeByTray_drink"]
+    known = {order: m.Const(PARTY_NS + "cola")} if planned else {}
+    allowed = Kinds(model).allowed(tray.body, args, "run", known)
+    cans = {PARTY_NS + f"cola_{i}" for i in range(1, 5)}
+    assert allowed == ({drink: frozenset(cans)} if planned else {})
+    places = Places(model)
+    places.allowed = allowed
+    pick = model.process(PARTY_NS + "PickUp")
+    pick_args = {p.uri: p.var for p in pick.parameters} | {PARTY_NS + "PickUp_drink": drink}
+    assert dict(places.capacity(pick, pick_args)) == {PARTY_NS + "bar": colas, PARTY_NS + "fridge": colas}
+
+
+def test_steps_of_a_choice_branch_or_a_while_loop_narrow_nothing() -> None:
+    """Only steps every complete run makes count: a Deliver under a Choice or a Repeat-While may not run."""
+    from runtime.bound_kinds import Kinds
+
+    model, tray, args = _tray_run(m.Const(PARTY_NS + "cola"))
+    kinds = Kinds(model)
+    assert kinds.allowed(tray.body, args, "run", {})  # the plain run narrows the can
+    for wrap in (lambda b: m.Choice(EX + "c", (b, m.Sequence(EX + "none", ()))),
+                 lambda b: m.RepeatWhile(EX + "w", m.TRUE, b)):
+        assert kinds.allowed(wrap(tray.body), args, "run", {}) == {}
+
+
+def test_the_party_bound_counts_only_cans_of_the_planned_kind(tmp_path: Path) -> None:
+    """Generated 4x12 party (seed 1): twelve colas, three at each of four storages, among 18 full
+    drinks (5 + 5 + 4 + 4). Every storage must be visited: the release term rises from 1534 ticks."""
+    from compiler.generate import generate_party, write_world
+    from compiler.load import load
+    from compiler.pipeline import resolve_goal
+    from runtime.bounds import LowerBound
+
+    world = write_world(generate_party(4, 12, 1), tmp_path).parent
+    model = load([world, PARTY])
+    assert lower_bound(model, resolve_goal(model, None)) == LowerBound(1559, 620, 1559, "release")
+
+
 def _walk_by_brute_force(world, robot, groups: dict[str, frozenset], before: set) -> int | None:
     """The least walk over every order of the visits that keeps `before`, and every choice of places."""
     import functools
