@@ -76,6 +76,29 @@ def _needed(world: m.World, uris: list[str], visits: Iterable[Visit], spread: di
     return sorted(set(kept) | {c for c in copies if c[1]}, key=lambda v: (sorted(v[0]), sorted(v[1]), v[2]))
 
 
+def indispensable(capacity: tuple[tuple[str, int], ...], drives: int) -> set[str]:
+    """Places every spreading of `drives` over the capacity uses: the other places together hold too
+    few objects (none when the places together hold too few)."""
+    total = sum(n for _, n in capacity)
+    return set() if total < drives else {p for p, n in capacity if total - n < drives}
+
+
+def spread_visits(counts: Iterable[tuple[Visit, tuple[tuple[str, int], ...], int]]
+                  ) -> tuple[set[Visit], dict[Visit, int]]:
+    """From drives that each take an object away (visit, capacity of its places, how many): visits to
+    each place every spreading must use, and the visits still to be made at that many distinct places
+    (those whose places are not all pinned so)."""
+    pinned: set[Visit] = set()
+    spread: dict[Visit, int] = {}
+    for (places, robots), capacity, n in counts:
+        musts = indispensable(capacity, n)
+        pinned |= {(frozenset({p}), robots) for p in musts}
+        needed = places_needed(capacity, n)
+        if needed > max(1, len(musts)):
+            spread[places, robots] = max(spread.get((places, robots), 0), needed)
+    return pinned, spread
+
+
 def places_needed(capacity: tuple[tuple[str, int], ...], drives: int) -> int:
     """Least number of places whose capacities add up to `drives` (all of them if none do)."""
     total, used = 0, 0

@@ -14,7 +14,7 @@ from typing import Protocol
 
 from compiler import model as m
 from runtime.bound_classes import charge, class_ticks, producer_shares
-from runtime.bound_fleet import SPREAD, VISIT, Legs, free_paths_ticks, places_needed, visits_travel_ticks
+from runtime.bound_fleet import SPREAD, VISIT, Legs, free_paths_ticks, spread_visits, visits_travel_ticks
 from runtime.bound_options import Ways, Work
 from runtime.bound_release import release_ticks
 from runtime.bound_split import Flexible, Load, share, split
@@ -229,11 +229,8 @@ class Judge:
         drives = {(k[1], k[2] & able.get(k[3], k[2])) for k in work if k[0] == VISIT}
         drives |= {(frozenset({k[1]}), frozenset(self.b.able_at.get(k[1], ())))
                    for k in work if k[0] == "loc"}
-        spread: dict = {}
-        for k, n in work.items():
-            if k[0] == SPREAD and (needed := places_needed(k[2], n)) > 1:
-                spread[k[1], k[3]] = max(spread.get((k[1], k[3]), 0), needed)
-        key = (frozenset(drives), frozenset(spread.items()))
+        pinned, spread = spread_visits(((k[1], k[3]), k[2], n) for k, n in work.items() if k[0] == SPREAD)
+        key = (frozenset(drives | pinned), frozenset(spread.items()))
         if key not in self.drives:
             self.drives[key] = visits_travel_ticks(self.world, key[0], self.legs_of_drives, spread)
         return self.drives[key]

@@ -13,7 +13,10 @@ lengthen a walk; where it stands at h is unknown, so each path starts
 anywhere: runtime.bound_fleet.free_paths_ticks). Those drives are the
 steps' own, and the drives of the makers of facts they use up (a PickUp
 before a HandOver) where every maker is a robot of U too (so it starts no
-sooner than h either). Over U's |U| robots:
+sooner than h either). Where such drives each take an object away, the paths
+pass every place whose objects the others cannot make up for
+(runtime.bound_fleet.spread_visits: twelve colas, three at each of four
+storages, take all four). Over U's |U| robots:
 
     T >= h + (ticks of U's steps + least |U| free paths through their drives) / |U|.
 
@@ -27,7 +30,7 @@ import math
 from collections.abc import Callable
 
 from runtime.bound_classes import busy_ticks
-from runtime.bound_fleet import Visit, places_needed
+from runtime.bound_fleet import Visit, spread_visits
 from runtime.bound_options import Work
 
 # Work keys (runtime.bounds): (DRIVE, places, robots) 1: a drive to one of the places by one of the robots,
@@ -45,13 +48,12 @@ def earliest(released: dict[frozenset[str], int], group: frozenset[str], cut: fl
 
 
 def drives_within(work: Work, group: frozenset[str]) -> tuple[frozenset[Visit], frozenset[tuple[Visit, int]]]:
-    """A way's drives that only robots of `group` can make, and how many places each spread one needs."""
-    drives = frozenset((k[1], k[2]) for k in work if k[0] == DRIVE and k[2] <= group)
-    spread: dict[Visit, int] = {}
-    for k, n in work.items():
-        if k[0] == DRIVES_AT and k[3] <= group and (needed := places_needed(k[2], n)) > 1:
-            spread[k[1], k[3]] = max(spread.get((k[1], k[3]), 0), needed)
-    return drives, frozenset(spread.items())
+    """A way's drives that only robots of `group` can make (with the places their spreading must use),
+    and how many places each spread one needs."""
+    drives = {(k[1], k[2]) for k in work if k[0] == DRIVE and k[2] <= group}
+    pinned, spread = spread_visits(((k[1], k[3]), k[2], n) for k, n in work.items()
+                                   if k[0] == DRIVES_AT and k[3] <= group)
+    return frozenset(drives | pinned), frozenset(spread.items())
 
 
 def release_ticks(work: Work, released: dict[frozenset[str], int], cut: float, paths: Paths) -> int:

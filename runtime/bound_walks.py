@@ -13,14 +13,13 @@ triangle inequality a shortest walk goes straight from one visit to the next.
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Hashable
 
 from compiler import model as m
+from runtime.bound_fleet import indispensable
 from runtime.bound_sources import SOURCE
 
 MAX_STATES = 20_000  # (visits made, place) pairs: a few tens of milliseconds
-MAX_COVER = 8  # places of a group whose subsets are tried
 
 
 def ordered_walk_ticks(world: m.World, robot: m.Robot, visits: dict[Hashable, frozenset[str]],
@@ -53,7 +52,7 @@ def _covers(visits: dict[Hashable, frozenset[str]], capacity: dict) -> dict[Hash
     extra = {}
     for (group, caps), made in counts.items():
         k = max(made)  # each count alone takes that many objects away: a source may be one of the visits
-        for place in _needed_places(dict(caps), k):
+        for place in sorted(indispensable(caps, k)):
             extra["cover", group, caps, place] = frozenset({place})
     return extra
 
@@ -62,17 +61,6 @@ def _is_source(visit: Hashable) -> int:
     """1 for a visit where a used-up fact was made (runtime.bound_sources), else 0."""
     return int(isinstance(visit, tuple) and len(visit) > 2 and isinstance(visit[2], tuple)
                and visit[2][-1:] == (SOURCE,))
-
-
-def _needed_places(caps: dict[str, int], k: int) -> set[str]:
-    """Places in every smallest-by-inclusion set of places whose capacities add up to `k` (MAX_COVER)."""
-    places = sorted(caps)
-    if len(places) > MAX_COVER:
-        return set()
-    covers = [set(c) for n in range(1, len(places) + 1) for c in itertools.combinations(places, n)
-              if sum(caps[p] for p in c) >= k]
-    least = [c for c in covers if not any(d < c for d in covers)]
-    return set.intersection(*least) if least else set()
 
 
 def _twins(visits: dict[Hashable, frozenset[str]], before: set[tuple[Hashable, Hashable]]) -> dict:

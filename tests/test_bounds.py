@@ -238,7 +238,8 @@ def test_steps_of_a_choice_branch_or_a_while_loop_narrow_nothing() -> None:
 
 def test_the_party_bound_counts_only_cans_of_the_planned_kind(tmp_path: Path) -> None:
     """Generated 4x12 party (seed 1): twelve colas, three at each of four storages, among 18 full
-    drinks (5 + 5 + 4 + 4). Every storage must be visited: the release term rises from 1534 ticks."""
+    drinks (5 + 5 + 4 + 4). So the arm robots' walks pass every storage: the release term rises from
+    1534 ticks (1559 with the spread copies of the storage visit, 1574 with each storage pinned)."""
     from compiler.generate import generate_party, write_world
     from compiler.load import load
     from compiler.pipeline import resolve_goal
@@ -246,7 +247,45 @@ def test_the_party_bound_counts_only_cans_of_the_planned_kind(tmp_path: Path) ->
 
     world = write_world(generate_party(4, 12, 1), tmp_path).parent
     model = load([world, PARTY])
-    assert lower_bound(model, resolve_goal(model, None)) == LowerBound(1559, 620, 1559, "release")
+    assert lower_bound(model, resolve_goal(model, None)) == LowerBound(1574, 620, 1574, "release")
+
+
+def test_indispensable_places_are_in_every_way_of_spreading_the_drives() -> None:
+    """A place is pinned when every set of places holding enough objects contains it (all such sets
+    tried by brute force); none when no set holds enough."""
+    import itertools
+
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from runtime.bound_fleet import indispensable
+
+    def check(counts: list[int], drives: int) -> None:
+        capacity = tuple((f"p{i}", n) for i, n in enumerate(counts))
+        covers = [set(c) for k in range(len(capacity) + 1) for c in itertools.combinations(dict(capacity), k)
+                  if sum(dict(capacity)[p] for p in c) >= drives]
+        expected = set.intersection(*covers) if covers else set()
+        assert indispensable(capacity, drives) == expected
+    settings(max_examples=150, deadline=None)(given(st.lists(st.integers(0, 5), max_size=6),
+                                                    st.integers(1, 14))(check))()
+
+
+@pytest.mark.parametrize("counts, drives, pinned, spread", [
+    ((3, 3, 3, 3), 12, {"a", "b", "c", "d"}, {}),  # every place: no copies left to spread
+    ((5, 5, 4, 4), 12, set(), {"abcd": 3}),  # three places, any three of four
+    ((6, 3, 2), 8, {"a"}, {"abc": 2}),  # a and one other
+    ((9, 3), 8, {"a"}, {}),  # a alone does, and b alone cannot
+    ((4, 4), 4, set(), {}),  # either alone
+])
+def test_spread_drives_pin_what_they_must_and_spread_the_rest(counts, drives, pinned, spread) -> None:
+    from runtime.bound_fleet import spread_visits
+
+    names = "abcd"[:len(counts)]
+    robots = frozenset({"r"})
+    visit = (frozenset(names), robots)
+    got_pinned, got_spread = spread_visits([(visit, tuple(zip(names, counts, strict=True)), drives)])
+    assert got_pinned == {(frozenset({p}), robots) for p in pinned}
+    assert got_spread == {(frozenset(k), robots): n for k, n in spread.items()}
 
 
 def _walk_by_brute_force(world, robot, groups: dict[str, frozenset], before: set) -> int | None:
