@@ -186,7 +186,7 @@ class _Bounder:
         args = {uri: scoped(t, env, self.scopes[-1]) for uri, t in p.args}
         if isinstance(proc, m.CompositeProcess):
             return self._composite(proc, start, args, path)
-        for uri, value in proc.assumed:  # the plan is made for the assumed value (DESIGN.md)
+        for uri, value in proc.assumed:  # plans are made for the assumed value (docs/vocabulary.md)
             if isinstance(value, m.Const) and isinstance(args.get(uri), m.Var):
                 self.planned[args[uri]] = value
         world = self.model.world
