@@ -27,7 +27,8 @@ Two bounds, the larger wins:
     every target, or that makes every drive by a robot able to make it,
     including the drives of the makers of used-up facts and, where each
     maker takes away an object standing there, over enough distinct
-    places: runtime.bound_fleet), over the number of robots;
+    places and through every place the others cannot make up for:
+    runtime.bound_fleet), over the number of robots;
   * split: the steps naming robot variables handed to the robots that may
     fill them, the least over fillings of the busiest robot's end: the
     earliest start of any step it may run (it stands at its start until
