@@ -159,14 +159,7 @@ class Scheduler:
 
     def assign(self, step: PlanStep) -> tuple[str, ...] | None:
         """Free resources for each of the step's demands (greedy; one item may serve several)."""
-        busy = self.overlapping(step.start, step.end)
-        chosen: list[str] = []
-        for need in demands(step, self.model):
-            pick = _free(need, busy, chosen)
-            if pick is None:
-                return None
-            chosen.append(pick)
-        return tuple(chosen)
+        return choose(demands(step, self.model), self.overlapping(step.start, step.end))
 
 
 def acting_robot(proc: m.AtomicProcess, args: dict[str, m.Const], world: m.World) -> str | None:
@@ -180,6 +173,13 @@ def acting_robot(proc: m.AtomicProcess, args: dict[str, m.Const], world: m.World
     return robot.uri
 
 
-def _free(need: Demand, busy: frozenset[str], chosen: list[str]) -> str | None:
-    """The first option of a demand no overlapping step holds (or this step already took)."""
-    return next((r for r in need.options if r in chosen or r not in busy), None)
+def choose(needs: Iterable[Demand], busy: frozenset[str]) -> tuple[str, ...] | None:
+    """For each demand the first option no overlapping step holds (or this step already took); None
+    when one has none."""
+    chosen: list[str] = []
+    for need in needs:
+        pick = next((r for r in need.options if r in chosen or r not in busy), None)
+        if pick is None:
+            return None
+        chosen.append(pick)
+    return tuple(chosen)

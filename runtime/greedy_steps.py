@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, replace
 
 from compiler import model as m
 from compiler.world import AT
-from runtime.baseline_steps import Held, Placed, Scheduler, acting_robot, assignments
+from runtime.baseline_steps import Held, Placed, Scheduler, acting_robot, assignments, choose
 from runtime.deadends import positive_conjuncts
 from runtime.greedy_frontier import Entered, frontier
 from runtime.greedy_needs import robot_needs
@@ -117,14 +117,7 @@ class QuickScheduler(Scheduler):
         key = (step.process, step.args)
         if key not in self.known:
             self.known[key] = demands(step, self.model)
-        busy = self.held_over(step.start, step.end)
-        chosen: list[str] = []
-        for need in self.known[key]:
-            pick = next((r for r in need.options if r in chosen or r not in busy), None)
-            if pick is None:
-                return None
-            chosen.append(pick)
-        return tuple(chosen)
+        return choose(self.known[key], self.held_over(step.start, step.end))
 
 
 
