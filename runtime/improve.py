@@ -59,6 +59,11 @@ MIN_PATIENCE_SECONDS = 1.0  # a search runs at least this long after its last ga
 RESTART_PATIENCE = 1.0  # a converged search (`converged` with this patience) restarts from the best plan
 RESTART_REPLAYS = 10  # ... but not before it went this many replays' time without a shorter current list
 FRUITLESS = 2  # a patient search ends after this many searches in a row found nothing shorter
+# Every third fruitless search in a row is followed by one from the input plan rather than the best: restarts
+# from the best stay in its basin (a 300 s search at 4x12 made 83 of them and stayed at 2576 ticks, where
+# other seeds' 10 s searches reached 2417-2487). 60 s searches from the first 4x12 plan, 12 seeds: mean
+# 2479 -> 2454 ticks, the worst 2617 -> 2525; shorter in 8, the same in 1, up to 46 ticks longer in 3.
+FRESH_EVERY = 3
 
 
 def converged(since_gain: float, to_gain: float, patience: float,
@@ -294,9 +299,10 @@ class Search:
             self.best_replay, self.gained = replay, True
 
 
-def restart(search: Search, seed: int) -> Search:
+def restart(search: Search, seed: int, origin: Decoded | None = None) -> Search:
     """A fresh search (a new estimate, a new random stream) from the best plan so far, with its runs
-    regrouped where that cuts travel (runtime.improve_regroup; as it was if that does not replay).
+    regrouped where that cuts travel (runtime.improve_regroup; as it was if that does not replay); or
+    from `origin` (the input plan's replay), keeping the best plans so far to beat.
 
     Measured on the 8x30 party: 60 s of search reached 3758 ticks; 60 s more went on to 3748 in the same
     search, but to 3589 in a fresh one and to 3488 in a fresh one from a regrouped list (3853; regrouped
@@ -305,15 +311,18 @@ def restart(search: Search, seed: int) -> Search:
     """
     search.confirm()  # what the walks found since the last replay
     replayer, best = search.replayer, search.best_replay or search.current  # current: nothing beat the input
-    specs = Regrouper(replayer.model, best).regrouped()
-    regrouped = replayer.decode(specs) if specs is not None else None
+    if origin is not None:
+        start = origin
+    else:
+        specs = Regrouper(replayer.model, best).regrouped()
+        start = (replayer.decode(specs) if specs is not None else None) or best
     fresh = Search(replayer, Estimator(replayer.model, replayer.goal.process, free=True), random.Random(seed),
-                   regrouped or best, list(search.best), timed=search.timed)
+                   start, list(search.best), timed=search.timed)
     fresh.replay_cost = search.replay_cost
-    if fresh.best_replay is None:  # the regrouped list is longer: the best stays the last search's
+    if fresh.best_replay is None:  # the start is longer: the best stays the last search's
         fresh.best_replay = best
-    log.debug("improve: restarted from %d ticks (regrouped: %s)", best.plan.makespan,
-              regrouped.plan.makespan if regrouped else "-")
+    log.debug("improve: restarted from %d ticks (%s)", start.plan.makespan,
+              "the input plan" if origin is not None else f"the best, {best.plan.makespan}, regrouped")
     return fresh
 
 
@@ -332,7 +341,8 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
     `stop()` turning true ends the search after the current round (e.g. once
     a planner searching alongside has answered). A timed search that has
     `converged` (no shorter plan for as long again as the last one took to
-    find) starts afresh from the best plan (`restart`), and so does one
+    find) starts afresh from the best plan (`restart`; after FRESH_EVERY
+    fruitless searches in a row, from the input plan), and so does one
     halfway through a long budget (each half at least 20 replays' time);
     with `patience` (the factor instead of RESTART_PATIENCE) it ends there
     when the last FRUITLESS searches found nothing shorter.
@@ -365,7 +375,8 @@ def improve_plan(plan: Plan, model: m.ProcessModel, goal: m.Goal, seconds: float
             fruitless = 0 if search.gained else fruitless + 1
             if patience is not None and fruitless >= FRUITLESS:
                 break  # patient, and the last searches found nothing shorter: done
-            search, restarts = restart(search, seed + restarts + 1), restarts + 1
+            origin = first if fruitless and fruitless % FRESH_EVERY == 0 else None
+            search, restarts = restart(search, seed + restarts + 1, origin), restarts + 1
     replayer.deadline = max(replayer.deadline, time.monotonic() + replay)  # the last replay may finish
     search.confirm()
     tries = 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import itertools
 import logging
 import random
 from dataclasses import replace
@@ -272,6 +273,27 @@ def test_a_patient_search_ends_once_a_restart_finds_nothing_shorter(monkeypatch,
     asked.clear()
     improve_plan(party_plan(), model, goal, SECONDS, max_rounds=2)
     assert asked == [] and len(restarts) == n
+
+
+def test_every_third_fruitless_restart_goes_back_to_the_input_plan(monkeypatch) -> None:
+    """Restarts from the best plan stay in its basin: after FRESH_EVERY fruitless searches in a row the
+    next one starts from the input plan's replay, with the best plans so far still to beat."""
+    asked: list = []
+    restart = improve.restart
+    monkeypatch.setattr(improve, "converged", _converged_from(3, asked))
+    monkeypatch.setattr(improve, "restart", _counting(restart, calls := []))
+    model, goal = party()
+    better = improve_plan(party_plan(), model, goal, 3.0)  # about 35 restarts here
+    origins = [c[2] for c in calls]
+    fresh = [o for o in origins if o is not None]
+    assert len(calls) >= 2 * improve.FRESH_EVERY and fresh, "too few restarts to see one from the input"
+    assert all(o is fresh[0] for o in fresh) and fresh[0].plan.makespan <= party_plan().makespan
+    assert not any(a is not None and b is not None for a, b in itertools.pairwise(origins))  # not in a row
+    assert validate(better, model, goal).ok and better.makespan < fresh[0].plan.makespan
+    search = calls[-1][0]
+    again = restart(search, 7, fresh[0])
+    assert [s.start for s in again.current.steps] == [s.start for s in fresh[0].steps]
+    assert again.best == search.best and again.best_replay is (search.best_replay or search.current)
 
 
 def _counting(fn, calls: list):
