@@ -61,7 +61,7 @@ RESTART_REPLAYS = 10  # ... but not before it went this many replays' time witho
 FRUITLESS = 2  # a patient search ends after this many searches in a row found nothing shorter
 # Every third fruitless search in a row is followed by one from the input plan rather than the best: restarts
 # from the best stay in its basin (a 300 s search at 4x12 made 83 of them and stayed at 2576 ticks, where
-# other seeds' 10 s searches reached 2417-2487). 60 s searches from the first 4x12 plan, 12 seeds: mean
+# 10 s searches of other seeds got down to 2417). 60 s searches from the first 4x12 plan, 12 seeds: mean
 # 2479 -> 2454 ticks, the worst 2617 -> 2525; shorter in 8, the same in 1, up to 46 ticks longer in 3.
 # On the 4x12 party of seed 2, 40 s, 8 seeds: mean 2513 -> 2470, the worst 2613 -> 2586.
 FRESH_EVERY = 3
