@@ -8,7 +8,8 @@ capacity): with four storages of three colas each, twelve guests need all four,
 where counting every full drink (5 + 5 + 4 + 4) three would do.
 
 Only the steps every complete run makes count (not those under a Choice,
-If-Then-Else or Repeat-While), and only facts no effect of the model changes.
+If-Then-Else or Repeat-While), and only facts no effect of the model changes
+that relate two or more things (class atoms are left to the variables' types).
 The values hold inside that run: the bound applies them to the steps walked in
 it, so a variable handed in from a Choice branch is not narrowed in the other.
 """
@@ -50,8 +51,8 @@ class Kinds:
         out: Allowed = {}
         for proc, args in self._sure(body, env, scope, ()):
             for atom in m.conjuncts(proc.preconditions):
-                if not isinstance(atom, m.Atom) or atom.predicate not in self.facts:
-                    continue
+                if not isinstance(atom, m.Atom) or len(atom.args) < 2 or atom.predicate not in self.facts:
+                    continue  # class atoms: the variable's type says as much
                 terms = tuple(_known(bind(a, args), known) for a in atom.args)
                 free = {t for t in terms if isinstance(t, m.Var)}
                 if len(free) != 1:
