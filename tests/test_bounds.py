@@ -192,9 +192,9 @@ def test_a_pick_up_runs_at_a_place_at_most_once_per_can_standing_there() -> None
 
 def _tray_run(kind: m.Term) -> tuple[m.ProcessModel, m.CompositeProcess, dict[str, m.Term]]:
     """The party model, ServeByTray, and a run's arguments: guest_1, its seat, the given kind."""
-    from compiler.load import load
+    from party_model import party
 
-    model = load([PARTY])
+    model = party()[0]  # loaded once per session
     tray = model.process(PARTY_NS + "ServeByTray")
     args: dict[str, m.Term] = {p.uri: m.Var(p.uri + "@run", p.type) for p in tray.parameters}
     args |= {PARTY_NS + "ServeByTray_kind": kind,
